@@ -1,0 +1,5 @@
+"""``python -m spidersym``."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,106 @@
+"""Symbolic DH chains of one leg: per-row transforms, products, foot position, approach vector,
+Jacobians, and their LaTeX.
+
+Every matrix here is a SymPy expression in the symbols of :mod:`spidersym.dh`. Products are
+simplified after each factor with the angle-sum identities (``fu.TR10i``), which gives the
+compact closed form (``cos(theta0 + theta1)``…) in a fraction of a second, where a generic
+``simplify`` takes seconds. Results are cached: each expression is derived once per process.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import cache
+
+import sympy as sp
+from sympy.simplify.fu import TR10i
+
+from ..dh import CONTACT_TABLE, FREE_FLIGHT_TABLE, LEG_JOINTS, DHRow
+
+__all__ = [
+    "dh_matrix",
+    "chain",
+    "leg_frames",
+    "leg_transform",
+    "spherical_transform",
+    "foot_position",
+    "approach_vector",
+    "position_jacobian",
+    "approach_jacobian",
+    "latex",
+]
+
+
+def dh_matrix(row: DHRow) -> sp.Matrix:
+    """The 4x4 transform of one standard DH row, ``Rz(theta) · Tz(d) · Tx(a) · Rx(alpha)``."""
+    ct, st = sp.cos(row.theta), sp.sin(row.theta)
+    ca, sa = sp.cos(row.alpha), sp.sin(row.alpha)
+    return sp.Matrix(
+        [
+            [ct, -st * ca, st * sa, row.a * ct],
+            [st, ct * ca, -ct * sa, row.a * st],
+            [0, sa, ca, row.d],
+            [0, 0, 0, 1],
+        ]
+    )
+
+
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    return TR10i(sp.expand(expr))
+
+
+def chain(rows: Sequence[DHRow]) -> sp.Matrix:
+    """Product of the rows' DH matrices, left to right, simplified after each factor."""
+    product = sp.eye(4)
+    for row in rows:
+        product = (product * dh_matrix(row)).applyfunc(_tidy)
+    return product
+
+
+@cache
+def leg_frames() -> tuple[sp.Matrix, ...]:
+    """``(T_body_0, T_body_1, T_body_2, T_body_3, T_body_4)``: every leg frame in the body frame."""
+    frames = []
+    product = sp.eye(4)
+    for row in FREE_FLIGHT_TABLE:
+        product = (product * dh_matrix(row)).applyfunc(_tidy)
+        frames.append(product)
+    return tuple(sp.ImmutableMatrix(f) for f in frames)
+
+
+def leg_transform() -> sp.Matrix:
+    """``T_body_foot`` (frame 4 in the body frame, Table II), symbolic in theta0…theta4 and lengths."""
+    return leg_frames()[-1]
+
+
+@cache
+def spherical_transform() -> sp.Matrix:
+    """``T_4_7``: the virtual spherical joint (Table III); equals ``Rz(theta5) Ry(theta6) Rz(theta7)``."""
+    return sp.ImmutableMatrix(chain(CONTACT_TABLE))
+
+
+def foot_position() -> sp.Matrix:
+    """Foot tip position in the body frame [m], a 3x1 matrix."""
+    return leg_transform()[:3, 3]
+
+
+def approach_vector() -> sp.Matrix:
+    """Approach vector ``a`` (x axis of frame 4, along the metatarsus) in the body frame, 3x1."""
+    return leg_transform()[:3, 0]
+
+
+@cache
+def position_jacobian() -> sp.Matrix:
+    """d(foot position)/dq in the body frame, 3x4 [m/rad], q = (theta1, theta2, theta3, theta4)."""
+    return sp.ImmutableMatrix(foot_position().jacobian(LEG_JOINTS).applyfunc(_tidy))
+
+
+@cache
+def approach_jacobian() -> sp.Matrix:
+    """d(approach vector)/dq in the body frame, 3x4 [1/rad]."""
+    return sp.ImmutableMatrix(approach_vector().jacobian(LEG_JOINTS).applyfunc(_tidy))
+
+
+def latex(expr: sp.Basic) -> str:
+    """LaTeX of an expression or matrix, with ``theta_i`` and ``len_x`` typeset as subscripts."""
+    return sp.latex(expr, mat_delim="[")
