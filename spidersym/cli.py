@@ -53,9 +53,12 @@ def _cmd_mobility(args: argparse.Namespace) -> int:
         payload = report.to_dict()
         sys.stdout.write(format_table(header, rows, fmt, title="Generic poses", json_payload=payload))
         if fmt is TableFormat.TEXT:
-            sys.stdout.write("\nSingular configurations (where the rank differs from Kutzbach):\n")
+            sys.stdout.write("\nCandidate singular configurations:\n")
             for s in report.singular:
-                sys.stdout.write(f"  {s.description}: g = {s.g}, Kutzbach {s.kutzbach}, rank gives {s.numeric}\n")
+                verdict = "agrees" if s.agree else f"DIFFERS by {s.numeric - s.kutzbach:+d}"
+                sys.stdout.write(
+                    f"  {s.description} (legs {','.join(s.legs)}): Kutzbach {s.kutzbach}, rank gives {s.numeric}: {verdict}\n"
+                )
         return 0
     table = mobility.mobility_table(args.d, args.g)
     header = ["d", *map(str, table.g_values)]

@@ -17,6 +17,7 @@ from typing import Any, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import kinematics as _kin
 from . import numeric
 from ._validate import as_float_array, finite
 from .errors import UnknownLegError, ValidationError
@@ -216,10 +217,9 @@ class SpiderModel:
             raise ValidationError(f"{name} must have shape (4,) or (N, 4) (theta1..theta4 in rad), got shape {arr.shape}")
         return finite(arr, name)
 
-    def _eval(self, fn: numeric.ArrayFunction, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
+    def _eval(self, fn: numeric.ProgramFunction, leg: Leg, q: ArrayLike) -> dict[str, NDArray[np.float64]]:
         theta0 = self.mount_angles[self.leg_index(leg)]
-        arr = self._joints(q)
-        return fn(theta0, arr[..., 0], arr[..., 1], arr[..., 2], arr[..., 3], *self.lengths)
+        return fn(theta0, self._joints(q), self.lengths)
 
     def leg_fk(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """``T_body_foot``: frame 4 (foot tip, x = approach vector) in the body frame.
@@ -231,19 +231,19 @@ class SpiderModel:
         Returns:
             ``(4, 4)`` or ``(N, 4, 4)`` homogeneous transforms [m].
         """
-        return self._eval(numeric.leg_fk_fn(), leg, q)
+        return self._eval(numeric.leg_fk_fn(), leg, q)["T"]
 
     def leg_points(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """Hip, knee, tibia end (P4) and foot tip in the body frame [m], ``(..., 4, 3)``."""
-        return self._eval(numeric.leg_frames_fn(), leg, q)
+        return self._eval(numeric.leg_points_fn(), leg, q)["points"]
 
     def leg_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """Foot-position Jacobian d p_body / d q [m/rad], ``(..., 3, 4)``."""
-        return self._eval(numeric.leg_jacobian_fn(), leg, q)
+        return self._eval(numeric.leg_jacobian_fn(), leg, q)["J"]
 
     def approach_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """Approach-vector Jacobian d a_body / d q [1/rad], ``(..., 3, 4)``."""
-        return self._eval(numeric.approach_jacobian_fn(), leg, q)
+        return self._eval(numeric.leg_jacobian_fn(), leg, q)["Ja"]
 
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Every foot's ``T_body_foot`` for the robot's joints ``Q`` of shape ``(8, 4)`` or
@@ -252,12 +252,54 @@ class SpiderModel:
         arr = self._joints(Q, "Q")
         if arr.ndim < 2 or arr.shape[-2] != N_LEGS:
             raise ValidationError(f"Q must have shape (8, 4) or (N, 8, 4), got shape {arr.shape}")
-        theta0 = self.mount_angles_array
-        return numeric.leg_fk_fn()(theta0, arr[..., 0], arr[..., 1], arr[..., 2], arr[..., 3], *self.lengths)
+        return numeric.leg_fk_fn()(self.mount_angles_array, arr, self.lengths)["T"]
 
     def nominal_robot_q(self) -> NDArray[np.float64]:
         """The nominal posture for every leg, shape (8, 4) [rad]."""
         return np.tile(self.nominal, (N_LEGS, 1))
+
+    # ------------------------------------------------------------------ inverse kinematics
+    def leg_ik(
+        self,
+        leg: Leg,
+        p_body: ArrayLike,
+        phi: float | None = None,
+        *,
+        beta: float | None = None,
+        normal_body: ArrayLike = (0.0, 0.0, 1.0),
+        within_limits: bool = False,
+    ) -> NDArray[np.float64]:
+        """Free-flight IK: every solution ``(m, 4)`` for a foot target; see :func:`spidersym.kinematics.leg_ik`."""
+        return _kin.leg_ik(self, leg, p_body, phi, beta=beta, normal_body=normal_body, within_limits=within_limits)
+
+    def leg_ik_branches(self, leg: Leg, p_body: ArrayLike, phi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """All four branches, batched: ``q (..., 4, 4)``, ``valid (..., 4)``; see :func:`spidersym.kinematics.leg_ik_branches`."""
+        return _kin.leg_ik_branches(self, leg, p_body, phi)
+
+    def approach_angle(self, leg: Leg, q: ArrayLike, T_world_body: ArrayLike, normal: ArrayLike = (0.0, 0.0, 1.0)):
+        """Approach angle [rad] of a leg to a substrate; see :func:`spidersym.kinematics.approach_angle`."""
+        return _kin.approach_angle(self, leg, q, T_world_body, normal)
+
+    def contact_ik(
+        self,
+        leg: Leg,
+        T_world_body: ArrayLike,
+        p_world: ArrayLike,
+        beta: float,
+        normal: ArrayLike = (0.0, 0.0, 1.0),
+        *,
+        branch: _kin.Branch = _kin.Branch.FACING_KNEE_UP,
+    ) -> _kin.ContactSolution:
+        """Contact IK of a stance leg; see :func:`spidersym.kinematics.contact_ik`."""
+        return _kin.contact_ik(self, leg, T_world_body, p_world, beta, normal, branch=branch)
+
+    def contact_fk(self, leg: Leg, q: ArrayLike, spherical: ArrayLike, T_world_contact: ArrayLike) -> NDArray[np.float64]:
+        """Body pose from one stance leg; see :func:`spidersym.kinematics.contact_fk`."""
+        return _kin.contact_fk(self, leg, q, spherical, T_world_contact)
+
+    def robot_ik(self, T_world_body: ArrayLike, contacts: dict, **kwargs: Any) -> NDArray[np.float64]:
+        """Whole-robot joints ``(8, 4)`` for a body pose and stance feet; see :func:`spidersym.kinematics.robot_ik`."""
+        return _kin.robot_ik(self, T_world_body, contacts, **kwargs)
 
 
 def _jsonable(value: Any) -> Any:

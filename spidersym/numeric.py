@@ -1,134 +1,148 @@
-"""The one explicit step from the SymPy derivation to NumPy: ``lambdify`` with broadcasting.
+"""The one explicit step from the SymPy derivation to NumPy.
 
-Each function here is built once per process from :mod:`spidersym.symbolic` and evaluates on
-arrays of any leading shape. Lengths are arguments (not baked in), so one compiled function
-serves every :class:`~spidersym.SpiderModel`.
+:func:`compile_program` turns a :class:`~spidersym.symbolic.Program` into a NumPy function: each
+step becomes one line of NumPy code (printed by SymPy's ``NumPyPrinter``, as ``lambdify`` does),
+evaluated on arrays of any leading shape. Lengths are inputs, not constants, so one compiled
+function serves every :class:`~spidersym.SpiderModel`. Each program is compiled once per process.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import functools
+from collections.abc import Callable
 from functools import cache
 
 import numpy as np
-import sympy as sp
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+from sympy.printing.numpy import NumPyPrinter
 
 from . import symbolic
-from .dh import LEG_JOINTS, LENGTHS, SPHERICAL_JOINTS, THETA
-from .symbolic.ik import SYMBOLS
+from .symbolic.program import Program
 
 __all__ = [
-    "ArrayFunction",
-    "lambdify_array",
-    "leg_frames_fn",
+    "ProgramFunction",
+    "compile_program",
     "leg_fk_fn",
     "leg_jacobian_fn",
-    "approach_jacobian_fn",
-    "spherical_fn",
+    "leg_points_fn",
     "leg_ik_fn",
     "pitch_fn",
     "plane_frame_fn",
     "zyz_fn",
+    "contact_ik_fn",
+    "spherical_fn",
 ]
 
 
-class ArrayFunction:
-    """A lambdified SymPy matrix that broadcasts its scalar arguments.
+class ProgramFunction:
+    """A compiled :class:`Program`.
 
-    Calling it with arrays of shapes that broadcast to ``S`` returns an array of shape
-    ``S + shape`` (float64).
+    Call it with one array per input group, of shape ``(..., k)`` for a group of ``k`` symbols
+    (a group of one symbol also takes shape ``(...)``); the leading shapes broadcast to ``S``.
+    It returns a dict: output name -> float64 array of shape ``S + output shape`` (a 1-column
+    output ``(n, 1)`` comes back as ``S + (n,)``).
     """
 
-    def __init__(self, args: Sequence[sp.Symbol], exprs: sp.Matrix | Sequence[sp.Expr], shape: tuple[int, ...]):
-        flat = list(sp.Matrix(exprs))  # row-major
-        if len(flat) != int(np.prod(shape)):
-            raise ValueError(f"{len(flat)} expressions do not fill shape {shape}")
-        self.args = tuple(args)
-        self.shape = shape
-        self._fn: Callable[..., list] = sp.lambdify(self.args, flat, modules="numpy", cse=True)
+    def __init__(self, program: Program):
+        self.program = program
+        self.groups = tuple((name, len(group)) for name, group in program.inputs)
+        printer = NumPyPrinter({"fully_qualified_modules": True, "allow_unknown_functions": False})
+        args = ", ".join(s.name for s in program.input_symbols)
+        lines = [f"def _program({args}):"]
+        for sym, expr in program.steps:
+            lines.append(f"    {sym.name} = {printer.doprint(expr)}")
+        self._shapes = []
+        outs = []
+        for name, matrix in program.outputs:
+            shape = (matrix.rows,) if matrix.cols == 1 else (matrix.rows, matrix.cols)
+            self._shapes.append((name, shape))
+            outs.extend(printer.doprint(e) for e in matrix)  # row-major
+        lines.append(f"    return ({', '.join(outs)},)")
+        self.source = "\n".join(lines)
+        namespace: dict = {"numpy": np, "functools": functools}
+        exec(compile(self.source, f"<spidersym program {program.name}>", "exec"), namespace)  # noqa: S102
+        self._fn: Callable[..., tuple] = namespace["_program"]
 
-    def __call__(self, *values: NDArray[np.float64] | float) -> NDArray[np.float64]:
-        arrays = [np.asarray(v, dtype=np.float64) for v in values]
-        lead = np.broadcast_shapes(*(a.shape for a in arrays))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            outs = self._fn(*arrays)
-        stacked = np.empty(lead + (len(outs),), dtype=np.float64)
-        for i, out in enumerate(outs):
-            stacked[..., i] = out
-        return stacked.reshape(lead + self.shape)
-
-
-def lambdify_array(args: Sequence[sp.Symbol], exprs: sp.Matrix | Sequence[sp.Expr], shape: tuple[int, ...]) -> ArrayFunction:
-    """Lambdify ``exprs`` (filling ``shape`` row-major) into a broadcasting NumPy function."""
-    return ArrayFunction(args, exprs, shape)
-
-
-_FK_ARGS = (THETA[0], *LEG_JOINTS, *LENGTHS)
-
-
-@cache
-def leg_fk_fn() -> ArrayFunction:
-    """``(theta0, q1, q2, q3, q4, len_hip, len_f, len_t, len_m) -> T_body_foot (..., 4, 4)``."""
-    return lambdify_array(_FK_ARGS, symbolic.leg_transform(), (4, 4))
-
-
-@cache
-def leg_frames_fn() -> ArrayFunction:
-    """Same arguments as :func:`leg_fk_fn`; returns the origins of frames 0, 2, 3, 4 (hip, knee,
-    tibia end, foot) in the body frame, shape ``(..., 4, 3)``.
-    """
-    frames = symbolic.leg_frames()
-    points = [frames[i][:3, 3].T for i in (0, 2, 3, 4)]
-    return lambdify_array(_FK_ARGS, sp.Matrix.vstack(*points), (4, 3))
-
-
-@cache
-def leg_jacobian_fn() -> ArrayFunction:
-    """Same arguments as :func:`leg_fk_fn`; the 3x4 position Jacobian in the body frame [m/rad]."""
-    return lambdify_array(_FK_ARGS, symbolic.position_jacobian(), (3, 4))
-
-
-@cache
-def approach_jacobian_fn() -> ArrayFunction:
-    """Same arguments as :func:`leg_fk_fn`; the 3x4 Jacobian of the approach vector [1/rad]."""
-    return lambdify_array(_FK_ARGS, symbolic.approach_jacobian(), (3, 4))
+    def __call__(self, *groups: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        if len(groups) != len(self.groups):
+            raise TypeError(f"{self.program.name} takes {len(self.groups)} input groups, got {len(groups)}")
+        scalars = []
+        leads = []
+        for (name, k), value in zip(self.groups, groups):
+            arr = np.asarray(value, dtype=np.float64)
+            if k == 1 and (arr.ndim == 0 or arr.shape[-1] != 1):
+                arr = arr[..., None]
+            if arr.shape[-1:] != (k,):
+                raise ValueError(f"input {name} of {self.program.name} must have shape (..., {k}), got {arr.shape}")
+            leads.append(arr.shape[:-1])
+            scalars.extend(arr[..., i] for i in range(k))
+        lead = np.broadcast_shapes(*leads)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            flat = self._fn(*scalars)
+        result = {}
+        i = 0
+        for name, shape in self._shapes:
+            size = int(np.prod(shape))
+            block = np.empty(lead + (size,), dtype=np.float64)
+            for j in range(size):
+                block[..., j] = flat[i + j]
+            result[name] = block.reshape(lead + shape)
+            i += size
+        return result
 
 
 @cache
-def spherical_fn() -> ArrayFunction:
-    """``(theta5, theta6, theta7) -> R_4_7 (..., 3, 3)``."""
-    return lambdify_array(SPHERICAL_JOINTS, symbolic.spherical_transform()[:3, :3], (3, 3))
+def compile_program(program: Program) -> ProgramFunction:
+    """Compile (once) a symbolic program to NumPy."""
+    return ProgramFunction(program)
+
+
+def leg_fk_fn() -> ProgramFunction:
+    """``(theta0, q (4), lengths (4))`` -> ``T`` (4x4) ``T_body_foot``."""
+    return compile_program(symbolic.leg_fk_program())
+
+
+def leg_jacobian_fn() -> ProgramFunction:
+    """``(theta0, q (4), lengths (4))`` -> ``J`` (3x4), ``Ja`` (3x4), body frame."""
+    return compile_program(symbolic.leg_jacobian_program())
+
+
+def leg_points_fn() -> ProgramFunction:
+    """``(theta0, q (4), lengths (4))`` -> ``points`` (4x3): hip, knee, P4, foot, body frame."""
+    return compile_program(symbolic.leg_points_program())
+
+
+def leg_ik_fn() -> ProgramFunction:
+    """``(theta0, p (3), phi, lengths)`` -> ``q`` (4x4, column j = branch j), ``valid`` (4), ``c3``,
+    ``ankle_radius``, ``theta1``."""
+    return compile_program(symbolic.leg_ik_program())
+
+
+def pitch_fn() -> ProgramFunction:
+    """``(theta0, p (3), beta, normal (3), lengths)`` -> ``phi``, ``valid`` (body frame)."""
+    return compile_program(symbolic.pitch_program())
+
+
+def plane_frame_fn() -> ProgramFunction:
+    """``normal (3)`` -> ``R`` (3x3) ``R_world_contact``."""
+    return compile_program(symbolic.plane_frame_program())
+
+
+def zyz_fn() -> ProgramFunction:
+    """``R`` (9, column-major) -> ``angles`` (3) with ``R = Rz(a) Ry(b) Rz(c)``."""
+    return compile_program(symbolic.zyz_program())
+
+
+def contact_ik_fn(branch: int = 0) -> ProgramFunction:
+    """``(T_world_body (16, column-major), theta0, p_world (3), beta, normal (3), lengths)`` ->
+    ``q`` (4), ``spherical`` (3), ``valid``, ``phi``: contact IK of IK branch ``branch``."""
+    return compile_program(symbolic.contact_ik_program(branch))
 
 
 @cache
-def leg_ik_fn() -> ArrayFunction:
-    """``(theta0, p_x, p_y, p_z, phi, lengths…) -> (..., 4 + 4 + 2 + 1)``: the four branches'
-    joints (row j = branch j), valid flags, then ``c3`` (unclipped), the ankle radius and the
-    facing theta1. Unpack with :func:`spidersym.kinematics.ik` helpers.
-    """
-    ik = symbolic.leg_ik_expressions()
-    exprs = list(ik.q.T) + list(ik.valid) + [ik.c3, ik.ankle_radius, ik.theta1]
-    return lambdify_array((THETA[0], *SYMBOLS.p, SYMBOLS.phi, *LENGTHS), exprs, (len(exprs),))
+def spherical_fn() -> ProgramFunction:
+    """``(theta5, theta6, theta7)`` -> ``R`` (3x3) ``R_4_7``."""
+    from .dh import SPHERICAL_JOINTS
 
-
-@cache
-def pitch_fn() -> ArrayFunction:
-    """``(theta0, p_x, p_y, p_z, beta, n_x, n_y, n_z, lengths…) -> (phi, valid)`` (body frame)."""
-    phi, valid = symbolic.pitch_from_approach(THETA[0], sp.Matrix(SYMBOLS.p), SYMBOLS.beta, sp.Matrix(SYMBOLS.normal))
-    return lambdify_array((THETA[0], *SYMBOLS.p, SYMBOLS.beta, *SYMBOLS.normal, *LENGTHS), [phi, valid], (2,))
-
-
-@cache
-def plane_frame_fn() -> ArrayFunction:
-    """``(n_x, n_y, n_z) -> R_world_contact (..., 3, 3)`` for a unit normal."""
-    return lambdify_array(SYMBOLS.normal, symbolic.plane_frame(sp.Matrix(SYMBOLS.normal)), (3, 3))
-
-
-_R = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"R_{i}{j}", real=True))
-
-
-@cache
-def zyz_fn() -> ArrayFunction:
-    """``(R_00, R_01, …, R_22) -> (a, b, c)`` with ``R = Rz(a) Ry(b) Rz(c)``."""
-    return lambdify_array(tuple(_R), symbolic.zyz_from_rotation(_R), (3,))
+    prog = Program.from_matrices("spherical", [("angles", SPHERICAL_JOINTS)], {"R": symbolic.spherical_transform()[:3, :3]})
+    return compile_program(prog)

@@ -15,7 +15,8 @@ from functools import cache
 import sympy as sp
 from sympy.simplify.fu import TR10i
 
-from ..dh import CONTACT_TABLE, FREE_FLIGHT_TABLE, LEG_JOINTS, DHRow
+from ..dh import CONTACT_TABLE, FREE_FLIGHT_TABLE, LEG_JOINTS, LENGTHS, THETA, DHRow
+from .program import Program
 
 __all__ = [
     "dh_matrix",
@@ -28,6 +29,9 @@ __all__ = [
     "position_jacobian",
     "approach_jacobian",
     "latex",
+    "leg_fk_program",
+    "leg_jacobian_program",
+    "leg_points_program",
 ]
 
 
@@ -104,3 +108,27 @@ def approach_jacobian() -> sp.Matrix:
 def latex(expr: sp.Basic) -> str:
     """LaTeX of an expression or matrix, with ``theta_i`` and ``len_x`` typeset as subscripts."""
     return sp.latex(expr, mat_delim="[")
+
+
+_FK_INPUTS = (("theta0", (THETA[0],)), ("q", LEG_JOINTS), ("lengths", LENGTHS))
+
+
+@cache
+def leg_fk_program() -> Program:
+    """Inputs ``theta0`` [rad], ``q`` (4) [rad], ``lengths`` (4) [m]; output ``T`` (4x4, ``T_body_foot``)."""
+    return Program.from_matrices("leg_fk", _FK_INPUTS, {"T": leg_transform()})
+
+
+@cache
+def leg_jacobian_program() -> Program:
+    """Same inputs as :func:`leg_fk_program`; outputs ``J`` (3x4 position Jacobian [m/rad]) and
+    ``Ja`` (3x4 approach-vector Jacobian [1/rad]), body frame."""
+    return Program.from_matrices("leg_jacobian", _FK_INPUTS, {"J": position_jacobian(), "Ja": approach_jacobian()})
+
+
+@cache
+def leg_points_program() -> Program:
+    """Same inputs as :func:`leg_fk_program`; output ``points`` (4x3: hip, knee, P4, foot, body frame)."""
+    frames = leg_frames()
+    points = sp.Matrix.vstack(*(frames[i][:3, 3].T for i in (0, 2, 3, 4)))
+    return Program.from_matrices("leg_points", _FK_INPUTS, {"points": points})

@@ -1,50 +1,54 @@
-"""Closed-form inverse kinematics as SymPy expressions (paper IV-A-2 and IV-B-2).
+"""Closed-form inverse kinematics as symbolic programs (paper IV-A-2 and IV-B-2).
 
-These expressions are the single source of the IK: NumPy evaluates them through
+These programs are the single source of the IK: NumPy evaluates them through
 :mod:`spidersym.numeric`, CasADi (and so the generated C) through :mod:`spidersym.casadi_bridge`.
-Every square root, division and ``acos`` is guarded, so that no input gives NaN or inf: an
+Every square root, division and ``acos`` is guarded so that no input gives NaN or inf: an
 unreachable target yields the nearest stretched (or folded) configuration and ``valid = 0``.
 
-Frames and angles follow the project's conventions (``docs/conventions.md``): the target
-``p`` is in the body frame, ``phi`` is the metatarsus pitch measured in the leg plane that faces
-the target (theta1 = atan2(p_y, p_x) in frame 0), and the four branches come in the order
+Frames and angles follow ``docs/conventions.md``: the target ``p`` is in the body frame, ``phi``
+is the metatarsus pitch measured in the leg plane that faces the target (theta1 = atan2(p_y, p_x)
+in frame 0), and the four branches come in the order
 
 0. facing, knee up (the nominal posture's branch), 1. facing, knee down,
 2. folded back (theta1 + pi, pitch pi - phi), knee up, 3. folded back, knee down.
 
 "Knee up" is the knee above the hip–ankle line: in a branch's own leg-plane coordinates
-``(x along x1, y along z_body)`` with ankle ``P4``, ``s3 = -sign(P4_x) |s3|`` where
-``sign(0) = +1``.
+``(x along x1, y along z_body)`` with ankle ``P4``, ``s3 = -sign(P4_x) |s3|`` where ``sign(0) = +1``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cache
 
 import sympy as sp
 
 from ..dh import LENGTHS, THETA
 from .chain import leg_frames
+from .program import Program, ProgramBuilder
 
 __all__ = [
     "C3_TOL",
+    "C3_SNAP",
     "YAW_AXIS_TOL",
     "BETA_TOL",
-    "IKSymbols",
+    "ZYZ_TOL",
     "SYMBOLS",
     "wrap_angle",
-    "LegIKExpressions",
-    "leg_ik_expressions",
-    "pitch_from_approach",
+    "leg_ik_program",
+    "pitch_program",
     "plane_frame",
+    "plane_frame_program",
     "zyz_from_rotation",
-    "ContactIKExpressions",
-    "contact_ik_expressions",
+    "zyz_program",
+    "contact_ik_program",
 ]
 
 #: |cos(theta3)| may exceed 1 by this much (rounding) and still count as reachable.
 C3_TOL = 1e-9
+#: |cos(theta3)| within this of 1 is taken as exactly 1 (stretched / folded knee, sin theta3 = 0):
+#: one solution per side instead of two a few 1e-8 rad apart. Moves the ankle by at most
+#: ``len_f len_t C3_SNAP / |P4|`` (~3e-14 m for the default model).
+C3_SNAP = 1e-12
 #: A target closer than this to the yaw axis [m] gets theta1 = 0 (facing) / pi (folded).
 YAW_AXIS_TOL = 1e-12
 #: Slack on |sin(beta)| <= R when an approach angle is turned into a pitch.
@@ -53,26 +57,23 @@ BETA_TOL = 1e-12
 ZYZ_TOL = 1e-12
 
 
-@dataclass(frozen=True)
-class IKSymbols:
-    """Input symbols of the IK expressions."""
+class _Symbols:
+    """Input symbols of the IK programs."""
 
-    p: tuple[sp.Symbol, sp.Symbol, sp.Symbol]
-    phi: sp.Symbol
-    beta: sp.Symbol
-    normal: tuple[sp.Symbol, sp.Symbol, sp.Symbol]
-    T_world_body: sp.Matrix
-    p_world: tuple[sp.Symbol, sp.Symbol, sp.Symbol]
+    p = sp.symbols("p_x p_y p_z", real=True)
+    phi = sp.Symbol("phi", real=True)
+    beta = sp.Symbol("beta", real=True)
+    normal = sp.symbols("n_x n_y n_z", real=True)
+    T_world_body = tuple(sp.Symbol(f"T_{i}{j}", real=True) for j in range(4) for i in range(4))  # column-major
+    p_world = sp.symbols("w_x w_y w_z", real=True)
+    R = tuple(sp.Symbol(f"R_{i}{j}", real=True) for j in range(3) for i in range(3))  # column-major
 
 
-SYMBOLS = IKSymbols(
-    p=sp.symbols("p_x p_y p_z", real=True),
-    phi=sp.Symbol("phi", real=True),
-    beta=sp.Symbol("beta", real=True),
-    normal=sp.symbols("n_x n_y n_z", real=True),
-    T_world_body=sp.Matrix(4, 4, lambda i, j: sp.Symbol(f"T_{i}{j}", real=True)),
-    p_world=sp.symbols("w_x w_y w_z", real=True),
-)
+SYMBOLS = _Symbols()
+
+
+def _col_major(symbols: tuple[sp.Symbol, ...], n: int) -> sp.Matrix:
+    return sp.Matrix(n, n, lambda i, j: symbols[j * n + i])
 
 
 def wrap_angle(x: sp.Expr) -> sp.Expr:
@@ -81,7 +82,7 @@ def wrap_angle(x: sp.Expr) -> sp.Expr:
 
 
 def _sign0(x: sp.Expr) -> sp.Expr:
-    """Sign with sign(0) = +1."""
+    """sign with sign(0) = +1."""
     return sp.Piecewise((-1, x < 0), (1, True))
 
 
@@ -89,107 +90,109 @@ def _clip(x: sp.Expr, lo: float, hi: float) -> sp.Expr:
     return sp.Min(hi, sp.Max(lo, x))
 
 
-@dataclass(frozen=True)
-class LegIKExpressions:
-    """Closed-form free-flight IK of one leg.
-
-    Attributes:
-        q: 4x4 matrix, column j = branch j's joints (theta1…theta4) [rad], wrapped to (-pi, pi].
-        valid: 4-vector, 1 where branch j reaches the target (geometry only), else 0.
-        c3: the unclipped cos(theta3) (the same for every branch).
-        ankle_radius: distance from the hip to the ankle P4 [m].
-        theta1: facing yaw angle [rad] (the leg plane in which ``phi`` is measured).
-    """
-
-    q: sp.Matrix
-    valid: sp.Matrix
-    c3: sp.Expr
-    ankle_radius: sp.Expr
-    theta1: sp.Expr
+def _hip_frame(b: ProgramBuilder, theta0: sp.Expr, p: sp.Matrix) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+    """Target in frame 0 (``p0 = Rz(-theta0) p - (len_hip, 0, 0)``) and the facing theta1."""
+    len_hip = LENGTHS[0]
+    c0 = b.let("c0", sp.cos(theta0))
+    s0 = b.let("s0", sp.sin(theta0))
+    p0x = b.let("p0x", c0 * p[0] + s0 * p[1] - len_hip)
+    p0y = b.let("p0y", -s0 * p[0] + c0 * p[1])
+    r2 = b.let("r2", p0x**2 + p0y**2)
+    theta1 = b.let("theta1f", sp.Piecewise((0, r2 < YAW_AXIS_TOL**2), (sp.atan2(p0y, p0x), True)))
+    return p0x, p0y, r2, theta1
 
 
-def _planar(x: sp.Expr, y: sp.Expr, phi: sp.Expr, knee_up: bool) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
-    """R-R-R dyad in a leg plane: theta2, theta3, theta4 and the unclipped c3."""
+def _planar(b: ProgramBuilder, x: sp.Expr, y: sp.Expr, phi: sp.Expr, tag: str) -> tuple:
+    """R-R-R dyad in a leg plane for both knees: ``((t2, t3, t4) up, (t2, t3, t4) down, c3_raw)``."""
     _, len_f, len_t, len_m = LENGTHS
-    ax = x - len_m * sp.cos(phi)
-    ay = y - len_m * sp.sin(phi)
-    c3_raw = (ax**2 + ay**2 - len_f**2 - len_t**2) / (2 * len_f * len_t)
-    c3 = _clip(c3_raw, -1, 1)
-    s3_abs = sp.sqrt(1 - c3**2)
-    s3 = (-1 if knee_up else 1) * _sign0(ax) * s3_abs
-    theta3 = sp.atan2(s3, c3)
-    theta2 = sp.atan2(ay, ax) - sp.atan2(len_t * s3, len_f + len_t * c3)
-    theta4 = phi - theta2 - theta3
-    return theta2, theta3, theta4, c3_raw
+    ax = b.let(f"ax{tag}", x - len_m * sp.cos(phi))
+    ay = b.let(f"ay{tag}", y - len_m * sp.sin(phi))
+    c3_raw = b.let(f"c3raw{tag}", (ax**2 + ay**2 - len_f**2 - len_t**2) / (2 * len_f * len_t))
+    c3 = b.let(f"c3{tag}", sp.Piecewise((1, c3_raw >= 1 - C3_SNAP), (-1, c3_raw <= -1 + C3_SNAP), (c3_raw, True)))
+    s3_abs = b.let(f"s3abs{tag}", sp.sqrt(1 - c3**2))
+    up_sign = b.let(f"upsign{tag}", -_sign0(ax))
+    base = b.let(f"base{tag}", sp.atan2(ay, ax))
+    knees = []
+    for knee, sign in (("up", up_sign), ("dn", -up_sign)):
+        s3 = b.let(f"s3{tag}{knee}", sign * s3_abs)
+        # wrap theta2 and theta3 before theta4, so that equal (wrapped) angles give equal theta4
+        t3 = b.let(f"t3{tag}{knee}", wrap_angle(sp.atan2(s3, c3)))
+        t2 = b.let(f"t2{tag}{knee}", wrap_angle(base - sp.atan2(len_t * s3, len_f + len_t * c3)))
+        t4 = b.let(f"t4{tag}{knee}", wrap_angle(phi - t2 - t3))
+        knees.append((t2, t3, t4))
+    return knees[0], knees[1], c3_raw
 
 
-def _leg_ik(theta0: sp.Expr, p: sp.Matrix, phi: sp.Expr) -> LegIKExpressions:
-    len_hip, len_f, len_t, len_m = LENGTHS
-    c0, s0 = sp.cos(theta0), sp.sin(theta0)
-    # Target in frame 0 (hip frame): p0 = Rz(-theta0) p - (len_hip, 0, 0).
-    p0x = c0 * p[0] + s0 * p[1] - len_hip
-    p0y = -s0 * p[0] + c0 * p[1]
-    p0z = p[2]
-    r2 = p0x**2 + p0y**2
-    on_axis = r2 < YAW_AXIS_TOL**2
-    theta1 = sp.Piecewise((0, on_axis), (sp.atan2(p0y, p0x), True))
-    r = sp.sqrt(r2)
+def _leg_ik(b: ProgramBuilder, theta0: sp.Expr, p: sp.Matrix, phi: sp.Expr) -> dict[str, sp.Matrix]:
+    p0x, p0y, r2, theta1 = _hip_frame(b, theta0, p)
+    r = b.let("r", sp.sqrt(r2))
     columns = []
     c3_raw = None
     for folded in (False, True):
+        tag = "b" if folded else "f"
         x = -r if folded else r
-        pitch = sp.pi - phi if folded else phi
-        yaw = theta1 + sp.pi if folded else theta1
-        for knee_up in (True, False):
-            t2, t3, t4, c3_raw = _planar(x, p0z, pitch, knee_up)
-            columns.append([wrap_angle(yaw), wrap_angle(t2), wrap_angle(t3), wrap_angle(t4)])
-    q = sp.Matrix(columns).T
-    ok = sp.Piecewise((1, sp.And(c3_raw <= 1 + C3_TOL, c3_raw >= -1 - C3_TOL)), (0, True))
-    ax = r - len_m * sp.cos(phi)
-    ay = p0z - len_m * sp.sin(phi)
-    return LegIKExpressions(
-        q=q,
-        valid=sp.Matrix([ok] * 4),
-        c3=c3_raw,
-        ankle_radius=sp.sqrt(ax**2 + ay**2),
-        theta1=theta1,
-    )
+        pitch = b.let(f"pitch{tag}", sp.pi - phi if folded else phi)
+        yaw = b.let(f"yaw{tag}", wrap_angle(theta1 + sp.pi if folded else theta1))
+        up, down, c3_raw = _planar(b, x, p[2], pitch, tag)
+        for t2, t3, t4 in (up, down):
+            columns.append([yaw, t2, t3, t4])
+    q = b.let_matrix("q", sp.Matrix(columns).T)
+    ok = b.let("ikvalid", sp.Piecewise((1, sp.And(c3_raw <= 1 + C3_TOL, c3_raw >= -1 - C3_TOL)), (0, True)))
+    len_m = LENGTHS[3]
+    ankle = b.let("ankle", sp.sqrt((r - len_m * sp.cos(phi)) ** 2 + (p[2] - len_m * sp.sin(phi)) ** 2))
+    return {
+        "q": q,
+        "valid": sp.Matrix([ok] * 4),
+        "c3": sp.Matrix([c3_raw]),
+        "ankle_radius": sp.Matrix([ankle]),
+        "theta1": sp.Matrix([theta1]),
+    }
 
 
 @cache
-def leg_ik_expressions() -> LegIKExpressions:
-    """IK of one leg in inputs ``theta0, p = (p_x, p_y, p_z)`` (body frame) and ``phi``."""
-    return _leg_ik(THETA[0], sp.Matrix(SYMBOLS.p), SYMBOLS.phi)
+def leg_ik_program() -> Program:
+    """Free-flight IK of one leg.
 
-
-def pitch_from_approach(
-    theta0: sp.Expr, p: sp.Matrix, beta: sp.Expr, normal: sp.Matrix
-) -> tuple[sp.Expr, sp.Expr]:
-    """Metatarsus pitch ``phi`` that gives approach angle ``beta`` to a substrate of unit normal
-    ``normal`` (both ``p`` and ``normal`` in the body frame), in the facing leg plane of ``p``.
-
-    With ``x1`` the leg plane's radial axis, the approach vector is ``a = cos(phi) x1 + sin(phi) z``
-    and ``beta = asin(-a·n)``; of the two pitches that solve it, the one whose metatarsus points
-    further out along ``x1`` is taken (on a level floor, ``phi = -beta``).
-
-    Returns:
-        ``(phi, valid)``; ``valid`` is 0 where no pitch in this plane gives ``beta``.
+    Inputs: ``theta0`` [rad], ``p`` (3, body frame) [m], ``phi`` [rad], ``lengths`` (4) [m].
+    Outputs: ``q`` (4x4, column j = branch j's theta1…theta4, wrapped to (-pi, pi]), ``valid``
+    (4, 1 where the branch reaches the target), ``c3`` (unclipped cos theta3), ``ankle_radius``
+    (hip to P4 [m]), ``theta1`` (the facing yaw [rad]).
     """
-    len_hip = LENGTHS[0]
-    c0, s0 = sp.cos(theta0), sp.sin(theta0)
-    p0x = c0 * p[0] + s0 * p[1] - len_hip
-    p0y = -s0 * p[0] + c0 * p[1]
-    theta1 = sp.Piecewise((0, p0x**2 + p0y**2 < YAW_AXIS_TOL**2), (sp.atan2(p0y, p0x), True))
+    b = ProgramBuilder("leg_ik", [("theta0", (THETA[0],)), ("p", SYMBOLS.p), ("phi", (SYMBOLS.phi,)), ("lengths", LENGTHS)])
+    return b.build(_leg_ik(b, THETA[0], sp.Matrix(SYMBOLS.p), SYMBOLS.phi))
+
+
+def _pitch(b: ProgramBuilder, theta0: sp.Expr, p: sp.Matrix, beta: sp.Expr, normal: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
+    _, _, _, theta1 = _hip_frame(b, theta0, p)
     yaw = theta0 + theta1
-    A = sp.cos(yaw) * normal[0] + sp.sin(yaw) * normal[1]
-    B = normal[2]
-    R = sp.sqrt(A**2 + B**2)
-    delta = sp.atan2(B, A)
-    k = -sp.sin(beta) / sp.Max(R, 1e-300)
-    gamma = sp.acos(_clip(k, -1, 1))
-    phi = sp.Piecewise((delta - gamma, B > 0), (delta + gamma, True))
-    valid = sp.Piecewise((1, sp.Abs(sp.sin(beta)) <= R + BETA_TOL), (0, True))
-    return wrap_angle(phi), valid
+    A = b.let("nA", sp.cos(yaw) * normal[0] + sp.sin(yaw) * normal[1])
+    B = b.let("nB", normal[2])
+    R = b.let("nR", sp.sqrt(A**2 + B**2))
+    delta = b.let("delta", sp.atan2(B, A))
+    k = b.let("kbeta", _clip(-sp.sin(beta) / sp.Max(R, 1e-300), -1, 1))
+    gamma = b.let("gamma", sp.acos(k))
+    phi = b.let("phi_beta", wrap_angle(sp.Piecewise((delta - gamma, B > 0), (delta + gamma, True))))
+    valid = b.let("betavalid", sp.Piecewise((1, sp.Abs(sp.sin(beta)) <= R + BETA_TOL), (0, True)))
+    return phi, valid
+
+
+@cache
+def pitch_program() -> Program:
+    """Metatarsus pitch for an approach angle.
+
+    With ``x1`` the facing leg plane's radial axis the approach vector is
+    ``a = cos(phi) x1 + sin(phi) z`` and ``beta = asin(-a·n)``; of the two pitches that solve it, the
+    one whose metatarsus points further out along ``x1`` is taken (level floor: ``phi = -beta``).
+
+    Inputs: ``theta0``, ``p`` (3, body frame), ``beta`` [rad], ``normal`` (3, unit, body frame),
+    ``lengths``. Outputs: ``phi`` [rad], ``valid`` (0 where no pitch in this plane gives ``beta``).
+    """
+    b = ProgramBuilder(
+        "pitch",
+        [("theta0", (THETA[0],)), ("p", SYMBOLS.p), ("beta", (SYMBOLS.beta,)), ("normal", SYMBOLS.normal), ("lengths", LENGTHS)],
+    )
+    phi, valid = _pitch(b, THETA[0], sp.Matrix(SYMBOLS.p), SYMBOLS.beta, sp.Matrix(SYMBOLS.normal))
+    return b.build({"phi": sp.Matrix([phi]), "valid": sp.Matrix([valid])})
 
 
 def plane_frame(normal: sp.Matrix) -> sp.Matrix:
@@ -214,8 +217,13 @@ def plane_frame(normal: sp.Matrix) -> sp.Matrix:
         ]
     )
     z = sp.Matrix([nx, ny, nz])
-    y = z.cross(x)
-    return sp.Matrix.hstack(x, y, z)
+    return sp.Matrix.hstack(x, z.cross(x), z)
+
+
+@cache
+def plane_frame_program() -> Program:
+    """``normal`` (3) -> ``R`` (3x3), see :func:`plane_frame`."""
+    return Program.from_matrices("plane_frame", [("normal", SYMBOLS.normal)], {"R": plane_frame(sp.Matrix(SYMBOLS.normal))})
 
 
 def zyz_from_rotation(R: sp.Matrix) -> sp.Matrix:
@@ -234,40 +242,45 @@ def zyz_from_rotation(R: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([a, b, c])
 
 
-@dataclass(frozen=True)
-class ContactIKExpressions:
-    """Contact IK of one stance leg (facing, knee-up branch).
-
-    Attributes:
-        q: 4-vector of leg joints [rad].
-        spherical: (theta5, theta6, theta7), ZYZ of the contact frame 7 in frame 4 [rad].
-        valid: 1 when the foot reaches ``p_world`` with the asked approach angle, else 0.
-        phi: the metatarsus pitch used [rad].
-    """
-
-    q: sp.Matrix
-    spherical: sp.Matrix
-    valid: sp.Expr
-    phi: sp.Expr
+@cache
+def zyz_program() -> Program:
+    """``R`` (9, column-major) -> ``angles`` (3), see :func:`zyz_from_rotation`."""
+    R = _col_major(SYMBOLS.R, 3)
+    return Program.from_matrices("zyz", [("R", SYMBOLS.R)], {"angles": zyz_from_rotation(R)})
 
 
 @cache
-def contact_ik_expressions() -> ContactIKExpressions:
-    """Contact IK in inputs ``T_world_body`` (4x4), ``theta0``, ``p_world``, ``beta``, ``normal``
-    (world frame, unit), all symbols of :data:`SYMBOLS`.
+def contact_ik_program(branch: int = 0) -> Program:
+    """Contact IK of one stance leg for IK branch ``branch`` (0…3; the C code uses 0).
+
+    Inputs: ``T_world_body`` (16, column-major), ``theta0``, ``p_world`` (3) [m], ``beta`` [rad],
+    ``normal`` (3, unit, world frame), ``lengths``. Outputs: ``q`` (4) [rad], ``spherical``
+    (theta5, theta6, theta7: ZYZ of the contact frame 7 in frame 4) [rad], ``valid`` (1 when the foot
+    reaches ``p_world`` with approach angle ``beta``), ``phi`` (the pitch used) [rad].
     """
-    T = SYMBOLS.T_world_body
+    b = ProgramBuilder(
+        f"contact_ik_{branch}",
+        [
+            ("T_world_body", SYMBOLS.T_world_body),
+            ("theta0", (THETA[0],)),
+            ("p_world", SYMBOLS.p_world),
+            ("beta", (SYMBOLS.beta,)),
+            ("normal", SYMBOLS.normal),
+            ("lengths", LENGTHS),
+        ],
+    )
+    T = _col_major(SYMBOLS.T_world_body, 4)
     R = T[:3, :3]
-    t = T[:3, 3]
-    p_body = R.T * (sp.Matrix(SYMBOLS.p_world) - t)
+    p_body = b.let_matrix("pb", R.T * (sp.Matrix(SYMBOLS.p_world) - T[:3, 3]))
     n_world = sp.Matrix(SYMBOLS.normal)
-    n_body = R.T * n_world
-    phi, beta_ok = pitch_from_approach(THETA[0], p_body, SYMBOLS.beta, n_body)
-    ik = _leg_ik(THETA[0], p_body, phi)
-    q = ik.q[:, 0]
-    subs = dict(zip(THETA[1:5], q))
-    R_body_4 = leg_frames()[-1][:3, :3]
-    R_4_7 = R_body_4.T.xreplace(subs) * R.T * plane_frame(n_world)
+    n_body = b.let_matrix("nb", R.T * n_world)
+    phi, beta_ok = _pitch(b, THETA[0], p_body, SYMBOLS.beta, n_body)
+    ik = _leg_ik(b, THETA[0], p_body, phi)
+    q = ik["q"][:, branch]
+    R_body_4 = leg_frames()[-1][:3, :3].xreplace(dict(zip(THETA[1:5], q)))
+    R_body_4 = b.let_matrix("Rb4", R_body_4)
+    R_world_7 = b.let_matrix("Rw7", plane_frame(n_world))
+    R_4_7 = b.let_matrix("R47", R_body_4.T * R.T * R_world_7)
     spherical = zyz_from_rotation(R_4_7)
-    valid = ik.valid[0] * beta_ok
-    return ContactIKExpressions(q=q, spherical=spherical, valid=valid, phi=phi)
+    valid = b.let("valid", ik["valid"][branch] * beta_ok)
+    return b.build({"q": sp.Matrix(q), "spherical": spherical, "valid": sp.Matrix([valid]), "phi": sp.Matrix([phi])})

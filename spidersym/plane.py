@@ -1,0 +1,85 @@
+"""Substrate planes."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import numeric
+from ._validate import scalar, unit_vector, vector
+from .errors import ValidationError
+
+__all__ = ["Plane", "plane_rotation"]
+
+
+def plane_rotation(normal: ArrayLike) -> NDArray[np.float64]:
+    """``R_world_contact`` of a substrate of outward unit ``normal``: z along the normal, x the
+    "uphill" reference ``normalize(y_W × n)`` (``normalize(n × x_W)`` where n ∥ y_W)."""
+    n = unit_vector(normal, "normal")
+    return numeric.plane_frame_fn()(n)["R"]
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A flat substrate: the points ``x`` with ``n · (x - point) = 0``, outward normal ``n``.
+
+    Attributes:
+        point: a point of the plane, world frame [m].
+        normal: outward unit normal, world frame.
+    """
+
+    point: tuple[float, float, float]
+    normal: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", tuple(vector(self.point, "point", 3).tolist()))
+        object.__setattr__(self, "normal", tuple(unit_vector(self.normal, "normal").tolist()))
+
+    @classmethod
+    def incline(cls, sigma: float) -> Plane:
+        """The floor turned about y_W by slope ``sigma`` [rad] in [0, pi], through the origin:
+        ``n = (-sin sigma, 0, cos sigma)``; 0 floor, pi/2 wall, pi ceiling."""
+        s = scalar(sigma, "sigma")
+        if not 0.0 <= s <= math.pi:
+            raise ValidationError(f"slope sigma must be in [0, pi] rad (0..180 deg), got {s!r} rad")
+        return cls((0.0, 0.0, 0.0), (-math.sin(s), 0.0, math.cos(s)))
+
+    @classmethod
+    def floor(cls) -> Plane:
+        """The level floor z = 0."""
+        return cls((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+
+    @property
+    def n(self) -> NDArray[np.float64]:
+        """The normal as an array."""
+        return np.array(self.normal)
+
+    @property
+    def rotation(self) -> NDArray[np.float64]:
+        """``R_world_plane``: z along the normal, x uphill (see :func:`plane_rotation`)."""
+        return plane_rotation(self.normal)
+
+    @property
+    def uphill(self) -> NDArray[np.float64]:
+        """The plane's x axis, "uphill" for an incline."""
+        return self.rotation[:, 0]
+
+    def signed_distance(self, x: ArrayLike) -> NDArray[np.float64] | float:
+        """``n · (x - point)`` [m] for points ``(..., 3)``."""
+        arr = vector(x, "x", 3, batch=True)
+        return (arr - np.array(self.point)) @ self.n
+
+    def project(self, x: ArrayLike) -> NDArray[np.float64]:
+        """Orthogonal projection of points ``(..., 3)`` onto the plane [m]."""
+        arr = vector(x, "x", 3, batch=True)
+        return arr - np.asarray(self.signed_distance(arr))[..., None] * self.n
+
+    def frame(self, origin: ArrayLike | None = None) -> NDArray[np.float64]:
+        """``T_world_plane`` at ``origin`` (default: the plane's point)."""
+        T = np.eye(4)
+        T[:3, :3] = self.rotation
+        T[:3, 3] = self.point if origin is None else vector(origin, "origin", 3)
+        return T
