@@ -16,10 +16,20 @@ from .errors import (
     UnreachableError,
     ValidationError,
 )
+from .kinematics import Branch, ContactSolution
 from .model import GROUP_A, GROUP_B, JOINT_NAMES, LEG_NAMES, SpiderModel
+from .plane import Plane
+from .pose import matrix_to_zyz, pose_to_transform, transform_to_pose, zyz_to_matrix
 
 __all__ = [
     "__version__",
+    "Branch",
+    "ContactSolution",
+    "Plane",
+    "matrix_to_zyz",
+    "pose_to_transform",
+    "transform_to_pose",
+    "zyz_to_matrix",
     "CodegenError",
     "ContactError",
     "GROUP_A",
