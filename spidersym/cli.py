@@ -68,6 +68,27 @@ def _cmd_mobility(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_codegen(args: argparse.Namespace) -> int:
+    import time
+
+    from .codegen import check_sources, generate_sources, write_sources
+
+    model = _load_model(args.model)
+    start = time.perf_counter()
+    files = generate_sources(model, args.prefix)
+    if args.check:
+        diff = check_sources(args.out, files)
+        if diff:
+            sys.stdout.write(diff)
+            print(f"spidersym: {args.out} is stale; run `spidersym codegen --out {args.out}` to update it", file=sys.stderr)
+            return 1
+        print(f"{args.out}: up to date ({len(files)} files)")
+        return 0
+    out = write_sources(args.out, files)
+    print(f"wrote {len(files)} files to {out} in {time.perf_counter() - start:.2f} s: {', '.join(files)}")
+    return 0
+
+
 def _load_model(path: str | None):
     from .model import SpiderModel
 
@@ -92,6 +113,13 @@ def build_parser() -> argparse.ArgumentParser:
     mob.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
     mob.add_argument("--seed", type=int, default=0, help="seed of the random generic poses")
     mob.set_defaults(func=_cmd_mobility)
+
+    cg = sub.add_parser("codegen", help="emit C for FK, Jacobian, IK and contact IK (CasADi) into a folder")
+    cg.add_argument("--out", required=True, metavar="DIR", help="output folder (created; files replaced atomically)")
+    cg.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
+    cg.add_argument("--prefix", default="", help="prefix of every exported C symbol and file name")
+    cg.add_argument("--check", action="store_true", help="write nothing; exit 1 with a diff when DIR is stale")
+    cg.set_defaults(func=_cmd_codegen)
     return parser
 
 

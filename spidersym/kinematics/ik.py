@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import numeric
 from .._validate import scalar, unit_vector, vector
 from ..errors import UnreachableError, ValidationError
+from ..symbolic.ik import C3_SNAP
 
 if TYPE_CHECKING:
     from ..model import Leg, SpiderModel
@@ -148,12 +149,9 @@ def leg_ik(
             leg=name,
         )
     q = out["q"].T  # row j = branch j
-    keep = [0, 1, 2, 3]
-    # sin(theta3) = 0: knee up and knee down coincide; keep one of each pair
-    for up, down in ((0, 1), (2, 3)):
-        if np.array_equal(q[up], q[down]):
-            keep.remove(down)
-    q = q[keep]
+    if abs(float(out["c3"][0])) >= 1.0 - C3_SNAP:
+        # sin(theta3) = 0 (stretched or folded knee): knee up and knee down coincide
+        q = q[[Branch.FACING_KNEE_UP.index, Branch.FOLDED_KNEE_UP.index]]
     if within_limits:
         q = q[model.within_limits(q)]
     return q

@@ -81,6 +81,11 @@ def wrap_angle(x: sp.Expr) -> sp.Expr:
     return x - 2 * sp.pi * sp.ceiling((x - sp.pi) / (2 * sp.pi))
 
 
+def wrap_near(x: sp.Expr) -> sp.Expr:
+    """``x`` wrapped to (-pi, pi] for ``x`` in (-3 pi, 3 pi]: one comparison instead of ``ceil``."""
+    return sp.Piecewise((x - 2 * sp.pi, x > sp.pi), (x + 2 * sp.pi, x <= -sp.pi), (x, True))
+
+
 def _sign0(x: sp.Expr) -> sp.Expr:
     """sign with sign(0) = +1."""
     return sp.Piecewise((-1, x < 0), (1, True))
@@ -91,55 +96,55 @@ def _clip(x: sp.Expr, lo: float, hi: float) -> sp.Expr:
 
 
 def _hip_frame(b: ProgramBuilder, theta0: sp.Expr, p: sp.Matrix) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
-    """Target in frame 0 (``p0 = Rz(-theta0) p - (len_hip, 0, 0)``) and the facing theta1."""
+    """Target in frame 0 (``p0 = Rz(-theta0) p - (len_hip, 0, 0)``):
+    ``(p0x, p0y, r, theta1, cos(theta0 + theta1), sin(theta0 + theta1))``, theta1 the facing yaw."""
     len_hip = LENGTHS[0]
     c0 = b.let("c0", sp.cos(theta0))
     s0 = b.let("s0", sp.sin(theta0))
     p0x = b.let("p0x", c0 * p[0] + s0 * p[1] - len_hip)
     p0y = b.let("p0y", -s0 * p[0] + c0 * p[1])
     r2 = b.let("r2", p0x**2 + p0y**2)
-    theta1 = b.let("theta1f", sp.Piecewise((0, r2 < YAW_AXIS_TOL**2), (sp.atan2(p0y, p0x), True)))
-    return p0x, p0y, r2, theta1
-
-
-def _planar(b: ProgramBuilder, x: sp.Expr, y: sp.Expr, phi: sp.Expr, tag: str) -> tuple:
-    """R-R-R dyad in a leg plane for both knees: ``((t2, t3, t4) up, (t2, t3, t4) down, c3_raw)``."""
-    _, len_f, len_t, len_m = LENGTHS
-    ax = b.let(f"ax{tag}", x - len_m * sp.cos(phi))
-    ay = b.let(f"ay{tag}", y - len_m * sp.sin(phi))
-    c3_raw = b.let(f"c3raw{tag}", (ax**2 + ay**2 - len_f**2 - len_t**2) / (2 * len_f * len_t))
-    c3 = b.let(f"c3{tag}", sp.Piecewise((1, c3_raw >= 1 - C3_SNAP), (-1, c3_raw <= -1 + C3_SNAP), (c3_raw, True)))
-    s3_abs = b.let(f"s3abs{tag}", sp.sqrt(1 - c3**2))
-    up_sign = b.let(f"upsign{tag}", -_sign0(ax))
-    base = b.let(f"base{tag}", sp.atan2(ay, ax))
-    knees = []
-    for knee, sign in (("up", up_sign), ("dn", -up_sign)):
-        s3 = b.let(f"s3{tag}{knee}", sign * s3_abs)
-        # wrap theta2 and theta3 before theta4, so that equal (wrapped) angles give equal theta4
-        t3 = b.let(f"t3{tag}{knee}", wrap_angle(sp.atan2(s3, c3)))
-        t2 = b.let(f"t2{tag}{knee}", wrap_angle(base - sp.atan2(len_t * s3, len_f + len_t * c3)))
-        t4 = b.let(f"t4{tag}{knee}", wrap_angle(phi - t2 - t3))
-        knees.append((t2, t3, t4))
-    return knees[0], knees[1], c3_raw
-
-
-def _leg_ik(b: ProgramBuilder, theta0: sp.Expr, p: sp.Matrix, phi: sp.Expr) -> dict[str, sp.Matrix]:
-    p0x, p0y, r2, theta1 = _hip_frame(b, theta0, p)
+    on_axis = r2 < YAW_AXIS_TOL**2
+    theta1 = b.let("theta1f", sp.Piecewise((0, on_axis), (sp.atan2(p0y, p0x), True)))
     r = b.let("r", sp.sqrt(r2))
+    # cos and sin of the facing yaw theta0 + theta1, without trigonometry
+    inv_r = b.let("invr", 1 / sp.Max(r, YAW_AXIS_TOL))
+    cy = b.let("cyaw", sp.Piecewise((c0, on_axis), ((c0 * p0x - s0 * p0y) * inv_r, True)))
+    sy = b.let("syaw", sp.Piecewise((s0, on_axis), ((s0 * p0x + c0 * p0y) * inv_r, True)))
+    return p0x, p0y, r, theta1, cy, sy
+
+
+def _leg_ik(b: ProgramBuilder, hip: tuple, p_z: sp.Expr, phi: sp.Expr) -> dict[str, sp.Matrix]:
+    """The four branches for a pitch ``phi`` already in (-pi, pi]. The folded plane mirrors the facing one (ankle ``(-P4_x, P4_y)``), so the
+    knee angle is computed once; knee up and down differ only in the sign of theta3 and of the
+    femur's offset from the hip–ankle direction."""
+    _, len_f, len_t, len_m = LENGTHS
+    _, _, r, theta1, _, _ = hip
+    ax = b.let("ax", r - len_m * sp.cos(phi))
+    ay = b.let("ay", p_z - len_m * sp.sin(phi))
+    c3_raw = b.let("c3raw", (ax**2 + ay**2 - len_f**2 - len_t**2) / (2 * len_f * len_t))
+    c3 = b.let("c3", sp.Piecewise((1, c3_raw >= 1 - C3_SNAP), (-1, c3_raw <= -1 + C3_SNAP), (c3_raw, True)))
+    s3_abs = b.let("s3abs", sp.sqrt(1 - c3**2))
+    t3_abs = b.let("t3abs", sp.acos(c3))  # = atan2(s3abs, c3), in [0, pi]
+    offset = b.let("offset", sp.atan2(len_t * s3_abs, len_f + len_t * c3))
     columns = []
-    c3_raw = None
-    for folded in (False, True):
-        tag = "b" if folded else "f"
-        x = -r if folded else r
-        pitch = b.let(f"pitch{tag}", sp.pi - phi if folded else phi)
-        yaw = b.let(f"yaw{tag}", wrap_angle(theta1 + sp.pi if folded else theta1))
-        up, down, c3_raw = _planar(b, x, p[2], pitch, tag)
-        for t2, t3, t4 in (up, down):
-            columns.append([yaw, t2, t3, t4])
-    q = b.let_matrix("q", sp.Matrix(columns).T)
+    for tag, mirror in (("f", 1), ("b", -1)):
+        # ranges, for the cheap wrap: phi, theta1 in [-pi, pi]; base in [-pi, pi]; offset in [0, pi]
+        axp = mirror * ax
+        pitch = b.let(f"pitch{tag}", phi if mirror > 0 else wrap_near(sp.pi - phi))
+        yaw = b.let(f"yaw{tag}", wrap_near(theta1 if mirror > 0 else theta1 + sp.pi))
+        # atan2(ay, -ax) = pi - atan2(ay, ax) (mod 2 pi)
+        base = b.let(f"base{tag}", sp.atan2(ay, ax) if mirror > 0 else wrap_near(sp.pi - columns[0][1]))
+        up = b.let(f"upsign{tag}", -_sign0(axp))  # sign of sin(theta3) for the knee above the line
+        for knee, sign in (("up", up), ("dn", -up)):
+            # wrap theta2 and theta3 before theta4, so that equal (wrapped) angles give equal theta4
+            t3 = b.let(f"t3{tag}{knee}", wrap_near(sign * t3_abs))
+            t2 = b.let(f"t2{tag}{knee}", wrap_near(base - sign * offset))
+            t4 = b.let(f"t4{tag}{knee}", wrap_near(pitch - t2 - t3))
+            columns.append(([yaw, t2, t3, t4], base))
+    q = b.let_matrix("q", sp.Matrix([c[0] for c in columns]).T)
     ok = b.let("ikvalid", sp.Piecewise((1, sp.And(c3_raw <= 1 + C3_TOL, c3_raw >= -1 - C3_TOL)), (0, True)))
-    len_m = LENGTHS[3]
-    ankle = b.let("ankle", sp.sqrt((r - len_m * sp.cos(phi)) ** 2 + (p[2] - len_m * sp.sin(phi)) ** 2))
+    ankle = b.let("ankle", sp.sqrt(ax**2 + ay**2))
     return {
         "q": q,
         "valid": sp.Matrix([ok] * 4),
@@ -159,19 +164,19 @@ def leg_ik_program() -> Program:
     (hip to P4 [m]), ``theta1`` (the facing yaw [rad]).
     """
     b = ProgramBuilder("leg_ik", [("theta0", (THETA[0],)), ("p", SYMBOLS.p), ("phi", (SYMBOLS.phi,)), ("lengths", LENGTHS)])
-    return b.build(_leg_ik(b, THETA[0], sp.Matrix(SYMBOLS.p), SYMBOLS.phi))
+    hip = _hip_frame(b, THETA[0], sp.Matrix(SYMBOLS.p))
+    phi = b.let("phiw", wrap_angle(SYMBOLS.phi))
+    return b.build(_leg_ik(b, hip, SYMBOLS.p[2], phi))
 
 
-def _pitch(b: ProgramBuilder, theta0: sp.Expr, p: sp.Matrix, beta: sp.Expr, normal: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
-    _, _, _, theta1 = _hip_frame(b, theta0, p)
-    yaw = theta0 + theta1
-    A = b.let("nA", sp.cos(yaw) * normal[0] + sp.sin(yaw) * normal[1])
+def _pitch(b: ProgramBuilder, theta0: sp.Expr, hip: tuple, beta: sp.Expr, normal: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
+    A = b.let("nA", hip[4] * normal[0] + hip[5] * normal[1])
     B = b.let("nB", normal[2])
     R = b.let("nR", sp.sqrt(A**2 + B**2))
     delta = b.let("delta", sp.atan2(B, A))
     k = b.let("kbeta", _clip(-sp.sin(beta) / sp.Max(R, 1e-300), -1, 1))
     gamma = b.let("gamma", sp.acos(k))
-    phi = b.let("phi_beta", wrap_angle(sp.Piecewise((delta - gamma, B > 0), (delta + gamma, True))))
+    phi = b.let("phi_beta", wrap_near(sp.Piecewise((delta - gamma, B > 0), (delta + gamma, True))))
     valid = b.let("betavalid", sp.Piecewise((1, sp.Abs(sp.sin(beta)) <= R + BETA_TOL), (0, True)))
     return phi, valid
 
@@ -191,7 +196,8 @@ def pitch_program() -> Program:
         "pitch",
         [("theta0", (THETA[0],)), ("p", SYMBOLS.p), ("beta", (SYMBOLS.beta,)), ("normal", SYMBOLS.normal), ("lengths", LENGTHS)],
     )
-    phi, valid = _pitch(b, THETA[0], sp.Matrix(SYMBOLS.p), SYMBOLS.beta, sp.Matrix(SYMBOLS.normal))
+    hip = _hip_frame(b, THETA[0], sp.Matrix(SYMBOLS.p))
+    phi, valid = _pitch(b, THETA[0], hip, SYMBOLS.beta, sp.Matrix(SYMBOLS.normal))
     return b.build({"phi": sp.Matrix([phi]), "valid": sp.Matrix([valid])})
 
 
@@ -234,10 +240,8 @@ def zyz_from_rotation(R: sp.Matrix) -> sp.Matrix:
     sb = sp.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)
     b = sp.atan2(sb, R[2, 2])
     lock = sb < ZYZ_TOL
-    a = sp.Piecewise(
-        (sp.Piecewise((sp.atan2(R[1, 0], R[0, 0]), R[2, 2] > 0), (sp.atan2(-R[0, 1], R[1, 1]), True)), lock),
-        (sp.atan2(R[1, 2], R[0, 2]), True),
-    )
+    # at b = 0, R = Rz(a + c); at b = pi, R01 = -sin(a - c), R11 = cos(a - c): with c = 0 both give a
+    a = sp.Piecewise((sp.atan2(-R[0, 1], R[1, 1]), lock), (sp.atan2(R[1, 2], R[0, 2]), True))
     c = sp.Piecewise((0, lock), (sp.atan2(R[2, 1], -R[2, 0]), True))
     return sp.Matrix([a, b, c])
 
@@ -274,10 +278,25 @@ def contact_ik_program(branch: int = 0) -> Program:
     p_body = b.let_matrix("pb", R.T * (sp.Matrix(SYMBOLS.p_world) - T[:3, 3]))
     n_world = sp.Matrix(SYMBOLS.normal)
     n_body = b.let_matrix("nb", R.T * n_world)
-    phi, beta_ok = _pitch(b, THETA[0], p_body, SYMBOLS.beta, n_body)
-    ik = _leg_ik(b, THETA[0], p_body, phi)
+    hip = _hip_frame(b, THETA[0], p_body)
+    phi, beta_ok = _pitch(b, THETA[0], hip, SYMBOLS.beta, n_body)
+    ik = _leg_ik(b, hip, p_body[2], phi)
     q = ik["q"][:, branch]
-    R_body_4 = leg_frames()[-1][:3, :3].xreplace(dict(zip(THETA[1:5], q)))
+    # R_body_4 depends on cos/sin of theta0 + theta1 and of theta2 + theta3 + theta4 only: the branch's
+    # yaw (folded: the facing one + pi) and its pitch (folded: pi - phi)
+    folded = branch >= 2
+    sign = -1 if folded else 1
+    yaw_sum, pitch_sum = THETA[0] + THETA[1], THETA[2] + THETA[3] + THETA[4]
+    R_body_4 = leg_frames()[-1][:3, :3].xreplace(
+        {
+            sp.cos(yaw_sum): sign * hip[4],
+            sp.sin(yaw_sum): sign * hip[5],
+            sp.cos(pitch_sum): sign * sp.cos(phi),
+            sp.sin(pitch_sum): sp.sin(phi),
+        }
+    )
+    if R_body_4.free_symbols & set(THETA[1:5]):  # pragma: no cover - a change in the chain's form
+        raise RuntimeError("R_body_4 is not a function of the yaw and the pitch alone")
     R_body_4 = b.let_matrix("Rb4", R_body_4)
     R_world_7 = b.let_matrix("Rw7", plane_frame(n_world))
     R_4_7 = b.let_matrix("R47", R_body_4.T * R.T * R_world_7)

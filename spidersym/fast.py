@@ -1,0 +1,243 @@
+"""The compiled fast path: the generated C, built on demand and called through ``ctypes``.
+
+:func:`fast_kinematics` returns a :class:`CKinematics` for a model (its C library is generated,
+compiled with the system's C compiler into a cache folder, and reused by later processes), or,
+where no compiler is found, a :class:`NumpyKinematics` with the same methods and a warning
+saying so. Both take and return NumPy arrays in batches.
+
+Cache folder: ``$SPIDERSYM_CACHE``, else ``$XDG_CACHE_HOME/spidersym``, else ``~/.cache/spidersym``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validate import scalar, vector
+from .codegen.generate import generate_sources, write_sources
+from .errors import CodegenError, ValidationError
+from .model import Leg, SpiderModel
+
+__all__ = ["CKinematics", "NumpyKinematics", "fast_kinematics", "find_compiler", "cache_dir", "SpiderSymWarning"]
+
+
+class SpiderSymWarning(UserWarning):
+    """Warnings of spidersym (e.g. the fast path falling back to NumPy)."""
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept."""
+    if os.environ.get("SPIDERSYM_CACHE"):
+        return Path(os.environ["SPIDERSYM_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "spidersym"
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC``, else ``cc`` or ``gcc`` on PATH, else ``None``."""
+    for cand in (os.environ.get("CC"), "cc", "gcc"):
+        if cand and shutil.which(cand):
+            return shutil.which(cand)
+    return None
+
+
+CFLAGS = ("-O2", "-std=c99", "-fPIC", "-shared")
+
+
+def build_library(model: SpiderModel, compiler: str | None = None) -> Path:
+    """Generate and compile the C library for ``model`` (once; cached by the sources' hash)."""
+    cc = compiler or find_compiler()
+    if cc is None:
+        raise CodegenError("no C compiler found ($CC, cc or gcc on PATH)")
+    files = generate_sources(model)
+    digest = hashlib.sha256("".join(files[k] for k in sorted(files)).encode() + " ".join(CFLAGS).encode()).hexdigest()[:20]
+    target = cache_dir() / digest / "libspidersym.so"
+    if target.is_file():
+        return target
+    target.parent.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="spidersym-build-", dir=target.parent.parent) as tmp:
+        src = write_sources(Path(tmp) / "src", files)
+        out = Path(tmp) / "libspidersym.so"
+        cmd = [cc, *CFLAGS, str(src / "spidersym_kinematics.c"), str(src / "spidersym.c"), "-lm", "-o", str(out)]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise CodegenError(f"compiling the generated C failed ({' '.join(cmd)}):\n{proc.stderr}")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(out, target)
+    return target
+
+
+_D = ctypes.POINTER(ctypes.c_double)
+_I = ctypes.POINTER(ctypes.c_int)
+
+
+def _ptr(a: NDArray) -> ctypes._Pointer:
+    return a.ctypes.data_as(_I if a.dtype == np.intc else _D)
+
+
+class _Base:
+    def __init__(self, model: SpiderModel):
+        self.model = model
+
+    def _q(self, q: ArrayLike, name: str = "q", size: int = 4) -> NDArray[np.float64]:
+        return np.ascontiguousarray(vector(q, name, size, batch=True))
+
+
+class CKinematics(_Base):
+    """Batched kinematics through the compiled C library of one model."""
+
+    backend = "c"
+
+    def __init__(self, model: SpiderModel, library: str | os.PathLike[str]):
+        super().__init__(model)
+        self.library_path = Path(library)
+        lib = ctypes.CDLL(str(library))
+        L = ctypes.c_long
+        sig = {
+            "spidersym_leg_fk_batch": [ctypes.c_int, L, _D, _D],
+            "spidersym_leg_jacobian_batch": [ctypes.c_int, L, _D, _D],
+            "spidersym_leg_ik_batch": [ctypes.c_int, L, _D, _D, _D, _I],
+            "spidersym_contact_ik_batch": [ctypes.c_int, L, _D, _D, _D, _D, _D, _D, _I],
+            "spidersym_robot_fk_batch": [L, _D, _D],
+            "spidersym_leg_fk": [ctypes.c_int, _D, _D],
+        }
+        for name, args in sig.items():
+            fn = getattr(lib, name)
+            fn.argtypes = args
+            fn.restype = ctypes.c_int
+        self._lib = lib
+
+    def _check(self, rc: int, what: str) -> None:
+        if rc < 0:
+            raise CodegenError(f"{what} failed in C with code {rc}")
+
+    def leg_fk(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
+        """``T_body_foot`` ``(..., 4, 4)`` for joints ``(..., 4)``."""
+        k = self.model.leg_index(leg)
+        arr = self._q(q)
+        out = np.empty(arr.shape[:-1] + (4, 4))
+        self._check(self._lib.spidersym_leg_fk_batch(k, arr.size // 4, _ptr(arr), _ptr(out)), "leg_fk")
+        return out
+
+    def leg_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
+        """Foot-position Jacobian ``(..., 3, 4)`` [m/rad]."""
+        k = self.model.leg_index(leg)
+        arr = self._q(q)
+        out = np.empty(arr.shape[:-1] + (3, 4))
+        self._check(self._lib.spidersym_leg_jacobian_batch(k, arr.size // 4, _ptr(arr), _ptr(out)), "leg_jacobian")
+        return out
+
+    def leg_ik(self, leg: Leg, p_body: ArrayLike, phi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """All four branches: ``q (..., 4, 4)`` (``q[..., j, :]`` = branch j), ``valid (..., 4)``."""
+        k = self.model.leg_index(leg)
+        p = self._q(p_body, "p_body", 3)
+        ph = np.asarray(scalar(phi, "phi", batch=True), dtype=np.float64)
+        lead = np.broadcast_shapes(p.shape[:-1], ph.shape)
+        p = np.ascontiguousarray(np.broadcast_to(p, lead + (3,)))
+        ph = np.ascontiguousarray(np.broadcast_to(ph, lead))
+        n = ph.size
+        q = np.empty(lead + (4, 4))
+        valid = np.empty(lead + (4,), dtype=np.intc)
+        self._check(self._lib.spidersym_leg_ik_batch(k, n, _ptr(p), _ptr(ph), _ptr(q), _ptr(valid)), "leg_ik")
+        return q, valid.astype(bool)
+
+    def contact_ik(
+        self, leg: Leg, T_world_body: ArrayLike, p_world: ArrayLike, beta: ArrayLike, normal: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """Contact IK (branch 0), batched: ``q (..., 4)``, ``spherical (..., 3)``, ``valid (...)``."""
+        k = self.model.leg_index(leg)
+        T = np.asarray(T_world_body, dtype=np.float64)
+        if T.shape[-2:] != (4, 4):
+            raise ValidationError(f"T_world_body must have shape (..., 4, 4), got {T.shape}")
+        p = self._q(p_world, "p_world", 3)
+        n = self._q(normal, "normal", 3)
+        b = np.asarray(scalar(beta, "beta", batch=True), dtype=np.float64)
+        lead = np.broadcast_shapes(T.shape[:-2], p.shape[:-1], n.shape[:-1], b.shape)
+        T = np.ascontiguousarray(np.broadcast_to(T, lead + (4, 4)))
+        p = np.ascontiguousarray(np.broadcast_to(p, lead + (3,)))
+        n = np.ascontiguousarray(np.broadcast_to(n, lead + (3,)))
+        b = np.ascontiguousarray(np.broadcast_to(b, lead))
+        count = int(np.prod(lead))
+        q = np.empty(lead + (4,))
+        sph = np.empty(lead + (3,))
+        valid = np.empty(lead, dtype=np.intc)
+        rc = self._lib.spidersym_contact_ik_batch(k, count, _ptr(T), _ptr(p), _ptr(b), _ptr(n), _ptr(q), _ptr(sph), _ptr(valid))
+        self._check(rc, "contact_ik")
+        return q, sph, valid.astype(bool)
+
+    def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """Every foot position in the body frame, ``(..., 8, 3)``, for ``Q`` of shape ``(..., 8, 4)``."""
+        arr = self._q(Q, "Q")
+        if arr.ndim < 2 or arr.shape[-2] != 8:
+            raise ValidationError(f"Q must have shape (..., 8, 4), got {arr.shape}")
+        out = np.empty(arr.shape[:-2] + (8, 3))
+        self._check(self._lib.spidersym_robot_fk_batch(arr.size // 32, _ptr(arr), _ptr(out)), "robot_fk")
+        return out
+
+
+class NumpyKinematics(_Base):
+    """The same interface as :class:`CKinematics`, evaluated by the NumPy reference."""
+
+    backend = "numpy"
+
+    def leg_fk(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
+        """See :meth:`CKinematics.leg_fk`."""
+        return self.model.leg_fk(leg, q)
+
+    def leg_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
+        """See :meth:`CKinematics.leg_jacobian`."""
+        return self.model.leg_jacobian(leg, q)
+
+    def leg_ik(self, leg: Leg, p_body: ArrayLike, phi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """See :meth:`CKinematics.leg_ik`."""
+        return self.model.leg_ik_branches(leg, p_body, phi)
+
+    def contact_ik(
+        self, leg: Leg, T_world_body: ArrayLike, p_world: ArrayLike, beta: ArrayLike, normal: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """See :meth:`CKinematics.contact_ik`."""
+        from . import numeric
+
+        T = np.asarray(T_world_body, dtype=np.float64)
+        Tcol = np.swapaxes(T, -1, -2).reshape(T.shape[:-2] + (16,))
+        out = numeric.contact_ik_fn(0)(Tcol, self.model.mount_angles[self.model.leg_index(leg)], p_world, beta, normal, self.model.lengths)
+        return out["q"], out["spherical"], out["valid"][..., 0] > 0.5
+
+    def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """See :meth:`CKinematics.robot_fk`."""
+        return self.model.robot_fk(Q)[..., :3, 3]
+
+
+@cache
+def _c_kinematics(model: SpiderModel) -> CKinematics:
+    return CKinematics(model, build_library(model))
+
+
+def fast_kinematics(model: SpiderModel | None = None, *, require_c: bool = False) -> CKinematics | NumpyKinematics:
+    """Batched kinematics for ``model``: compiled C where a compiler exists, else NumPy (with a warning).
+
+    Args:
+        model: the robot model (default: :meth:`SpiderModel.default`).
+        require_c: raise :class:`CodegenError` instead of falling back to NumPy.
+    """
+    model = model or SpiderModel.default()
+    if find_compiler() is None:
+        if require_c:
+            raise CodegenError("no C compiler found ($CC, cc or gcc on PATH) for the fast path")
+        warnings.warn(
+            "spidersym: no C compiler found ($CC, cc or gcc on PATH); the fast path uses NumPy instead",
+            SpiderSymWarning,
+            stacklevel=2,
+        )
+        return NumpyKinematics(model)
+    return _c_kinematics(model)
