@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -27,7 +29,9 @@ def as_float_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
 
 def finite(arr: NDArray[np.float64], name: str) -> NDArray[np.float64]:
     """Reject NaN and inf entries."""
-    if not np.all(np.isfinite(arr)):
+    if math.isfinite(arr.sum()):  # fast path: a finite sum means finite entries
+        return arr
+    if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))
         raise ValidationError(
             f"{name} must be finite; entry {tuple(int(i) for i in bad[0])} is "

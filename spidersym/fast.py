@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
 
@@ -77,12 +78,12 @@ def build_library(model: SpiderModel, compiler: str | None = None) -> Path:
     return target
 
 
-_D = ctypes.POINTER(ctypes.c_double)
-_I = ctypes.POINTER(ctypes.c_int)
+_D = ctypes.c_void_p  # double * (arrays are passed by address: contiguous float64)
+_I = ctypes.c_void_p  # int * (contiguous np.intc)
 
 
-def _ptr(a: NDArray) -> ctypes._Pointer:
-    return a.ctypes.data_as(_I if a.dtype == np.intc else _D)
+def _ptr(a: NDArray) -> int:
+    return a.__array_interface__["data"][0]
 
 
 class _Base:
@@ -93,8 +94,32 @@ class _Base:
         return np.ascontiguousarray(vector(q, name, size, batch=True))
 
 
+#: Batches at least this large are split over threads (ctypes releases the GIL during C calls).
+PARALLEL_MIN = 20_000
+
+
+@cache
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1), thread_name_prefix="spidersym")
+
+
+def _run(fn, n: int, arrays: list[tuple[NDArray, int]], *scalars) -> int:
+    """Call ``fn(*scalars, count, *pointers)`` over ``n`` items, in one chunk per core for large
+    batches; ``arrays`` pairs each array with its item size (in elements)."""
+    workers = max(1, os.cpu_count() or 1)
+    if n < PARALLEL_MIN or workers == 1:
+        return fn(*scalars, n, *(_ptr(a) for a, _ in arrays))
+    bounds = np.linspace(0, n, workers + 1).astype(int)
+
+    def chunk(i: int) -> int:
+        lo, hi = int(bounds[i]), int(bounds[i + 1])
+        return fn(*scalars, hi - lo, *(_ptr(a) + lo * size * a.itemsize for a, size in arrays))
+
+    return min(_pool().map(chunk, range(workers)))
+
+
 class CKinematics(_Base):
-    """Batched kinematics through the compiled C library of one model."""
+    """Batched kinematics through the compiled C library of one model (large batches use every core)."""
 
     backend = "c"
 
@@ -126,7 +151,7 @@ class CKinematics(_Base):
         k = self.model.leg_index(leg)
         arr = self._q(q)
         out = np.empty(arr.shape[:-1] + (4, 4))
-        self._check(self._lib.spidersym_leg_fk_batch(k, arr.size // 4, _ptr(arr), _ptr(out)), "leg_fk")
+        self._check(_run(self._lib.spidersym_leg_fk_batch, arr.size // 4, [(arr, 4), (out, 16)], k), "leg_fk")
         return out
 
     def leg_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
@@ -134,7 +159,7 @@ class CKinematics(_Base):
         k = self.model.leg_index(leg)
         arr = self._q(q)
         out = np.empty(arr.shape[:-1] + (3, 4))
-        self._check(self._lib.spidersym_leg_jacobian_batch(k, arr.size // 4, _ptr(arr), _ptr(out)), "leg_jacobian")
+        self._check(_run(self._lib.spidersym_leg_jacobian_batch, arr.size // 4, [(arr, 4), (out, 12)], k), "leg_jacobian")
         return out
 
     def leg_ik(self, leg: Leg, p_body: ArrayLike, phi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
@@ -148,7 +173,7 @@ class CKinematics(_Base):
         n = ph.size
         q = np.empty(lead + (4, 4))
         valid = np.empty(lead + (4,), dtype=np.intc)
-        self._check(self._lib.spidersym_leg_ik_batch(k, n, _ptr(p), _ptr(ph), _ptr(q), _ptr(valid)), "leg_ik")
+        self._check(_run(self._lib.spidersym_leg_ik_batch, n, [(p, 3), (ph, 1), (q, 16), (valid, 4)], k), "leg_ik")
         return q, valid.astype(bool)
 
     def contact_ik(
@@ -171,7 +196,8 @@ class CKinematics(_Base):
         q = np.empty(lead + (4,))
         sph = np.empty(lead + (3,))
         valid = np.empty(lead, dtype=np.intc)
-        rc = self._lib.spidersym_contact_ik_batch(k, count, _ptr(T), _ptr(p), _ptr(b), _ptr(n), _ptr(q), _ptr(sph), _ptr(valid))
+        arrays = [(T, 16), (p, 3), (b, 1), (n, 3), (q, 4), (sph, 3), (valid, 1)]
+        rc = _run(self._lib.spidersym_contact_ik_batch, count, arrays, k)
         self._check(rc, "contact_ik")
         return q, sph, valid.astype(bool)
 
@@ -181,7 +207,7 @@ class CKinematics(_Base):
         if arr.ndim < 2 or arr.shape[-2] != 8:
             raise ValidationError(f"Q must have shape (..., 8, 4), got {arr.shape}")
         out = np.empty(arr.shape[:-2] + (8, 3))
-        self._check(self._lib.spidersym_robot_fk_batch(arr.size // 32, _ptr(arr), _ptr(out)), "robot_fk")
+        self._check(_run(self._lib.spidersym_robot_fk_batch, arr.size // 32, [(arr, 32), (out, 24)]), "robot_fk")
         return out
 
 

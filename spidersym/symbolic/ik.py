@@ -86,6 +86,11 @@ def wrap_near(x: sp.Expr) -> sp.Expr:
     return sp.Piecewise((x - 2 * sp.pi, x > sp.pi), (x + 2 * sp.pi, x <= -sp.pi), (x, True))
 
 
+def _wrap_low(x: sp.Expr) -> sp.Expr:
+    """``x`` in [-pi, pi] to (-pi, pi]: only -pi moves."""
+    return sp.Piecewise((x + 2 * sp.pi, x <= -sp.pi), (x, True))
+
+
 def _sign0(x: sp.Expr) -> sp.Expr:
     """sign with sign(0) = +1."""
     return sp.Piecewise((-1, x < 0), (1, True))
@@ -132,13 +137,13 @@ def _leg_ik(b: ProgramBuilder, hip: tuple, p_z: sp.Expr, phi: sp.Expr) -> dict[s
         # ranges, for the cheap wrap: phi, theta1 in [-pi, pi]; base in [-pi, pi]; offset in [0, pi]
         axp = mirror * ax
         pitch = b.let(f"pitch{tag}", phi if mirror > 0 else wrap_near(sp.pi - phi))
-        yaw = b.let(f"yaw{tag}", wrap_near(theta1 if mirror > 0 else theta1 + sp.pi))
+        yaw = b.let(f"yaw{tag}", _wrap_low(theta1) if mirror > 0 else wrap_near(theta1 + sp.pi))
         # atan2(ay, -ax) = pi - atan2(ay, ax) (mod 2 pi)
         base = b.let(f"base{tag}", sp.atan2(ay, ax) if mirror > 0 else wrap_near(sp.pi - columns[0][1]))
         up = b.let(f"upsign{tag}", -_sign0(axp))  # sign of sin(theta3) for the knee above the line
         for knee, sign in (("up", up), ("dn", -up)):
             # wrap theta2 and theta3 before theta4, so that equal (wrapped) angles give equal theta4
-            t3 = b.let(f"t3{tag}{knee}", wrap_near(sign * t3_abs))
+            t3 = b.let(f"t3{tag}{knee}", _wrap_low(sign * t3_abs))
             t2 = b.let(f"t2{tag}{knee}", wrap_near(base - sign * offset))
             t4 = b.let(f"t4{tag}{knee}", wrap_near(pitch - t2 - t3))
             columns.append(([yaw, t2, t3, t4], base))
