@@ -89,6 +89,70 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     return 0
 
 
+def _nominal_stance(model, plane):
+    """Body parallel to ``plane`` at the nominal height over the origin, and its eight feet."""
+    import numpy as np
+
+    from .pose import make_transform
+
+    height = -model.leg_fk(0, model.nominal)[2, 3]
+    T = make_transform(plane.rotation, np.array(plane.point) + plane.n * height)
+    feet = {model.leg_names[k]: (T @ model.leg_fk(k, model.nominal))[:3, 3] for k in range(8)}
+    return T, feet
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    import json
+    import math
+
+    import numpy as np
+
+    from .errors import ValidationError
+    from .optimize import solve_body_pose
+    from .plane import Plane
+    from .pose import make_transform, pose_to_transform
+
+    model = _load_model(args.model)
+    if not 0.0 <= args.slope_deg <= 180.0:
+        raise ValidationError(f"--slope-deg must be in 0..180, got {args.slope_deg}")
+    plane = Plane.incline(math.radians(args.slope_deg))
+    T_nominal, feet = _nominal_stance(model, plane)
+    if args.contacts:
+        try:
+            with open(args.contacts, encoding="utf-8") as fh:
+                feet = json.load(fh)
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValidationError(f"cannot read contacts file {args.contacts!r}: {exc}") from exc
+        if not isinstance(feet, dict):
+            raise ValidationError("the contacts file must be a JSON object: leg name -> [x, y, z] in metres")
+    target = pose_to_transform(args.pose)
+    if args.frame == "substrate":
+        target = make_transform(plane.rotation, plane.point) @ target
+    result = solve_body_pose(model, target, feet, substrate=plane, q0=model.nominal_robot_q(), T0=T_nominal)
+    if args.format == "json":
+        sys.stdout.write(json.dumps(result.to_dict(), indent=2) + "\n")
+        return 0
+    deg = np.degrees
+    out = [
+        f"status: {result.status.value}   iterations: {result.iterations}   time: {result.solve_time * 1e3:.1f} ms",
+        "pose (x, y, z [m]; phi_B, theta_B, psi_B [deg]): "
+        + " ".join(f"{v:.6f}" for v in result.pose[:3])
+        + "  "
+        + " ".join(f"{v:.4f}" for v in deg(result.pose[3:])),
+        "",
+        f"{'leg':4s} {'stance':6s} {'theta1':>9s} {'theta2':>9s} {'theta3':>9s} {'theta4':>9s} {'beta':>8s}   [deg]",
+    ]
+    for k, name in enumerate(model.leg_names):
+        q = deg(result.q[k])
+        beta = "" if np.isnan(result.approach[k]) else f"{deg(result.approach[k]):8.3f}"
+        out.append(f"{name:4s} {'yes' if name in result.stance else 'no':6s} " + " ".join(f"{v:9.3f}" for v in q) + f" {beta}")
+    out.append("")
+    out.append("residuals: " + ", ".join(f"{k} {v:.2e}" for k, v in result.residuals.items()))
+    out.append("active: " + (", ".join(result.active) if result.active else "none"))
+    sys.stdout.write("\n".join(out) + "\n")
+    return 0
+
+
 def _load_model(path: str | None):
     from .model import SpiderModel
 
@@ -120,6 +184,18 @@ def build_parser() -> argparse.ArgumentParser:
     cg.add_argument("--prefix", default="", help="prefix of every exported C symbol and file name")
     cg.add_argument("--check", action="store_true", help="write nothing; exit 1 with a diff when DIR is stale")
     cg.set_defaults(func=_cmd_codegen)
+
+    so = sub.add_parser("solve", help="body pose by sequential QP, stance feet fixed, limits and adhesion window held")
+    so.add_argument("--pose", type=float, nargs=6, required=True, metavar=("X", "Y", "Z", "PHI", "THETA", "PSI"),
+                    help="target body pose: position [m] and ZYZ angles [rad]")
+    so.add_argument("--frame", choices=["world", "substrate"], default="world",
+                    help="the pose is in the world frame, or in the substrate's (x uphill, z normal)")
+    so.add_argument("--contacts", metavar="FILE.json", help="stance legs: {\"L1\": [x, y, z], ...} world points [m]; "
+                    "default all eight feet of the nominal stance")
+    so.add_argument("--slope-deg", type=float, default=0.0, help="substrate slope, 0 floor .. 90 wall .. 180 ceiling")
+    so.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
+    so.add_argument("--format", choices=["table", "json"], default="table")
+    so.set_defaults(func=_cmd_solve)
     return parser
 
 

@@ -77,6 +77,8 @@ class ProgramFunction:
             leads.append(arr.shape[:-1])
             scalars.extend(arr[..., i] for i in range(k))
         lead = np.broadcast_shapes(*leads)
+        if lead:  # one shape for every input, so that SymPy's select/reduce calls see equal shapes
+            scalars = [np.broadcast_to(a, lead) for a in scalars]
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             flat = self._fn(*scalars)
         result = {}

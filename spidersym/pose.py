@@ -81,9 +81,9 @@ def make_transform(R: ArrayLike, p: ArrayLike) -> NDArray[np.float64]:
     return T
 
 
-def pose_to_transform(pose: ArrayLike) -> NDArray[np.float64]:
+def pose_to_transform(pose: ArrayLike, name: str = "pose") -> NDArray[np.float64]:
     """``T_world_body`` from ``pose = (x, y, z, phi_B, theta_B, psi_B)`` [m, rad]."""
-    p = vector(pose, "pose", 6)
+    p = vector(pose, name, 6)
     return make_transform(zyz_to_matrix(*p[3:]), p[:3])
 
 
@@ -97,7 +97,7 @@ def as_transform(pose_or_T: ArrayLike, name: str = "pose") -> NDArray[np.float64
     """Accept a ZYZ pose 6-vector or a 4x4 transform; return a validated 4x4 transform."""
     arr = as_float_array(pose_or_T, name)
     if arr.shape == (6,):
-        return pose_to_transform(arr)
+        return pose_to_transform(arr, name)
     if arr.shape == (4, 4):
         return transform(arr, name)
     raise ValidationError(

@@ -1,0 +1,217 @@
+"""The body-pose problem: validated inputs and the per-iterate linearisation data."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import numeric
+from .._validate import scalar, vector
+from ..errors import ContactError, ValidationError
+from ..model import N_LEGS, SpiderModel
+from ..plane import Plane
+from ..pose import as_transform
+
+__all__ = ["COMPONENTS", "Weights", "BodyPoseProblem", "Linearization", "linearize"]
+
+#: Names of the body's tangent-space components: translation (m), world rotation vector (rad).
+COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
+
+#: Largest distance of a contact point from the substrate [m].
+CONTACT_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Objective weights (each multiplies a squared error).
+
+    Attributes:
+        pose: per tangent component (x, y, z [1/m^2], rx, ry, rz [1/rad^2]) of the body's error.
+        approach: stance approach angle from its optimum [1/rad^2].
+        swing_target: swing foot from its target [1/m^2].
+        swing_posture: swing joints from their posture [1/rad^2].
+        step: joint increments of every leg (regularisation) [1/rad^2].
+    """
+
+    pose: tuple[float, ...] = (1e4, 1e4, 1e4, 1e2, 1e2, 1e2)
+    approach: float = 1.0
+    swing_target: float = 1e3
+    swing_posture: float = 1.0
+    step: float = 1e-3
+
+    def __post_init__(self) -> None:
+        pose = vector(self.pose, "weights.pose", 6)
+        if np.any(pose < 0):
+            raise ValidationError(f"weights.pose must be >= 0, got {pose.tolist()}")
+        object.__setattr__(self, "pose", tuple(pose.tolist()))
+        for name in ("approach", "swing_target", "swing_posture", "step"):
+            value = scalar(getattr(self, name), f"weights.{name}")
+            if value < 0:
+                raise ValidationError(f"weights.{name} must be >= 0, got {value}")
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class BodyPoseProblem:
+    """Everything :func:`solve_body_pose` is asked, validated once.
+
+    Attributes:
+        model: the robot model.
+        T_target: the target body pose (4x4).
+        stance: stance leg indices, sorted.
+        contacts: (g, 3) contact points in the world [m], in ``stance`` order.
+        substrate: the substrate plane.
+        beta_window: (low, high) hard window of the stance approach angle [rad].
+        beta_opt: the approach angle aimed at [rad].
+        hard: mask over :data:`COMPONENTS` of target components held exactly.
+        weights: objective weights.
+        swing_targets: leg index -> world point [m] for swing feet to follow (soft).
+        swing_posture: (8, 4) posture of the swing legs [rad].
+        q0: (8, 4) initial joints [rad] (branch continuity, and the swing posture by default).
+    """
+
+    model: SpiderModel
+    T_target: NDArray[np.float64]
+    stance: tuple[int, ...]
+    contacts: NDArray[np.float64]
+    substrate: Plane
+    beta_window: tuple[float, float]
+    beta_opt: float
+    hard: NDArray[np.bool_]
+    weights: Weights
+    swing_targets: dict[int, NDArray[np.float64]] = field(default_factory=dict)
+    swing_posture: NDArray[np.float64] | None = None
+    q0: NDArray[np.float64] | None = None
+
+    @property
+    def swing(self) -> tuple[int, ...]:
+        """Legs not in stance."""
+        return tuple(k for k in range(N_LEGS) if k not in self.stance)
+
+    @classmethod
+    def create(
+        cls,
+        model: SpiderModel,
+        target: ArrayLike,
+        contacts: Mapping,
+        *,
+        substrate: Plane,
+        q0: ArrayLike | None = None,
+        beta_window: Sequence[float] = (np.radians(25.0), np.radians(35.0)),
+        beta_opt: float = np.radians(30.0),
+        hard: Sequence[str] = (),
+        weights: Weights | None = None,
+        swing_targets: Mapping | None = None,
+        swing_posture: ArrayLike | None = None,
+    ) -> BodyPoseProblem:
+        """Validate the inputs (see :func:`spidersym.optimize.solve_body_pose`)."""
+        if not isinstance(model, SpiderModel):
+            raise ValidationError(f"model must be a SpiderModel, got {type(model).__name__}")
+        if not isinstance(substrate, Plane):
+            raise ValidationError(f"substrate must be a spidersym.Plane, got {type(substrate).__name__}")
+        T = as_transform(target, "target")
+        if weights is not None and not isinstance(weights, Weights):
+            raise ValidationError(f"weights must be a spidersym.optimize.Weights, got {type(weights).__name__}")
+        if not isinstance(contacts, Mapping):
+            raise ValidationError("contacts must map stance legs (index or name) to world points")
+        stance = sorted({model.leg_index(leg) for leg in contacts})
+        if len(stance) != len(contacts):
+            raise ValidationError("contacts names a leg twice (by index and by name)")
+        by_index = {model.leg_index(leg): vector(p, f"contacts[{model.leg_name(leg)}]", 3) for leg, p in contacts.items()}
+        points = np.array([by_index[k] for k in stance]).reshape(len(stance), 3)
+        for k, p in zip(stance, points):
+            d = float(substrate.signed_distance(p))
+            if abs(d) > CONTACT_TOL:
+                raise ContactError(
+                    f"contact point of {model.leg_names[k]} {p.tolist()} is {d:.3g} m off the substrate (tolerance {CONTACT_TOL:g} m)"
+                )
+        hard_mask = np.zeros(6, dtype=bool)
+        for name in hard:
+            if name not in COMPONENTS:
+                raise ValidationError(f"unknown hard component {name!r}; valid are {', '.join(COMPONENTS)}")
+            hard_mask[COMPONENTS.index(name)] = True
+        if len(stance) < 3 and not hard_mask.all():
+            raise ValidationError(
+                f"{len(stance)} stance leg(s): at least 3 are needed unless every pose component is hard (hard={list(COMPONENTS)})"
+            )
+        lo, hi = (scalar(b, "beta_window") for b in beta_window)
+        if not -np.pi / 2 < lo < hi < np.pi / 2:
+            raise ValidationError(f"beta_window must satisfy -pi/2 < low < high < pi/2 rad, got ({lo}, {hi})")
+        bopt = scalar(beta_opt, "beta_opt")
+        if not lo <= bopt <= hi:
+            raise ValidationError(f"beta_opt = {bopt} rad must lie in beta_window [{lo}, {hi}] rad")
+        q0_arr = None if q0 is None else model._joints(q0, "q0")
+        if q0_arr is not None and q0_arr.shape != (N_LEGS, 4):
+            raise ValidationError(f"q0 must have shape (8, 4), got {q0_arr.shape}")
+        posture = q0_arr if swing_posture is None else model._joints(swing_posture, "swing_posture")
+        if posture is not None and posture.shape == (4,):
+            posture = np.tile(posture, (N_LEGS, 1))
+        if posture is None:
+            posture = model.nominal_robot_q()
+        if posture.shape != (N_LEGS, 4):
+            raise ValidationError(f"swing_posture must have shape (4,) or (8, 4), got {posture.shape}")
+        targets = {}
+        for leg, p in (swing_targets or {}).items():
+            k = model.leg_index(leg)
+            if k in stance:
+                raise ValidationError(f"leg {model.leg_names[k]} is in stance and cannot have a swing target")
+            targets[k] = vector(p, f"swing_targets[{model.leg_names[k]}]", 3)
+        return cls(
+            model=model,
+            T_target=T,
+            stance=tuple(stance),
+            contacts=points,
+            substrate=substrate,
+            beta_window=(lo, hi),
+            beta_opt=bopt,
+            hard=hard_mask,
+            weights=weights or Weights(),
+            swing_targets=targets,
+            swing_posture=posture,
+            q0=q0_arr,
+        )
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """Kinematics of all eight legs at one iterate, world frame.
+
+    Attributes:
+        foot: (8, 3) foot positions [m]; approach: (8, 3) approach vectors;
+        J: (8, 3, 3 + 3 + 4) d foot / d (v, w, q_k); Ja: (8, 3, 10) d approach / d (v, w, q_k);
+        beta: (8,) approach angles to the substrate [rad].
+    """
+
+    foot: NDArray[np.float64]
+    approach: NDArray[np.float64]
+    J: NDArray[np.float64]
+    Ja: NDArray[np.float64]
+    beta: NDArray[np.float64]
+
+
+def _skew_batch(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    z = np.zeros(v.shape[:-1])
+    x, y, w = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2)
+
+
+def linearize(model: SpiderModel, T: NDArray[np.float64], Q: NDArray[np.float64], normal: NDArray[np.float64]) -> Linearization:
+    """Feet, approach vectors, their Jacobians and approach angles of every leg (one NumPy call each)."""
+    R, p = T[:3, :3], T[:3, 3]
+    theta0 = model.mount_angles_array
+    Tb = numeric.leg_fk_fn()(theta0, Q, model.lengths)["T"]
+    jac = numeric.leg_jacobian_fn()(theta0, Q, model.lengths)
+    foot = Tb[:, :3, 3] @ R.T + p
+    a = Tb[:, :3, 0] @ R.T
+    J = np.empty((N_LEGS, 3, 10))
+    J[:, :, :3] = np.eye(3)
+    J[:, :, 3:6] = -_skew_batch(foot - p)  # w x (x - p) = -[x - p]x w
+    J[:, :, 6:] = R @ jac["J"]
+    Ja = np.zeros((N_LEGS, 3, 10))
+    Ja[:, :, 3:6] = -_skew_batch(a)
+    Ja[:, :, 6:] = R @ jac["Ja"]
+    beta = np.arcsin(np.clip(-(a @ normal), -1.0, 1.0))
+    return Linearization(foot, a, J, Ja, beta)

@@ -1,0 +1,375 @@
+"""Sequential QP for a body-pose target, every stance leg's redundant DOF resolved over all legs.
+
+Each iteration linearises the kinematics (:func:`~spidersym.optimize.problem.linearize`), builds a QP
+(:func:`~spidersym.optimize.qp.build_qp`) and solves it (OSQP through qpsolvers by default). The step
+is then made exact: the body moves by the QP's tangent increment, and every stance leg is put back on
+its contact point by the closed-form contact IK, at the QP's predicted approach angle clipped into the
+window, on the leg's own IK branch (no knee flips). A step whose exact joints leave their limits is
+refused and the trust region shrinks. So every iterate, and the result, holds the hard constraints
+exactly: feet on their points (to rounding), joints inside their limits, approach angles inside the
+window.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from enum import Enum
+
+import numpy as np
+import qpsolvers
+from numpy.typing import ArrayLike, NDArray
+
+from .. import numeric
+from ..errors import SolverError
+from ..kinematics.ik import Branch
+from ..model import N_LEGS, SpiderModel
+from ..plane import Plane
+from ..pose import as_transform, difference, make_transform, retract, transform_to_pose
+from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, linearize
+from .qp import TrustRegion, build_qp
+
+__all__ = ["Status", "BodyPoseResult", "solve_body_pose", "feasible_start"]
+
+#: Target residual [m, rad] below which a pose counts as met.
+TARGET_TOL = 1e-7
+
+
+class Status(Enum):
+    """Outcome of :func:`solve_body_pose`."""
+
+    OPTIMAL = "optimal"
+    TARGET_UNREACHABLE = "target_unreachable"
+    INFEASIBLE = "infeasible"
+
+
+@dataclass(frozen=True)
+class BodyPoseResult:
+    """The solution of a body-pose problem.
+
+    Attributes:
+        status: optimal (target met), target_unreachable (the nearest feasible pose) or infeasible.
+        T_world_body: the body pose (4x4).
+        pose: the same as ZYZ ``(x, y, z, phi_B, theta_B, psi_B)`` [m, rad].
+        q: (8, 4) joints [rad].
+        approach: (8,) approach angles to the substrate [rad] (NaN for swing legs).
+        stance: stance leg names.
+        iterations: SQP iterations.
+        residuals: target position/orientation error [m, rad], max stance foot error [m], approach
+            window violation [rad], joint limit violation [rad] (0 when inside).
+        active: names of the active constraints (``"L1.theta3 upper"``, ``"R2.beta lower"``, ``"hard x"``…).
+        solve_time: wall time [s].
+        problem: the validated problem.
+    """
+
+    status: Status
+    T_world_body: NDArray[np.float64]
+    pose: NDArray[np.float64]
+    q: NDArray[np.float64]
+    approach: NDArray[np.float64]
+    stance: tuple[str, ...]
+    iterations: int
+    residuals: dict[str, float]
+    active: list[str]
+    solve_time: float
+    problem: BodyPoseProblem = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (radians, metres)."""
+        names = self.problem.model.leg_names
+        return {
+            "status": self.status.value,
+            "pose": self.pose.tolist(),
+            "T_world_body": self.T_world_body.tolist(),
+            "q": {names[k]: self.q[k].tolist() for k in range(N_LEGS)},
+            "approach": {names[k]: (None if np.isnan(self.approach[k]) else float(self.approach[k])) for k in range(N_LEGS)},
+            "stance": list(self.stance),
+            "iterations": self.iterations,
+            "residuals": self.residuals,
+            "active": self.active,
+            "solve_time": self.solve_time,
+        }
+
+
+def _project(
+    problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArray[np.float64], branches: Sequence[int]
+) -> tuple[NDArray[np.float64], bool]:
+    """Stance joints (g, 4) from the contact IK at body pose ``T``; ok = valid and inside the limits."""
+    model = problem.model
+    g = len(problem.stance)
+    out = np.empty((g, 4))
+    ok = True
+    Tcol = T.reshape(16, order="F")
+    for br in sorted(set(branches)):
+        idx = [i for i in range(g) if branches[i] == br]
+        legs = np.array(problem.stance)[idx]
+        res = numeric.contact_ik_fn(br)(
+            Tcol, model.mount_angles_array[legs], problem.contacts[idx], betas[idx], problem.substrate.n, model.lengths
+        )
+        out[idx] = res["q"]
+        ok = ok and bool(np.all(res["valid"] > 0.5))
+    ok = ok and bool(np.all(model.within_limits(out)))
+    return out, ok
+
+
+#: Approach angles are set this far inside the window [rad], so that rounding keeps them inside.
+WINDOW_EPS = 1e-12
+#: Approach angles tried (as fractions of the window) when looking for a feasible start.
+_START_FRACTIONS = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+
+def _all_branches(problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArray[np.float64]):
+    """Contact IK of every stance leg on every branch at approach angles ``betas`` (m, g):
+    ``q (4, m, g, 4)`` and ``ok (4, m, g)`` (valid and inside the limits)."""
+    model = problem.model
+    legs = np.array(problem.stance)
+    qs, oks = [], []
+    theta0 = np.broadcast_to(model.mount_angles_array[legs], betas.shape)
+    points = np.broadcast_to(problem.contacts, betas.shape + (3,))
+    for br in Branch:
+        res = numeric.contact_ik_fn(br.index)(
+            T.reshape(16, order="F"), theta0, points, betas, problem.substrate.n, model.lengths
+        )
+        qs.append(res["q"])
+        oks.append((res["valid"][..., 0] > 0.5) & model.within_limits(res["q"]))
+    return np.array(qs), np.array(oks)
+
+
+def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
+    """A configuration that holds every hard constraint: ``(T, Q, branches)`` or ``None``.
+
+    Body poses tried, in order: ``T0``, the target, and a body parallel to the substrate (yaw from
+    the target) placed where the contacts put it if every stance leg stood in the nominal posture.
+    For each, every stance leg takes the approach angle closest to ``beta_opt`` (of a few across the
+    window) and the valid branch inside the limits closest to ``q0`` (without ``q0``: the first in
+    the standard order).
+    """
+    model = problem.model
+    n = problem.substrate.n
+    candidates = [] if T0 is None else [as_transform(T0, "T0")]
+    candidates.append(problem.T_target)
+    g = len(problem.stance)
+    if g:
+        x = problem.T_target[:3, 0] - (problem.T_target[:3, 0] @ n) * n
+        if np.linalg.norm(x) < 1e-9:
+            x = problem.substrate.uphill
+        x /= np.linalg.norm(x)
+        R = np.column_stack([x, np.cross(n, x), n])
+        nominal_feet = model.robot_fk(model.nominal_robot_q())[list(problem.stance), :3, 3]
+        centre = np.mean(problem.contacts - nominal_feet @ R.T, axis=0)
+        candidates.append(make_transform(R, centre))
+    lo, hi = problem.beta_window[0] + WINDOW_EPS, problem.beta_window[1] - WINDOW_EPS
+    fractions = np.array(_START_FRACTIONS)
+    betas = np.unique(np.concatenate([[problem.beta_opt], lo + fractions * (hi - lo)]))
+    betas = betas[np.argsort(np.abs(betas - problem.beta_opt), kind="stable")]
+    grid = np.repeat(betas[:, None], g, axis=1)  # (m, g)
+    for T in candidates:
+        qs, oks = _all_branches(problem, T, grid)  # (4, m, g, 4), (4, m, g)
+        if not oks.any(axis=(0, 1)).all():
+            continue
+        Qs = np.empty((g, 4))
+        chosen_betas = np.empty(g)
+        branches = []
+        for i in range(g):
+            m_idx = int(np.flatnonzero(oks[:, :, i].any(axis=0))[0])  # the beta closest to the optimum
+            ok_b = oks[:, m_idx, i]
+            if problem.q0 is not None:
+                dist = np.max(np.abs((qs[:, m_idx, i] - problem.q0[problem.stance[i]] + np.pi) % (2 * np.pi) - np.pi), axis=-1)
+                dist[~ok_b] = np.inf
+                br = int(np.argmin(dist))
+            else:
+                br = int(np.flatnonzero(ok_b)[0])
+            branches.append(br)
+            Qs[i] = qs[br, m_idx, i]
+            chosen_betas[i] = betas[m_idx]
+        return T, _assemble(problem, Qs), branches
+    return None
+
+
+def _assemble(problem: BodyPoseProblem, Qs: NDArray[np.float64]) -> NDArray[np.float64]:
+    Q = np.clip(problem.swing_posture.copy(), problem.model.lower, problem.model.upper)
+    Q[list(problem.stance)] = Qs
+    return Q
+
+
+def _result(problem, status, T, Q, iterations, start, lin: Linearization) -> BodyPoseResult:
+    model = problem.model
+    e = difference(problem.T_target, T)
+    stance = list(problem.stance)
+    approach = np.full(N_LEGS, np.nan)
+    approach[stance] = lin.beta[stance]
+    lo, hi = problem.beta_window
+    window = float(np.max(np.maximum(lo - approach[stance], approach[stance] - hi), initial=0.0))
+    margin = model.limit_margin(Q)
+    active = []
+    for k in range(N_LEGS):
+        for j in range(4):
+            if Q[k, j] - model.lower[j] < 1e-6:
+                active.append(f"{model.leg_names[k]}.theta{j + 1} lower")
+            if model.upper[j] - Q[k, j] < 1e-6:
+                active.append(f"{model.leg_names[k]}.theta{j + 1} upper")
+    for k in stance:
+        if approach[k] - lo < 1e-6:
+            active.append(f"{model.leg_names[k]}.beta lower")
+        if hi - approach[k] < 1e-6:
+            active.append(f"{model.leg_names[k]}.beta upper")
+    active += [f"hard {COMPONENTS[i]}" for i in np.flatnonzero(problem.hard)]
+    foot_err = float(np.max(np.linalg.norm(lin.foot[stance] - problem.contacts, axis=1), initial=0.0))
+    residuals = {
+        "target_position": float(np.linalg.norm(e[:3])),
+        "target_orientation": float(np.linalg.norm(e[3:])),
+        "foot": foot_err,
+        "approach_window": max(window, 0.0),
+        "joint_limits": float(max(-margin.min(), 0.0)),
+    }
+    return BodyPoseResult(
+        status=status,
+        T_world_body=T,
+        pose=transform_to_pose(T),
+        q=Q,
+        approach=approach,
+        stance=tuple(model.leg_names[k] for k in stance),
+        iterations=iterations,
+        residuals=residuals,
+        active=active,
+        solve_time=time.perf_counter() - start,
+        problem=problem,
+    )
+
+
+def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, target_tol):
+    """SQP iterations from a feasible ``(T, Q)``; every accepted iterate is exactly feasible."""
+    model = problem.model
+    n = problem.substrate.n
+    trust = TrustRegion()
+    stance = list(problem.stance)
+    lo_b, hi_b = problem.beta_window
+    lin = linearize(model, T, Q, n)
+    iterations = 0
+    failures = 0
+    for iterations in range(1, max_iter + 1):
+        if np.max(np.abs(difference(problem.T_target, T))) <= target_tol:
+            break
+        qp = build_qp(problem, T, Q, lin, trust)
+        try:
+            with warnings.catch_warnings():  # an inaccurate QP is handled below
+                warnings.simplefilter("ignore")
+                sol = qpsolvers.solve_problem(qp, solver=solver, **opts)
+        except Exception as exc:  # backend errors become ours
+            raise SolverError(f"QP solver {solver} failed: {exc}", problem=qp) from exc
+        if not sol.found or sol.x is None:
+            # no (accurate) QP solution: a smaller step, or stop at the current feasible iterate
+            failures += 1
+            if failures > 3:
+                break
+            trust = trust.scaled(0.25)
+            continue
+        failures = 0
+        xi = sol.x[:6]
+        dq = sol.x[6:].reshape(N_LEGS, 4)
+        # predicted approach angles, clipped into the window
+        dbeta = np.array(
+            [-(n @ (lin.Ja[k] @ np.concatenate([xi, dq[k]]))) / max(np.cos(lin.beta[k]), 1e-9) for k in stance]
+        ).reshape(len(stance))
+        accepted = False
+        for _ in range(8):
+            T_new = retract(T, xi)
+            Qs, ok = _project(problem, T_new, np.clip(lin.beta[stance] + dbeta, lo_b + WINDOW_EPS, hi_b - WINDOW_EPS), branches)
+            if ok:
+                accepted = True
+                break
+            xi, dq, dbeta = xi * 0.5, dq * 0.5, dbeta * 0.5
+            trust = trust.scaled(0.5)
+        if not accepted:
+            break
+        if trust.translation < TrustRegion().translation:
+            trust = trust.scaled(2.0)
+        Q_new = np.clip(Q + dq, model.lower, model.upper)
+        Q_new[stance] = Qs
+        step = max(np.max(np.abs(xi)), np.max(np.abs(Q_new - Q)))
+        T, Q = T_new, Q_new
+        lin = linearize(model, T, Q, n)
+        if step < 1e-12:
+            break
+    return T, Q, iterations
+
+
+def solve_body_pose(
+    model: SpiderModel,
+    target: ArrayLike,
+    contacts: Mapping,
+    *,
+    substrate: Plane,
+    q0: ArrayLike | None = None,
+    T0: ArrayLike | None = None,
+    beta_window: Sequence[float] = (np.radians(25.0), np.radians(35.0)),
+    beta_opt: float = np.radians(30.0),
+    hard: Sequence[str] = (),
+    weights: Weights | None = None,
+    swing_targets: Mapping | None = None,
+    swing_posture: ArrayLike | None = None,
+    solver: str = "osqp",
+    max_iter: int = 50,
+    target_tol: float = TARGET_TOL,
+    solver_options: Mapping | None = None,
+) -> BodyPoseResult:
+    """The body pose closest to ``target`` with every leg's joints, holding the stance feet.
+
+    Args:
+        model: the robot model.
+        target: body pose, 4x4 ``T_world_body`` or ZYZ 6-vector [m, rad].
+        contacts: stance leg (index or name) -> contact point on the substrate, world frame [m].
+        substrate: the plane the stance feet are on.
+        q0: (8, 4) current joints [rad]: IK branches are kept, swing legs stay near them.
+        T0: current body pose (warm start); default: start from the target.
+        beta_window: hard (low, high) window of the stance approach angle [rad], default 25–35 deg.
+        beta_opt: the approach angle aimed at (soft) [rad], default 30 deg.
+        hard: target components held exactly, names from ``("x", "y", "z", "rx", "ry", "rz")``.
+        weights: objective weights (:class:`~spidersym.optimize.Weights`).
+        swing_targets: swing leg -> world point its foot follows (soft).
+        swing_posture: (4,) or (8, 4) posture of the swing legs (default ``q0`` or nominal).
+        solver: any qpsolvers backend name (default ``"osqp"``).
+        max_iter: SQP iterations at most.
+        target_tol: target residual [m, rad] that counts as met.
+        solver_options: extra keyword arguments for the QP solver.
+
+    Returns:
+        A :class:`BodyPoseResult`; an unreachable target is a status, not an exception.
+
+    Raises:
+        ValidationError, ContactError: bad input (NaN, non-unit normal, unknown leg, a contact off the
+            substrate, fewer than 3 stance legs without a fully hard pose).
+        SolverError: the QP backend failed where a step must exist.
+    """
+    start = time.perf_counter()
+    problem = BodyPoseProblem.create(
+        model, target, contacts, substrate=substrate, q0=q0, beta_window=beta_window, beta_opt=beta_opt,
+        hard=hard, weights=weights, swing_targets=swing_targets, swing_posture=swing_posture,
+    )
+    if solver not in qpsolvers.available_solvers:
+        raise SolverError(f"QP solver {solver!r} is not available; installed: {', '.join(qpsolvers.available_solvers)}")
+    n = problem.substrate.n
+    init = feasible_start(problem, T0)
+    if init is None:
+        T = problem.T_target
+        Q = np.array(problem.swing_posture)
+        return _result(problem, Status.INFEASIBLE, T, Q, 0, start, linearize(model, T, Q, n))
+    T, Q, branches = init
+    opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000, "polish": True} if solver == "osqp" else {}
+    opts.update(solver_options or {})
+    # 1. the target first: the soft terms that compete with it (approach optimum, swing targets) are
+    #    scaled down; 2. if it is met, it is held (every component hard) while those terms are optimised.
+    w = problem.weights
+    priority = replace(problem, weights=replace(w, approach=w.approach * 1e-6, swing_target=w.swing_target * 1e-6))
+    T, Q, it1 = _sqp(priority, T, Q, branches, solver, opts, max_iter, target_tol)
+    iterations = it1
+    met = np.max(np.abs(difference(problem.T_target, T))) <= target_tol
+    if met and not problem.hard.all():
+        held = replace(problem, hard=np.ones(6, dtype=bool))
+        T, Q, it2 = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0)
+        iterations += it2
+    status = Status.OPTIMAL if np.max(np.abs(difference(problem.T_target, T))) <= target_tol else Status.TARGET_UNREACHABLE
+    lin = linearize(model, T, Q, problem.substrate.n)
+    return _result(problem, status, T, Q, iterations, start, lin)
