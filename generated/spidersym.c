@@ -108,6 +108,28 @@ int spidersym_robot_fk(const double Q[32], double feet[24]) {
   return SPIDERSYM_OK;
 }
 
+int spidersym_robot_kinematics(const double Q[32], double T[128], double J[96]) {
+  int k, rc;
+  if (!Q || !T || !J) return SPIDERSYM_EBADARG;
+  for (k = 0; k < 8; ++k) {
+    if ((rc = spidersym_leg_fk(k, Q + 4 * k, T + 16 * k)) != SPIDERSYM_OK) return rc;
+    if ((rc = spidersym_leg_jacobian(k, Q + 4 * k, J + 12 * k)) != SPIDERSYM_OK) return rc;
+  }
+  return SPIDERSYM_OK;
+}
+
+int spidersym_contact_ik_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                              const double *beta, const double normal[3], double *q, double *spherical, int *valid) {
+  int i, rc;
+  if (n < 0 || !legs || !valid) return SPIDERSYM_EBADARG;
+  for (i = 0; i < n; ++i) {
+    rc = spidersym_contact_ik(legs[i], T_world_body, p_world + 3 * i, beta[i], normal, q + 4 * i, spherical + 3 * i);
+    if (rc < 0) return rc;
+    valid[i] = rc == SPIDERSYM_OK;
+  }
+  return SPIDERSYM_OK;
+}
+
 int spidersym_leg_fk_batch(int leg, long n, const double *q, double *T) {
   long k;
   int rc;

@@ -76,6 +76,15 @@ int spidersym_contact_ik(int leg, const double T_world_body[16], const double p_
 /* Every foot position in the body frame: Q[4 * k + i] = theta(i+1) of leg k, feet[3 * k + i]. */
 int spidersym_robot_fk(const double Q[32], double feet[24]);
 
+/* Every leg at once: T[16 * k ..] = leg k's frame 4 in the body frame (row-major 4x4),
+ * J[12 * k ..] = its foot-position Jacobian (row-major 3x4), for Q[4 * k + i] = theta(i+1) of leg k. */
+int spidersym_robot_kinematics(const double Q[32], double T[128], double J[96]);
+
+/* Contact IK (branch 0) of n stance legs legs[0..n-1] of one body pose (T_world_body row-major 4x4)
+ * on one substrate: p_world[3 * i ..], beta[i] -> q[4 * i ..], spherical[3 * i ..], valid[i]. */
+int spidersym_contact_ik_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                              const double *beta, const double normal[3], double *q, double *spherical, int *valid);
+
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);
 int spidersym_leg_jacobian_batch(int leg, long n, const double *q, double *J);

@@ -135,6 +135,8 @@ class CKinematics(_Base):
             "spidersym_contact_ik_batch": [ctypes.c_int, L, _D, _D, _D, _D, _D, _D, _I],
             "spidersym_robot_fk_batch": [L, _D, _D],
             "spidersym_leg_fk": [ctypes.c_int, _D, _D],
+            "spidersym_robot_kinematics": [_D, _D, _D],
+            "spidersym_contact_ik_legs": [ctypes.c_int, _I, _D, _D, _D, _D, _D, _D, _I],
         }
         for name, args in sig.items():
             fn = getattr(lib, name)
@@ -201,6 +203,38 @@ class CKinematics(_Base):
         self._check(rc, "contact_ik")
         return q, sph, valid.astype(bool)
 
+    def robot_kinematics(self, Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Every leg's ``T_body_foot`` (8, 4, 4) and position Jacobian (8, 3, 4) for joints (8, 4).
+
+        Unchecked (for solvers' inner loops): ``Q`` must be a finite float64 (8, 4) array.
+        """
+        Q = np.ascontiguousarray(Q, dtype=np.float64)
+        T = np.empty((8, 4, 4))
+        J = np.empty((8, 3, 4))
+        self._check(self._lib.spidersym_robot_kinematics(_ptr(Q), _ptr(T), _ptr(J)), "robot_kinematics")
+        return T, J
+
+    def contact_ik_legs(
+        self, legs: NDArray[np.intc], T_world_body: NDArray[np.float64], p_world: NDArray[np.float64],
+        beta: NDArray[np.float64], normal: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Contact IK (branch 0) of several legs of one body pose: ``q (g, 4)``, ``valid (g,)``.
+
+        Unchecked (for solvers' inner loops): finite float64 arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,).
+        """
+        legs = np.ascontiguousarray(legs, dtype=np.intc)
+        g = len(legs)
+        T = np.ascontiguousarray(T_world_body, dtype=np.float64)
+        p = np.ascontiguousarray(p_world, dtype=np.float64)
+        b = np.ascontiguousarray(beta, dtype=np.float64)
+        n = np.ascontiguousarray(normal, dtype=np.float64)
+        q = np.empty((g, 4))
+        sph = np.empty((g, 3))
+        valid = np.empty(g, dtype=np.intc)
+        rc = self._lib.spidersym_contact_ik_legs(g, _ptr(legs), _ptr(T), _ptr(p), _ptr(b), _ptr(n), _ptr(q), _ptr(sph), _ptr(valid))
+        self._check(rc, "contact_ik_legs")
+        return q, valid.astype(bool)
+
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Every foot position in the body frame, ``(..., 8, 3)``, for ``Q`` of shape ``(..., 8, 4)``."""
         arr = self._q(Q, "Q")
@@ -242,6 +276,25 @@ class NumpyKinematics(_Base):
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
         """See :meth:`CKinematics.robot_fk`."""
         return self.model.robot_fk(Q)[..., :3, 3]
+
+    def robot_kinematics(self, Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """See :meth:`CKinematics.robot_kinematics`."""
+        from . import numeric
+
+        theta0 = self.model.mount_angles_array
+        T = numeric.leg_fk_fn()(theta0, Q, self.model.lengths)["T"]
+        J = numeric.leg_jacobian_fn()(theta0, Q, self.model.lengths)["J"]
+        return T, J
+
+    def contact_ik_legs(self, legs, T_world_body, p_world, beta, normal) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """See :meth:`CKinematics.contact_ik_legs`."""
+        from . import numeric
+
+        T = np.asarray(T_world_body, dtype=np.float64)
+        out = numeric.contact_ik_fn(0)(
+            T.reshape(16, order="F"), self.model.mount_angles_array[np.asarray(legs)], p_world, beta, normal, self.model.lengths
+        )
+        return out["q"], out["valid"][..., 0] > 0.5
 
 
 @cache

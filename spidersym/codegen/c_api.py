@@ -96,6 +96,15 @@ int {P}spidersym_contact_ik(int leg, const double T_world_body[16], const double
 /* Every foot position in the body frame: Q[4 * k + i] = theta(i+1) of leg k, feet[3 * k + i]. */
 int {P}spidersym_robot_fk(const double Q[32], double feet[24]);
 
+/* Every leg at once: T[16 * k ..] = leg k's frame 4 in the body frame (row-major 4x4),
+ * J[12 * k ..] = its foot-position Jacobian (row-major 3x4), for Q[4 * k + i] = theta(i+1) of leg k. */
+int {P}spidersym_robot_kinematics(const double Q[32], double T[128], double J[96]);
+
+/* Contact IK (branch 0) of n stance legs legs[0..n-1] of one body pose (T_world_body row-major 4x4)
+ * on one substrate: p_world[3 * i ..], beta[i] -> q[4 * i ..], spherical[3 * i ..], valid[i]. */
+int {P}spidersym_contact_ik_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                              const double *beta, const double normal[3], double *q, double *spherical, int *valid);
+
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int {P}spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);
 int {P}spidersym_leg_jacobian_batch(int leg, long n, const double *q, double *J);
@@ -227,6 +236,28 @@ int {P}spidersym_robot_fk(const double Q[32], double feet[24]) {{
   arg[0] = Q; /* row k of the 8x4 row-major Q = column k of CasADi's 4x8 */
   res[0] = feet;
   if ({P}robot_fk(arg, res, iw, w, 0)) return {U}SPIDERSYM_EINTERNAL;
+  return {U}SPIDERSYM_OK;
+}}
+
+int {P}spidersym_robot_kinematics(const double Q[32], double T[128], double J[96]) {{
+  int k, rc;
+  if (!Q || !T || !J) return {U}SPIDERSYM_EBADARG;
+  for (k = 0; k < 8; ++k) {{
+    if ((rc = {P}spidersym_leg_fk(k, Q + 4 * k, T + 16 * k)) != {U}SPIDERSYM_OK) return rc;
+    if ((rc = {P}spidersym_leg_jacobian(k, Q + 4 * k, J + 12 * k)) != {U}SPIDERSYM_OK) return rc;
+  }}
+  return {U}SPIDERSYM_OK;
+}}
+
+int {P}spidersym_contact_ik_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                              const double *beta, const double normal[3], double *q, double *spherical, int *valid) {{
+  int i, rc;
+  if (n < 0 || !legs || !valid) return {U}SPIDERSYM_EBADARG;
+  for (i = 0; i < n; ++i) {{
+    rc = {P}spidersym_contact_ik(legs[i], T_world_body, p_world + 3 * i, beta[i], normal, q + 4 * i, spherical + 3 * i);
+    if (rc < 0) return rc;
+    valid[i] = rc == {U}SPIDERSYM_OK;
+  }}
   return {U}SPIDERSYM_OK;
 }}
 

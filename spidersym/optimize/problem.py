@@ -4,18 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import numeric
 from .._validate import scalar, vector
 from ..errors import ContactError, ValidationError
 from ..model import N_LEGS, SpiderModel
 from ..plane import Plane
 from ..pose import as_transform
 
-__all__ = ["COMPONENTS", "Weights", "BodyPoseProblem", "Linearization", "linearize"]
+__all__ = ["COMPONENTS", "Weights", "BodyPoseProblem", "Linearization", "linearize", "engine"]
 
 #: Names of the body's tangent-space components: translation (m), world rotation vector (rad).
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
@@ -193,25 +193,59 @@ class Linearization:
 
 
 def _skew_batch(v: NDArray[np.float64]) -> NDArray[np.float64]:
-    z = np.zeros(v.shape[:-1])
-    x, y, w = v[..., 0], v[..., 1], v[..., 2]
-    return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise cross product of (..., 3) arrays (cheaper than np.cross for small batches)."""
+    return np.stack(
+        [a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2], a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]],
+        axis=-1,
+    )
+
+
+@cache
+def engine(model: SpiderModel):
+    """The kinematics the solver's inner loop uses: the compiled C where a compiler exists, else NumPy."""
+    import warnings
+
+    from ..fast import fast_kinematics
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return fast_kinematics(model)
+        except Exception:  # a broken compiler: the NumPy reference does the same job
+            from ..fast import NumpyKinematics
+
+            return NumpyKinematics(model)
 
 
 def linearize(model: SpiderModel, T: NDArray[np.float64], Q: NDArray[np.float64], normal: NDArray[np.float64]) -> Linearization:
-    """Feet, approach vectors, their Jacobians and approach angles of every leg (one NumPy call each)."""
+    """Feet, approach vectors, their Jacobians and approach angles of every leg.
+
+    The approach vector's Jacobian is geometric: theta1 turns ``a`` about z_B, theta2…theta4 about
+    z4 (= z1, the leg plane's normal), so ``d a / d theta1 = z_B × a`` and ``d a / d theta_j = z4 × a``.
+    """
     R, p = T[:3, :3], T[:3, 3]
-    theta0 = model.mount_angles_array
-    Tb = numeric.leg_fk_fn()(theta0, Q, model.lengths)["T"]
-    jac = numeric.leg_jacobian_fn()(theta0, Q, model.lengths)
+    Tb, Jb = engine(model).robot_kinematics(Q)
     foot = Tb[:, :3, 3] @ R.T + p
-    a = Tb[:, :3, 0] @ R.T
+    a_b = Tb[:, :3, 0]
+    z4 = Tb[:, :3, 2]
+    Ja_b = np.empty((N_LEGS, 3, 4))
+    Ja_b[:, :, 0] = np.stack([-a_b[:, 1], a_b[:, 0], np.zeros(N_LEGS)], axis=-1)  # z_B x a
+    Ja_b[:, :, 1:] = _cross(z4, a_b)[:, :, None]
+    a = a_b @ R.T
     J = np.empty((N_LEGS, 3, 10))
     J[:, :, :3] = np.eye(3)
     J[:, :, 3:6] = -_skew_batch(foot - p)  # w x (x - p) = -[x - p]x w
-    J[:, :, 6:] = R @ jac["J"]
+    J[:, :, 6:] = R @ Jb
     Ja = np.zeros((N_LEGS, 3, 10))
     Ja[:, :, 3:6] = -_skew_batch(a)
-    Ja[:, :, 6:] = R @ jac["Ja"]
+    Ja[:, :, 6:] = R @ Ja_b
     beta = np.arcsin(np.clip(-(a @ normal), -1.0, 1.0))
     return Linearization(foot, a, J, Ja, beta)

@@ -62,8 +62,19 @@ def build_qp(
     trust: TrustRegion,
     *,
     margin: float = 1e-7,
+    sparse_matrices: bool = True,
 ) -> qpsolvers.Problem:
-    """The QP at iterate ``(T, Q)`` with linearisation ``lin``."""
+    """The QP at iterate ``(T, Q)`` with linearisation ``lin``.
+
+    Args:
+        problem: the validated problem.
+        T: the body pose of the iterate.
+        Q: (8, 4) joints of the iterate [rad].
+        lin: the kinematics linearised at ``(T, Q)``.
+        trust: the trust region of this step.
+        margin: joint limits are tightened by this [rad] in the QP.
+        sparse_matrices: CSC matrices (for OSQP and other sparse backends) or dense arrays.
+    """
     w = problem.weights
     model = problem.model
     n = problem.substrate.n
@@ -116,8 +127,9 @@ def build_qp(
     # an iterate a hair outside a tightened bound must not make the QP infeasible
     lb[6:] = np.minimum(lb[6:], 0.0)
     ub[6:] = np.maximum(ub[6:], 0.0)
-    A = sparse.csc_matrix(np.vstack(A_rows)) if A_rows else None
+    fmt = sparse.csc_matrix if sparse_matrices else np.asarray
+    A = fmt(np.vstack(A_rows)) if A_rows else None
     b = np.concatenate(b_rows) if b_rows else None
-    G = sparse.csc_matrix(np.vstack(G_rows)) if G_rows else None
+    G = fmt(np.vstack(G_rows)) if G_rows else None
     h = np.array(h_rows) if h_rows else None
-    return qpsolvers.Problem(sparse.csc_matrix(0.5 * (P + P.T)), c, G, h, A, b, lb, ub)
+    return qpsolvers.Problem(fmt(0.5 * (P + P.T)), c, G, h, A, b, lb, ub)

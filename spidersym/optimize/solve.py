@@ -28,13 +28,19 @@ from ..kinematics.ik import Branch
 from ..model import N_LEGS, SpiderModel
 from ..plane import Plane
 from ..pose import as_transform, difference, make_transform, retract, transform_to_pose
-from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, linearize
+from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, engine, linearize
 from .qp import TrustRegion, build_qp
 
 __all__ = ["Status", "BodyPoseResult", "solve_body_pose", "feasible_start"]
 
 #: Target residual [m, rad] below which a pose counts as met.
 TARGET_TOL = 1e-7
+#: Within this of the target [m, rad] the target is tried as a hard constraint from the start.
+NEAR = 0.02
+#: With the target met, a step below this [m, rad] ends the iterations.
+CONVERGED_STEP = 1e-6
+#: An SQP step below this [m, rad] ends the iterations (the QP's own accuracy is ~1e-9).
+STEP_TOL = 1e-9
 
 
 class Status(Enum):
@@ -101,15 +107,19 @@ def _project(
     g = len(problem.stance)
     out = np.empty((g, 4))
     ok = True
-    Tcol = T.reshape(16, order="F")
     for br in sorted(set(branches)):
         idx = [i for i in range(g) if branches[i] == br]
         legs = np.array(problem.stance)[idx]
-        res = numeric.contact_ik_fn(br)(
-            Tcol, model.mount_angles_array[legs], problem.contacts[idx], betas[idx], problem.substrate.n, model.lengths
-        )
-        out[idx] = res["q"]
-        ok = ok and bool(np.all(res["valid"] > 0.5))
+        if br == 0:  # the generated C (or its NumPy twin)
+            q, valid = engine(model).contact_ik_legs(legs, T, problem.contacts[idx], betas[idx], problem.substrate.n)
+        else:
+            res = numeric.contact_ik_fn(br)(
+                T.reshape(16, order="F"), model.mount_angles_array[legs], problem.contacts[idx], betas[idx],
+                problem.substrate.n, model.lengths,
+            )
+            q, valid = res["q"], res["valid"][..., 0] > 0.5
+        out[idx] = q
+        ok = ok and bool(np.all(valid))
     ok = ok and bool(np.all(model.within_limits(out)))
     return out, ok
 
@@ -135,6 +145,41 @@ def _all_branches(problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArr
         qs.append(res["q"])
         oks.append((res["valid"][..., 0] > 0.5) & model.within_limits(res["q"]))
     return np.array(qs), np.array(oks)
+
+
+def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
+    """``(T0, q0, branches)`` when they already hold every hard constraint exactly, else ``None``.
+
+    The branch of each stance leg is recognised as branch 0 when the closed form of branch 0 at
+    ``q0``'s own approach angle gives ``q0`` back; otherwise the full search decides. When the stance
+    legs reach the target pose at their current approach angles, the start is the target itself.
+    """
+    if T0 is None or problem.q0 is None:
+        return None
+    model = problem.model
+    T = as_transform(T0, "T0")
+    Q = problem.q0
+    stance = list(problem.stance)
+    lin = linearize(model, T, Q, problem.substrate.n)
+    lo, hi = problem.beta_window
+    beta = lin.beta[stance]
+    if (
+        np.max(np.linalg.norm(lin.foot[stance] - problem.contacts, axis=1), initial=0.0) > 1e-9
+        or np.any(beta < lo) or np.any(beta > hi) or not model.within_limits(Q).all()
+    ):
+        return None
+    q, valid = engine(model).contact_ik_legs(np.array(stance), T, problem.contacts, beta, problem.substrate.n)
+    same = valid & np.all(np.abs((q - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < 1e-6, axis=1)
+    if not same.all():
+        return None
+    branches = [0] * len(stance)
+    # the target itself, every stance leg keeping its approach angle: usually feasible per tick
+    Qs, ok = _project(problem, problem.T_target, beta, branches)
+    if ok:
+        Q_target = Q.copy()
+        Q_target[stance] = Qs
+        return problem.T_target, Q_target, branches
+    return T, Q.copy(), branches
 
 
 def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
@@ -165,7 +210,20 @@ def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
     betas = np.unique(np.concatenate([[problem.beta_opt], lo + fractions * (hi - lo)]))
     betas = betas[np.argsort(np.abs(betas - problem.beta_opt), kind="stable")]
     grid = np.repeat(betas[:, None], g, axis=1)  # (m, g)
+    legs = np.array(problem.stance)
     for T in candidates:
+        # branch 0 (facing, knee up: the nominal posture's) first, through the fast kinematics
+        q0s, v0 = engine(model).contact_ik_legs(
+            np.tile(legs, len(betas)), T, np.tile(problem.contacts, (len(betas), 1)), grid.ravel(), n
+        )
+        q0s = q0s.reshape(len(betas), g, 4)
+        ok0 = v0.reshape(len(betas), g) & model.within_limits(q0s)
+        if ok0.any(axis=0).all():
+            first = [int(np.flatnonzero(ok0[:, i])[0]) for i in range(g)]
+            Qs = np.array([q0s[first[i], i] for i in range(g)])
+            near = problem.q0 is None or np.all(np.abs((Qs - problem.q0[list(problem.stance)] + np.pi) % (2 * np.pi) - np.pi) < 0.5)
+            if near:
+                return T, _assemble(problem, Qs), [0] * g
         qs, oks = _all_branches(problem, T, grid)  # (4, m, g, 4), (4, m, g)
         if not oks.any(axis=(0, 1)).all():
             continue
@@ -240,7 +298,10 @@ def _result(problem, status, T, Q, iterations, start, lin: Linearization) -> Bod
 
 
 def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, target_tol):
-    """SQP iterations from a feasible ``(T, Q)``; every accepted iterate is exactly feasible."""
+    """SQP iterations from a feasible ``(T, Q)``; every accepted iterate is exactly feasible.
+
+    Returns ``(T, Q, iterations, solved)``; ``solved`` is False when a QP had no solution.
+    """
     model = problem.model
     n = problem.substrate.n
     trust = TrustRegion()
@@ -252,7 +313,7 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
     for iterations in range(1, max_iter + 1):
         if np.max(np.abs(difference(problem.T_target, T))) <= target_tol:
             break
-        qp = build_qp(problem, T, Q, lin, trust)
+        qp = build_qp(problem, T, Q, lin, trust, sparse_matrices=solver in qpsolvers.sparse_solvers)
         try:
             with warnings.catch_warnings():  # an inaccurate QP is handled below
                 warnings.simplefilter("ignore")
@@ -262,8 +323,8 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
         if not sol.found or sol.x is None:
             # no (accurate) QP solution: a smaller step, or stop at the current feasible iterate
             failures += 1
-            if failures > 3:
-                break
+            if failures > 3 or problem.hard.all():
+                return T, Q, iterations, False
             trust = trust.scaled(0.25)
             continue
         failures = 0
@@ -291,9 +352,9 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
         step = max(np.max(np.abs(xi)), np.max(np.abs(Q_new - Q)))
         T, Q = T_new, Q_new
         lin = linearize(model, T, Q, n)
-        if step < 1e-12:
-            break
-    return T, Q, iterations
+        if step < STEP_TOL or (step < CONVERGED_STEP and np.max(np.abs(difference(problem.T_target, T))) <= TARGET_TOL):
+            break  # (a step this small leaves the next one at the QP's accuracy: SQP converges quadratically)
+    return T, Q, iterations, True
 
 
 def solve_body_pose(
@@ -351,7 +412,7 @@ def solve_body_pose(
     if solver not in qpsolvers.available_solvers:
         raise SolverError(f"QP solver {solver!r} is not available; installed: {', '.join(qpsolvers.available_solvers)}")
     n = problem.substrate.n
-    init = feasible_start(problem, T0)
+    init = _warm_start(problem, T0) or feasible_start(problem, T0)
     if init is None:
         T = problem.T_target
         Q = np.array(problem.swing_posture)
@@ -361,15 +422,24 @@ def solve_body_pose(
     opts.update(solver_options or {})
     # 1. the target first: the soft terms that compete with it (approach optimum, swing targets) are
     #    scaled down; 2. if it is met, it is held (every component hard) while those terms are optimised.
+    #    Near the target (the warm-started, per-tick case) both happen at once: the target as hard
+    #    equalities from the start; if that QP has no solution, the two stages run in turn.
     w = problem.weights
-    priority = replace(problem, weights=replace(w, approach=w.approach * 1e-6, swing_target=w.swing_target * 1e-6))
-    T, Q, it1 = _sqp(priority, T, Q, branches, solver, opts, max_iter, target_tol)
-    iterations = it1
-    met = np.max(np.abs(difference(problem.T_target, T))) <= target_tol
-    if met and not problem.hard.all():
-        held = replace(problem, hard=np.ones(6, dtype=bool))
-        T, Q, it2 = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0)
-        iterations += it2
+    held = replace(problem, hard=np.ones(6, dtype=bool))
+    iterations = 0
+    if np.max(np.abs(difference(problem.T_target, T))) <= NEAR:
+        T, Q, iterations, solved = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0)
+        met = solved and np.max(np.abs(difference(problem.T_target, T))) <= target_tol
+    else:
+        met = False
+    if not met:
+        priority = replace(problem, weights=replace(w, approach=w.approach * 1e-6, swing_target=w.swing_target * 1e-6))
+        T, Q, it1, _ = _sqp(priority, T, Q, branches, solver, opts, max_iter, target_tol)
+        iterations += it1
+        met = np.max(np.abs(difference(problem.T_target, T))) <= target_tol
+        if met and not problem.hard.all():
+            T, Q, it2, _ = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0)
+            iterations += it2
     status = Status.OPTIMAL if np.max(np.abs(difference(problem.T_target, T))) <= target_tol else Status.TARGET_UNREACHABLE
     lin = linearize(model, T, Q, problem.substrate.n)
     return _result(problem, status, T, Q, iterations, start, lin)

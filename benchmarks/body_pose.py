@@ -1,0 +1,128 @@
+"""Body-pose solver benchmark: warm-started per-tick solves, cold solves, and SciPy SLSQP on the
+same problem.
+
+Run:  python benchmarks/body_pose.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import qpsolvers
+from scipy.optimize import minimize
+
+from spidersym import Plane, SpiderModel
+from spidersym.optimize import solve_body_pose
+from spidersym.pose import difference, make_transform, retract
+
+MODEL = SpiderModel.default()
+PLANE = Plane.incline(np.radians(30))
+HEIGHT = -MODEL.leg_fk(0, MODEL.nominal)[2, 3]
+T0 = make_transform(PLANE.rotation, PLANE.n * HEIGHT)
+FEET = {k: (T0 @ MODEL.leg_fk(k, MODEL.nominal))[:3, 3] for k in range(8)}
+TETRAPOD = {k: FEET[k] for k in (7, 5, 1, 3)}
+
+
+def targets(n: int, rng: np.random.Generator) -> list[np.ndarray]:
+    xi = np.concatenate([rng.uniform(-0.008, 0.008, (n, 3)), rng.uniform(-0.04, 0.04, (n, 3))], axis=1)
+    return [retract(T0, x) for x in xi]
+
+
+def warm_ticks(solver: str, contacts, steps: int = 100) -> tuple[float, float]:
+    """A body sliding 0.1 mm per tick: the per-tick case of a gait. Returns (median, p90) [ms]."""
+    r = solve_body_pose(MODEL, T0, contacts, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0, solver=solver)
+    times = []
+    for i in range(steps):
+        target = retract(T0, [1e-4 * i, 0.0, 0.0, 0.0, 0.0, 2e-4 * i])
+        t = time.perf_counter()
+        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=solver)
+        times.append(time.perf_counter() - t)
+        assert r.status.value == "optimal"
+    return float(np.median(times) * 1e3), float(np.percentile(times, 90) * 1e3)
+
+
+def cold(solver: str, contacts, tgts) -> tuple[float, int]:
+    times, ok = [], 0
+    for target in tgts:
+        t = time.perf_counter()
+        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, solver=solver)
+        times.append(time.perf_counter() - t)
+        ok += r.status.value == "optimal"
+    return float(np.median(times) * 1e3), ok
+
+
+def slsqp(contacts, target, start_T, start_Q):
+    """The same problem for scipy's SLSQP: variables (xi, q), feet equalities, window, bounds."""
+    stance = sorted(contacts)
+    pts = np.array([contacts[k] for k in stance])
+    lo, hi = np.radians(25), np.radians(35)
+    w_pose = np.array([1e4, 1e4, 1e4, 1e2, 1e2, 1e2])
+
+    def unpack(z):
+        return retract(start_T, z[:6]), z[6:].reshape(8, 4)
+
+    def feet_and_beta(z):
+        T, Q = unpack(z)
+        Tb = MODEL.robot_fk(Q)
+        foot = Tb[stance, :3, 3] @ T[:3, :3].T + T[:3, 3]
+        a = Tb[stance, :3, 0] @ T[:3, :3].T
+        return foot, np.arcsin(np.clip(-(a @ PLANE.n), -1, 1))
+
+    def objective(z):
+        T, Q = unpack(z)
+        e = difference(target, T)
+        _, beta = feet_and_beta(z)
+        return float(w_pose @ e**2 + np.sum((beta - np.radians(30)) ** 2) + 1e-3 * np.sum((Q - start_Q) ** 2))
+
+    cons = [
+        {"type": "eq", "fun": lambda z: (feet_and_beta(z)[0] - pts).ravel()},
+        {"type": "ineq", "fun": lambda z: np.concatenate([feet_and_beta(z)[1] - lo, hi - feet_and_beta(z)[1]])},
+    ]
+    bounds = [(None, None)] * 6 + [(lo_, hi_) for _ in range(8) for lo_, hi_ in MODEL.joint_limits]
+    z0 = np.concatenate([np.zeros(6), start_Q.ravel()])
+    t = time.perf_counter()
+    res = minimize(objective, z0, method="SLSQP", constraints=cons, bounds=bounds, options={"maxiter": 500, "ftol": 1e-14})
+    dt = time.perf_counter() - t
+    T, Q = unpack(res.x)
+    foot, beta = feet_and_beta(res.x)
+    return dt, {
+        "target": float(np.max(np.abs(difference(target, T)))),
+        "foot": float(np.max(np.linalg.norm(foot - pts, axis=1))),
+        "window": float(max(0.0, np.max(np.maximum(lo - beta, beta - hi)))),
+        "limits": float(max(0.0, -MODEL.limit_margin(Q).min())),
+    }
+
+
+def main() -> int:
+    rng = np.random.default_rng(2008)
+    tgts = targets(20, rng)
+    solvers = [s for s in ("osqp", "daqp") if s in qpsolvers.available_solvers]
+    print("body-pose solver, default model on a 30 deg incline (times in ms)")
+    print(f"{'solver':8s} {'stance':8s} {'warm median':>12s} {'warm p90':>9s} {'cold median':>12s} {'cold optimal':>13s}")
+    for solver in solvers:
+        for label, contacts in (("8 legs", FEET), ("tetrapod", TETRAPOD)):
+            wm, wp = warm_ticks(solver, contacts)
+            cm, ok = cold(solver, contacts, tgts)
+            print(f"{solver:8s} {label:8s} {wm:12.2f} {wp:9.2f} {cm:12.2f} {ok:>10d}/{len(tgts)}")
+    print("\nSciPy SLSQP on the same problems (8 legs, same targets, started from the same feasible pose):")
+    ours, theirs, worst_ours, worst_theirs = [], [], {}, {}
+    for target in tgts[:10]:
+        t = time.perf_counter()
+        r = solve_body_pose(MODEL, target, FEET, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0)
+        ours.append(time.perf_counter() - t)
+        mine = {"target": float(np.max(np.abs(difference(target, r.T_world_body)))), "foot": r.residuals["foot"],
+                "window": r.residuals["approach_window"], "limits": r.residuals["joint_limits"]}
+        dt, res = slsqp(FEET, target, T0, MODEL.nominal_robot_q())
+        theirs.append(dt)
+        for k in mine:
+            worst_ours[k] = max(worst_ours.get(k, 0.0), mine[k])
+            worst_theirs[k] = max(worst_theirs.get(k, 0.0), res[k])
+    print(f"  spidersym (osqp): median {np.median(ours) * 1e3:.1f} ms; worst residuals " + ", ".join(f"{k} {v:.1e}" for k, v in worst_ours.items()))
+    print(f"  SLSQP:            median {np.median(theirs) * 1e3:.1f} ms; worst residuals " + ", ".join(f"{k} {v:.1e}" for k, v in worst_theirs.items()))
+    print(f"  ratio (SLSQP / spidersym): {np.median(theirs) / np.median(ours):.1f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
