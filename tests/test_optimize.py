@@ -155,3 +155,33 @@ def test_result_serialises():
     d = result.to_dict()
     assert d["status"] == "optimal" and set(d["q"]) == set(MODEL.leg_names)
     np.testing.assert_allclose(pose_to_transform(d["pose"]), result.T_world_body, atol=1e-12)
+
+
+def test_cli_solve(capsys, tmp_path):
+    import json
+
+    from spidersym.cli import main
+
+    assert main(["solve", "--pose", "0.005", "0", "0.042", "0", "0.02", "0", "--frame", "substrate", "--slope-deg", "30", "--format", "json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "optimal" and len(out["stance"]) == 8
+    contacts = tmp_path / "c.json"
+    plane, T0, feet = stance(0.0)
+    contacts.write_text(json.dumps({MODEL.leg_names[k]: feet[k].tolist() for k in (7, 5, 1, 3)}))
+    assert main(["solve", "--pose", *map(str, transform_to_pose(T0)), "--contacts", str(contacts)]) == 0
+    text = capsys.readouterr().out
+    assert "status: optimal" in text and "R1   yes" in text and "L1   no" in text
+    assert main(["solve", "--pose", "0", "0", "0", "0", "0", "0", "--slope-deg", "-5"]) == 2
+    assert "--slope-deg must be in 0..180" in capsys.readouterr().err
+    contacts.write_text('{"L1": [0, 0, 0.5]}')
+    assert main(["solve", "--pose", "0", "0", "0.04", "0", "0", "0", "--contacts", str(contacts)]) == 2
+    assert "off the substrate" in capsys.readouterr().err
+
+
+def test_approach_jacobian_of_the_linearisation_is_the_symbolic_one():
+    # the solver's geometric d a / d q equals the SymPy-derived Jacobian
+    Q = np.random.default_rng(5).uniform(MODEL.lower, MODEL.upper, (8, 4))
+    lin = linearize(MODEL, np.eye(4), Q, np.array([0.0, 0.0, 1.0]))
+    for k in range(8):
+        np.testing.assert_allclose(lin.Ja[k][:, 6:], MODEL.approach_jacobian(k, Q[k]), atol=1e-12)
+        np.testing.assert_allclose(lin.J[k][:, 6:], MODEL.leg_jacobian(k, Q[k]), atol=1e-12)
