@@ -153,6 +153,47 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+    import math
+    from pathlib import Path
+
+    from .errors import ValidationError
+    from .gait import GaitParams, simulate, summary, text_progress, write_outputs
+
+    if not 0.0 <= args.slope_deg <= 180.0:
+        raise ValidationError(f"--slope-deg must be in 0..180, got {args.slope_deg}")
+    if args.cycles < 1:
+        raise ValidationError(f"--cycles must be >= 1, got {args.cycles}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValidationError(f"--out {args.out!r} is a file, not a folder")
+    model = _load_model(args.model)
+    params = GaitParams(stride=args.stride, height=args.height, step_time=args.step_time)
+    traj = simulate(
+        model,
+        slope=math.radians(args.slope_deg),
+        direction=math.radians(args.direction_deg),
+        cycles=args.cycles,
+        dt=args.dt,
+        params=params,
+        target=None if args.target is None else tuple(args.target),
+        safety_factor=args.safety_factor,
+        progress=None if args.quiet else text_progress(),
+    )
+    write_outputs(traj, out, animation=args.animate)
+    s = summary(traj)
+    margin = "inf (level floor)" if s["min_adhesion_margin"] is None else f"{s['min_adhesion_margin']:.3g}"
+    print(
+        f"wrote {out}: {s['ticks']} ticks over {s['duration_s']:.2f} s, advanced {s['advance_along_direction_m']:.4f} m "
+        f"({s['mean_speed_m_s'] * 100:.2f} cm/s), support approach {s['support_approach_deg'][0]:.2f}..{s['support_approach_deg'][1]:.2f} deg, "
+        f"min adhesion margin {margin}, slip events {len(s['slip_events'])}"
+    )
+    if s["slip_events"]:
+        print(json.dumps(s["slip_events"], indent=2))
+    return 0
+
+
 def _load_model(path: str | None):
     from .model import SpiderModel
 
@@ -196,6 +237,23 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
     so.add_argument("--format", choices=["table", "json"], default="table")
     so.set_defaults(func=_cmd_solve)
+
+    si = sub.add_parser("simulate", help="alternate-tetrapod gait on an incline: trajectory, summary and figures")
+    si.add_argument("--out", required=True, metavar="DIR", help="output folder (trajectory.npz, summary.json, *.png)")
+    si.add_argument("--slope-deg", type=float, default=30.0, help="substrate slope: 0 floor, 90 wall, 180 ceiling")
+    si.add_argument("--direction-deg", type=float, default=0.0, help="direction of motion in the substrate plane, from uphill")
+    si.add_argument("--cycles", type=int, default=3, help="fundamental steps (two half-steps each)")
+    si.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"),
+                    help="walk to this point of the substrate plane (x uphill, y = y_W) [m] by the shortest path")
+    si.add_argument("--dt", type=float, default=0.01, help="tick [s] (default 0.01: 100 Hz)")
+    si.add_argument("--stride", type=float, default=0.03, help="body advance per fundamental step [m]")
+    si.add_argument("--step-time", type=float, default=2.0, help="duration of a fundamental step [s]")
+    si.add_argument("--height", type=float, help="body height over the substrate [m] (default: nominal posture's)")
+    si.add_argument("--safety-factor", type=float, default=160.0, help="adhesion safety factor SF (E. arcuata: 160)")
+    si.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
+    si.add_argument("--animate", action="store_true", help="also write animation.gif")
+    si.add_argument("--quiet", action="store_true", help="no progress bar")
+    si.set_defaults(func=_cmd_simulate)
     return parser
 
 

@@ -151,6 +151,7 @@ def write_sources(out_dir: str | os.PathLike[str], files: dict[str, str]) -> Pat
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+        tmp.chmod(0o755)
     except OSError as exc:
         raise CodegenError(f"cannot create output folder {str(out)!r}: {exc.strerror}") from exc
     try:

@@ -1,0 +1,265 @@
+"""The alternate-tetrapod gait: its timing, the body's path, the footholds and the swing paths.
+
+A *fundamental step* (``step_time``) is two half-steps. In half-step h, one group supports (A for even
+h, B for odd h) while the other is in its motion phase: it first *detaches* (feet still on their
+points, the metatarsus turning until the approach angle passes 70°) during the ``transition`` at the
+start of the half-step, when all eight feet are in contact; then it *returns* (lift, retract towards the
+body, swing about theta1, extend) and *attaches* (the foot comes down on its next foothold at the support
+approach angle) by the half-step's end, when it starts to support.
+
+The body moves at constant velocity, parallel to the substrate at a set height. The foothold of a leg
+lies along its mount direction at ``stance_radius`` from the body centre, relative to the body pose at
+the middle of its coming support interval, so
+that front legs go from extended to retracted, back legs push from retracted to extended, and the
+lateral legs row.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._validate import scalar
+from ..errors import SpiderSymError, ValidationError
+from ..model import GROUP_A, GROUP_B, SpiderModel
+from ..plane import Plane
+from ..pose import make_transform
+
+__all__ = ["Phase", "GaitParams", "GaitPlan", "GaitError"]
+
+
+class GaitError(SpiderSymError):
+    """The gait cannot be carried out as planned (a foothold or swing path out of reach)."""
+
+
+class Phase(Enum):
+    """A leg's phase; ``code`` is the integer stored in trajectories."""
+
+    SUPPORT = 0
+    DETACH = 1
+    RETURN = 2
+    ATTACH = 3
+
+    @property
+    def code(self) -> int:
+        """The integer code of the phase."""
+        return self.value
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Gait parameters (SI units).
+
+    Attributes:
+        stride: body advance per fundamental step [m].
+        step_time: duration of a fundamental step [s].
+        transition: all-eight-in-contact overlap at the start of each half-step [s].
+        height: body height above the substrate [m] (default: the nominal posture's).
+        lift: swing foot clearance above the substrate [m].
+        retract: how far the swing foot is pulled towards the body mid-swing [m].
+        support_beta: approach angle at touch-down [rad] (30°).
+        detach_beta: approach angle reached before lift-off [rad] (72°, past 70°).
+        attach_fraction: last part of the swing counted as attaching.
+        stance_radius: distance of the footholds from the body centre, in the substrate plane [m]
+            (the nominal posture's is 0.1838 m; a little less leaves room to detach at 72°).
+    """
+
+    stride: float = 0.03
+    step_time: float = 2.0
+    transition: float = 0.2
+    height: float | None = None
+    lift: float = 0.02
+    retract: float = 0.015
+    support_beta: float = float(np.radians(30.0))
+    detach_beta: float = float(np.radians(72.0))
+    attach_fraction: float = 0.3
+    stance_radius: float = 0.1735
+
+    def __post_init__(self) -> None:
+        for name in ("stride", "step_time", "transition", "lift", "retract", "support_beta", "detach_beta", "attach_fraction", "stance_radius"):
+            value = scalar(getattr(self, name), name)
+            if value < 0 or (name in ("step_time",) and value == 0):
+                raise ValidationError(f"{name} must be {'> 0' if name == 'step_time' else '>= 0'}, got {value}")
+        if self.transition >= self.step_time / 2:
+            raise ValidationError(f"transition ({self.transition} s) must be shorter than a half-step ({self.step_time / 2} s)")
+        if self.height is not None and scalar(self.height, "height") <= 0:
+            raise ValidationError(f"height must be > 0 m, got {self.height}")
+        if not 0 < self.attach_fraction < 1:
+            raise ValidationError(f"attach_fraction must be in (0, 1), got {self.attach_fraction}")
+
+
+def _smooth(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+class GaitPlan:
+    """Timing, body path, footholds and swing paths of an alternate-tetrapod walk.
+
+    Args:
+        model: the robot model.
+        plane: the substrate.
+        direction: direction of motion in the substrate plane, from its x axis ("uphill") towards its
+            y axis [rad].
+        half_steps: number of half-steps (two per fundamental step).
+        params: gait parameters.
+        last_stride_fraction: the last fundamental step's stride as a fraction of ``stride`` (to stop
+            exactly on a target point).
+        origin: the body's start in the world (default: over the plane's point).
+    """
+
+    def __init__(
+        self,
+        model: SpiderModel,
+        plane: Plane,
+        direction: float,
+        half_steps: int,
+        params: GaitParams,
+        *,
+        last_stride_fraction: float = 1.0,
+        origin: NDArray[np.float64] | None = None,
+    ):
+        self.model = model
+        self.plane = plane
+        self.params = params
+        self.half_steps = int(half_steps)
+        self.half = params.step_time / 2.0
+        self.duration = self.half_steps * self.half
+        R = plane.rotation
+        self.R = R
+        height = params.height if params.height is not None else -model.leg_fk(0, model.nominal)[2, 3]
+        start = np.array(plane.point) if origin is None else plane.project(origin)
+        self.origin = start + plane.n * height
+        self.direction_world = math.cos(direction) * R[:, 0] + math.sin(direction) * R[:, 1]
+        self.speed = params.stride / params.step_time
+        self.last_fraction = float(last_stride_fraction)
+        self.groups = (tuple(model.leg_index(n) for n in GROUP_A), tuple(model.leg_index(n) for n in GROUP_B))
+        theta0 = model.mount_angles_array
+        self._stance_feet = np.stack(
+            [params.stance_radius * np.cos(theta0), params.stance_radius * np.sin(theta0), np.full(8, -height)], axis=1
+        )
+        self._footholds: dict[tuple[int, int], NDArray[np.float64]] = {}
+        self._landing_beta: dict[tuple[int, int], float] = {}
+
+    # ---------------------------------------------------------------- body path
+    def distance(self, t: float) -> float:
+        """Body advance along the direction at time ``t`` [m]."""
+        t = min(max(t, 0.0), self.duration)
+        last_start = self.duration - self.params.step_time if self.half_steps >= 2 else 0.0
+        if self.last_fraction == 1.0 or t <= last_start:
+            return self.speed * t
+        return self.speed * last_start + self.speed * self.last_fraction * (t - last_start)
+
+    def body(self, t: float) -> NDArray[np.float64]:
+        """Planned ``T_world_body`` at time ``t``."""
+        return make_transform(self.R, self.origin + self.distance(t) * self.direction_world)
+
+    # ---------------------------------------------------------------- timing
+    def half_step(self, t: float) -> int:
+        """Index of the half-step at time ``t`` (the last one at the very end)."""
+        return min(int(t // self.half), self.half_steps - 1)
+
+    def support_group(self, h: int) -> tuple[int, ...]:
+        """Legs supporting during half-step ``h``."""
+        return self.groups[h % 2]
+
+    def moving_group(self, h: int) -> tuple[int, ...]:
+        """Legs in their motion phase during half-step ``h``."""
+        return self.groups[(h + 1) % 2]
+
+    def phase(self, t: float, leg: int) -> Phase:
+        """Phase of ``leg`` at time ``t``."""
+        h = self.half_step(t)
+        if leg in self.support_group(h) or t >= self.duration:
+            return Phase.SUPPORT
+        local = t - h * self.half
+        if local < self.params.transition:
+            return Phase.DETACH
+        s = (local - self.params.transition) / (self.half - self.params.transition)
+        return Phase.ATTACH if s >= 1.0 - self.params.attach_fraction else Phase.RETURN
+
+    # ---------------------------------------------------------------- footholds and swings
+    def foothold(self, leg: int, h: int) -> NDArray[np.float64]:
+        """Where ``leg`` stands from the end of half-step ``h - 1`` on (``h = 0``: the start) [m]."""
+        key = (leg, h)
+        if key not in self._footholds:
+            if h <= 0:
+                # the first supporting group stands for a whole support interval from the start; the other
+                # group detaches at once
+                first = leg in self.support_group(0)
+                T = self.body((self.half + self.params.transition) / 2.0 if first else 0.0)
+            else:
+                land = h * self.half
+                T = self.body(min(land + (self.half + self.params.transition) / 2.0, self.duration))
+            p = T[:3, :3] @ self._stance_feet[leg] + T[:3, 3]
+            self._footholds[key] = self.plane.project(p)
+        return self._footholds[key]
+
+    def landing(self, leg: int, t: float) -> int:
+        """The boundary index b of the leg's last touch-down at or before ``t`` (0: the start)."""
+        landed = [h + 1 for h in range(self.half_steps) if leg in self.moving_group(h) and (h + 1) * self.half <= t + 1e-12]
+        return max(landed, default=0)
+
+    def contact_point(self, leg: int, t: float) -> NDArray[np.float64]:
+        """Where a leg in contact at time ``t`` stands [m]."""
+        return self.foothold(leg, self.landing(leg, t))
+
+    def landing_beta(self, leg: int, b: int) -> float:
+        """Approach angle at touch-down on foothold ``b``: the one in the support window (25–35°)
+        closest to ``support_beta`` for which the leg is inside its joint limits there."""
+        key = (leg, b)
+        if key not in self._landing_beta:
+            from ..kinematics.ik import leg_ik
+
+            T = self.body(min(b * self.half, self.duration))
+            p_body = T[:3, :3].T @ (self.foothold(leg, b) - T[:3, 3])
+            n_body = T[:3, :3].T @ self.plane.n
+            candidates = self.params.support_beta + np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
+            chosen = None
+            for beta in candidates:
+                try:
+                    if len(leg_ik(self.model, leg, p_body, beta=float(beta), normal_body=n_body, within_limits=True)):
+                        chosen = float(beta)
+                        break
+                except SpiderSymError:
+                    continue
+            if chosen is None:
+                raise GaitError(
+                    f"foothold {b} of {self.model.leg_names[leg]} at {np.round(self.foothold(leg, b), 4).tolist()} m cannot be "
+                    f"reached inside the joint limits at any approach angle of the support window; try a smaller stride "
+                    f"(now {self.params.stride} m) or another stance_radius (now {self.params.stance_radius} m)"
+                )
+            self._landing_beta[key] = chosen
+        return self._landing_beta[key]
+
+    def detach_beta(self, t: float, start_beta: float) -> float:
+        """Approach angle of a detaching leg at time ``t``, from ``start_beta`` to ``detach_beta``."""
+        h = self.half_step(t)
+        s = (t - h * self.half) / self.params.transition if self.params.transition > 0 else 1.0
+        return start_beta + (self.params.detach_beta - start_beta) * _smooth(s)
+
+    def swing(self, leg: int, t: float) -> tuple[NDArray[np.float64], float]:
+        """Swing foot target (world) [m] and approach angle [rad] of a leg in RETURN or ATTACH."""
+        h = self.half_step(t)
+        lift_t = h * self.half + self.params.transition
+        s = (t - lift_t) / (self.half - self.params.transition)
+        start = self.foothold(leg, self.landing(leg, lift_t))
+        end = self.foothold(leg, h + 1)
+        T = self.body(t)
+        centre = T[:3, 3] - self.plane.n * float(self.plane.n @ (T[:3, 3] - np.array(self.plane.point)))
+        along = _smooth(s)
+        p = start + (end - start) * along
+        radial = p - centre
+        radial -= (radial @ self.plane.n) * self.plane.n
+        u = radial / max(np.linalg.norm(radial), 1e-12)
+        s = min(max(s, 0.0), 1.0)
+        lift = math.sin(math.pi * s)
+        pull = math.sin(math.pi * s) * (1.0 - s) * 2.0  # retract early, extend to the foothold late
+        p = p + self.plane.n * self.params.lift * lift - u * self.params.retract * pull
+        landing = self.landing_beta(leg, h + 1)
+        beta = self.params.detach_beta + (landing - self.params.detach_beta) * _smooth(min(1.0, s / (1.0 - self.params.attach_fraction / 2)))
+        return p, beta

@@ -1,0 +1,241 @@
+"""Kinematic simulation of the alternate-tetrapod gait on an inclined plane, with adhesion control.
+
+At every tick (default 100 Hz) the body pose is solved with :func:`spidersym.optimize.solve_body_pose`
+(warm-started) for the planned pose and the supporting feet; detaching legs follow their approach-angle
+ramp by the closed-form contact IK (their feet stay on their points); swinging legs follow their swing
+paths by the free-flight IK. Every foot in contact is placed by the exact contact IK, so no stance foot
+slides.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import numeric
+from .._validate import scalar
+from ..errors import ValidationError
+from ..model import N_LEGS, SpiderModel
+from ..optimize import solve_body_pose
+from ..optimize.problem import engine
+from ..plane import Plane
+from ..pose import transform_to_pose
+from .adhesion import SAFETY_FACTOR, AdhesionModel
+from .plan import GaitError, GaitParams, GaitPlan, Phase
+
+__all__ = ["GaitError", "Trajectory", "simulate"]
+
+
+@dataclass
+class Trajectory:
+    """A simulated walk, sampled at every tick (T ticks).
+
+    Attributes:
+        t: (T,) time [s]; T_world_body: (T, 4, 4); pose: (T, 6) ZYZ pose [m, rad]; q: (T, 8, 4) [rad];
+        contact: (T, 8) bool; foot: (T, 8, 3) world foot positions [m]; approach: (T, 8) [rad];
+        phase: (T, 8) phase codes (:class:`~spidersym.gait.Phase`: 0 support, 1 detach, 2 return,
+        3 attach); adhesion_margin: (T,) adhesion of the feet in contact over gravity's demand (inf
+        where there is none); solver_status: (T,) the body solver's status per tick.
+    """
+
+    t: NDArray[np.float64]
+    T_world_body: NDArray[np.float64]
+    pose: NDArray[np.float64]
+    q: NDArray[np.float64]
+    contact: NDArray[np.bool_]
+    foot: NDArray[np.float64]
+    approach: NDArray[np.float64]
+    phase: NDArray[np.int64]
+    adhesion_margin: NDArray[np.float64]
+    solver_status: list[str]
+    plane: Plane
+    model: SpiderModel
+    adhesion: AdhesionModel
+    plan: GaitPlan = field(repr=False)
+
+    def slip_events(self) -> list[dict]:
+        """Intervals where the adhesion margin drops below 1: start, end [s], the legs in contact."""
+        events = []
+        low = self.adhesion_margin < 1.0
+        i = 0
+        while i < len(low):
+            if low[i]:
+                j = i
+                while j + 1 < len(low) and low[j + 1]:
+                    j += 1
+                legs = sorted({self.model.leg_names[k] for r in range(i, j + 1) for k in np.flatnonzero(self.contact[r])})
+                events.append({
+                    "t_start": float(self.t[i]), "t_end": float(self.t[j]),
+                    "min_margin": float(self.adhesion_margin[i : j + 1].min()), "legs_in_contact": legs,
+                })
+                i = j + 1
+            else:
+                i += 1
+        return events
+
+
+def _solve_swing(model: SpiderModel, kin, leg: int, T: NDArray, p_world: NDArray, beta: float, plane: Plane, prev: NDArray):
+    R, t = T[:3, :3], T[:3, 3]
+    p_body = R.T @ (p_world - t)
+    n_body = R.T @ plane.n
+    pitch = numeric.pitch_fn()(model.mount_angles[leg], p_body, beta, n_body, model.lengths)
+    if pitch["valid"][0] < 0.5:
+        return None
+    q, valid = kin.leg_ik(leg, p_body, float(pitch["phi"][0]))
+    ok = valid & model.within_limits(q)
+    if not ok.any():
+        return None
+    dist = np.max(np.abs((q - prev + np.pi) % (2 * np.pi) - np.pi), axis=-1)
+    dist[~ok] = np.inf
+    return q[int(np.argmin(dist))]
+
+
+def simulate(
+    model: SpiderModel,
+    *,
+    slope: float = 0.0,
+    direction: float = 0.0,
+    cycles: int = 1,
+    dt: float = 0.01,
+    params: GaitParams | None = None,
+    target: tuple[float, float] | None = None,
+    safety_factor: float = SAFETY_FACTOR,
+    progress: Callable[[int, int], None] | None = None,
+) -> Trajectory:
+    """Simulate the alternate-tetrapod gait.
+
+    Args:
+        model: the robot model.
+        slope: substrate slope sigma [rad], 0 (floor) … pi/2 (wall) … pi (ceiling).
+        direction: direction of motion in the substrate plane from its "uphill" x axis towards its y
+            axis [rad].
+        cycles: fundamental steps (>= 1); with ``target``, as many as needed.
+        dt: tick [s].
+        params: gait parameters.
+        target: a point ``(x, y)`` in the substrate's frame (x uphill, y = y_W) [m] to walk to by the
+            shortest path (overrides ``direction`` and ``cycles``).
+        safety_factor: SF of the adhesion model.
+        progress: called as ``progress(tick, ticks)``.
+    """
+    sigma = scalar(slope, "slope")
+    if not 0.0 <= sigma <= math.pi:
+        raise ValidationError(f"slope must be in [0, pi] rad (0..180 deg), got {sigma!r}")
+    step = scalar(dt, "dt")
+    if step <= 0 or step > 0.1:
+        raise ValidationError(f"dt must be in (0, 0.1] s, got {step}")
+    params = params or GaitParams()
+    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
+        raise ValidationError(f"cycles must be an integer >= 1, got {cycles!r}")
+    plane = Plane.incline(sigma)
+    last_fraction = 1.0
+    heading = scalar(direction, "direction")
+    if target is not None:
+        tx, ty = (scalar(v, "target") for v in target)
+        dist = math.hypot(tx, ty)
+        if dist == 0.0:
+            raise ValidationError("target must differ from the start point (0, 0)")
+        heading = math.atan2(ty, tx)
+        cycles = max(1, math.ceil(dist / params.stride - 1e-9))
+        last_fraction = (dist - (cycles - 1) * params.stride) / params.stride
+    plan = GaitPlan(model, plane, heading, 2 * cycles, params, last_stride_fraction=last_fraction)
+    adhesion = AdhesionModel(model.mass, safety_factor)
+    ticks = int(round(plan.duration / step)) + 1
+    times = np.linspace(0.0, plan.duration, ticks)
+    kin = engine(model)
+    out_T = np.empty((ticks, 4, 4))
+    out_q = np.empty((ticks, N_LEGS, 4))
+    contact = np.zeros((ticks, N_LEGS), dtype=bool)
+    phase = np.zeros((ticks, N_LEGS), dtype=np.int64)
+    approach = np.empty((ticks, N_LEGS))
+    margin = np.empty(ticks)
+    statuses: list[str] = []
+    prev = None
+    detach_start: dict[int, tuple[int, float]] = {}
+    last_beta: dict[int, float] = {}
+    for i, t in enumerate(times):
+        T_plan = plan.body(t)
+        h = plan.half_step(t)
+        phases = [plan.phase(t, k) for k in range(N_LEGS)]
+        support = [k for k in range(N_LEGS) if phases[k] is Phase.SUPPORT]
+        contacts = {k: plan.contact_point(k, t) for k in support}
+        warm = {} if prev is None else {"q0": prev.q, "T0": prev.T_world_body}
+        res = solve_body_pose(model, T_plan, contacts, substrate=plane, **warm)
+        statuses.append(res.status.value)
+        T = res.T_world_body
+        Q = res.q.copy()
+        detaching = [k for k in range(N_LEGS) if phases[k] is Phase.DETACH]
+        if detaching:
+            for k in detaching:
+                if k not in detach_start or detach_start[k][0] != h:
+                    last_beta.pop(k, None)
+                    start_beta = prev.approach[k] if prev is not None and not np.isnan(prev.approach[k]) else params.support_beta
+                    detach_start[k] = (h, float(start_beta))
+            # the planned ramp, never below the angle already reached; where the joints would leave their
+            # limits (the body keeps moving), the metatarsus turns further, as detaching does anyway
+            betas = np.array([max(plan.detach_beta(t, detach_start[k][1]), last_beta.get(k, -np.inf)) for k in detaching])
+            pts = np.array([plan.contact_point(k, t) for k in detaching])
+            legs_arr = np.array(detaching)
+            qd, valid = kin.contact_ik_legs(legs_arr, T, pts, betas, plane.n)
+            ok = valid & model.within_limits(qd)
+            for extra in np.radians([0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0]):
+                if ok.all():
+                    break
+                trial = np.where(ok, betas, np.minimum(betas + extra, params.detach_beta + np.radians(5.0)))
+                qt, vt = kin.contact_ik_legs(legs_arr, T, pts, trial, plane.n)
+                okt = vt & model.within_limits(qt)
+                take = ~ok & okt
+                betas, qd, ok = np.where(take, trial, betas), np.where(take[:, None], qt, qd), ok | okt
+            for k, b in zip(detaching, betas):
+                last_beta[k] = float(b)
+            bad = [model.leg_names[k] for k, good in zip(detaching, ok) if not good]
+            if bad:
+                raise GaitError(
+                    f"t = {t:.3f} s: detaching leg(s) {bad} cannot reach their approach-angle ramp within the joint "
+                    f"limits; try a smaller stride (now {params.stride} m) or a lower detach angle"
+                )
+            Q[detaching] = qd
+        for k in range(N_LEGS):
+            if phases[k] in (Phase.RETURN, Phase.ATTACH):
+                p, beta = plan.swing(k, t)
+                previous = prev.q[k] if prev is not None else Q[k]
+                qk = _solve_swing(model, kin, k, T, p, beta, plane, previous)
+                if qk is None:
+                    raise GaitError(
+                        f"t = {t:.3f} s: the swing path of {model.leg_names[k]} leaves the reach or the joint limits; "
+                        f"try a smaller stride (now {params.stride} m) or lift (now {params.lift} m)"
+                    )
+                Q[k] = qk
+        out_T[i] = T
+        out_q[i] = Q
+        for k in range(N_LEGS):
+            phase[i, k] = phases[k].code
+            contact[i, k] = phases[k] in (Phase.SUPPORT, Phase.DETACH)
+        feet_b = model.robot_fk(Q)
+        a = feet_b[:, :3, 0] @ T[:3, :3].T
+        approach[i] = np.arcsin(np.clip(-(a @ plane.n), -1.0, 1.0))
+        margin[i] = adhesion.margin(approach[i][contact[i]], plane.n)
+        prev = type("Prev", (), {"q": Q, "T_world_body": T, "approach": np.where(contact[i], approach[i], np.nan)})()
+        if progress is not None:
+            progress(i + 1, ticks)
+    feet = np.einsum("tij,tkj->tki", out_T[:, :3, :3], model.robot_fk(out_q)[..., :3, 3]) + out_T[:, None, :3, 3]
+    pose = np.array([transform_to_pose(T) for T in out_T])
+    return Trajectory(times, out_T, pose, out_q, contact, feet, approach, phase, margin, statuses, plane, model, adhesion, plan)
+
+
+def text_progress(stream=sys.stderr) -> Callable[[int, int], None]:
+    """A one-line progress bar on ``stream``."""
+
+    def show(i: int, n: int) -> None:
+        if i == n or i % max(1, n // 50) == 0:
+            done = int(30 * i / n)
+            stream.write(f"\rsimulating [{'#' * done}{'.' * (30 - done)}] {i}/{n} ticks")
+            if i == n:
+                stream.write("\n")
+            stream.flush()
+
+    return show

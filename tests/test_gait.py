@@ -1,0 +1,175 @@
+"""Gait simulator: the issue's acceptance checks over whole trajectories."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from spidersym import GROUP_A, GROUP_B, SpiderModel, ValidationError
+from spidersym.cli import main
+from spidersym.gait import E_ARCUATA, AdhesionModel, GaitParams, Phase, simulate, summary, write_outputs
+
+MODEL = SpiderModel.default()
+SLOPES = [0, 45, 90, 180]
+
+
+@pytest.fixture(scope="module", params=SLOPES, ids=[f"{s}deg" for s in SLOPES])
+def walk(request):
+    return simulate(MODEL, slope=math.radians(request.param), cycles=2, dt=0.02)
+
+
+def contact_runs(traj, k):
+    c = traj.contact[:, k]
+    i = 0
+    while i < len(c):
+        if c[i]:
+            j = i
+            while j + 1 < len(c) and c[j + 1]:
+                j += 1
+            yield i, j
+            i = j + 1
+        else:
+            i += 1
+
+
+def test_stance_feet_do_not_move(walk):
+    for k in range(8):
+        for i, j in contact_runs(walk, k):
+            seg = walk.foot[i : j + 1, k]
+            assert np.max(np.linalg.norm(seg - seg[0], axis=1)) <= 1e-9
+
+
+def test_feet_are_the_fk_of_the_joints(walk):
+    for i in range(0, len(walk.t), 7):
+        T = walk.T_world_body[i]
+        for k in range(8):
+            np.testing.assert_allclose((T @ MODEL.leg_fk(k, walk.q[i, k]))[:3, 3], walk.foot[i, k], atol=1e-12)
+
+
+def test_joints_within_limits_and_contacts_on_the_substrate(walk):
+    assert MODEL.within_limits(walk.q).all()
+    d = (walk.foot - np.array(walk.plane.point)) @ walk.plane.n
+    assert np.all(np.abs(d[walk.contact]) < 1e-9)
+    assert np.all(d[~walk.contact] > -1e-9)  # swing feet never go through the substrate
+
+
+def test_approach_angles(walk):
+    support = walk.phase == Phase.SUPPORT.code
+    beta = np.degrees(walk.approach[support])
+    assert beta.min() >= 25 - 1e-9 and beta.max() <= 35 + 1e-9
+    lifts = 0
+    for k in range(8):
+        det = walk.phase[:, k] == Phase.DETACH.code
+        for i in np.flatnonzero(det[:-1] & ~det[1:]):  # the last tick before lift-off
+            assert np.degrees(walk.approach[i, k]) > 70
+            lifts += 1
+    assert lifts == 2 * 2 * 4  # two fundamental steps, two groups, four legs
+
+
+def test_contact_sets_are_a_tetrapod_or_all_eight(walk):
+    a = {MODEL.leg_index(n) for n in GROUP_A}
+    b = {MODEL.leg_index(n) for n in GROUP_B}
+    seen = set()
+    for row in walk.contact:
+        s = frozenset(np.flatnonzero(row))
+        assert s in (frozenset(a), frozenset(b), frozenset(range(8)))
+        seen.add(s)
+    assert len(seen) == 3
+
+
+def test_body_advances_every_cycle_and_holds_on(walk):
+    s = summary(walk)
+    assert all(adv > 0.9 * 0.03 for adv in s["advance_per_cycle_m"])
+    # parallel to the substrate at the set height
+    heights = (walk.T_world_body[:, :3, 3] - np.array(walk.plane.point)) @ walk.plane.n
+    np.testing.assert_allclose(heights, heights[0], atol=1e-9)
+    np.testing.assert_allclose(walk.T_world_body[:, :3, 2] @ walk.plane.n, 1.0, atol=1e-12)
+    m = s["min_adhesion_margin"]
+    assert m is None or m >= 1.0
+    assert s["slip_events"] == []
+    assert set(walk.solver_status) == {"optimal"}
+
+
+def test_any_direction_and_a_target_point():
+    traj = simulate(MODEL, slope=math.radians(30), direction=math.radians(135), cycles=1, dt=0.02)
+    move = traj.pose[-1, :3] - traj.pose[0, :3]
+    R = traj.plane.rotation
+    local = R.T @ move
+    assert math.degrees(math.atan2(local[1], local[0])) == pytest.approx(135, abs=1e-6)
+    target = (0.04, -0.02)
+    traj = simulate(MODEL, slope=math.radians(90), target=target, dt=0.02)
+    R = traj.plane.rotation
+    local = R.T @ (traj.pose[-1, :3] - traj.pose[0, :3])
+    np.testing.assert_allclose(local[:2], target, atol=1e-9)
+
+
+def test_tiny_safety_factor_reports_a_slip():
+    traj = simulate(MODEL, slope=math.radians(90), cycles=1, dt=0.02, safety_factor=0.5)
+    events = traj.slip_events()
+    assert events and events[0]["min_margin"] < 1
+    assert set(events[0]["legs_in_contact"]) <= set(MODEL.leg_names)
+    assert summary(traj)["slip_events"] == events
+
+
+def test_adhesion_model_figures():
+    a = AdhesionModel(mass=0.5)
+    assert a.foot_peak == pytest.approx(160 * 0.5 * 9.81 / 8)
+    f = a.foot_force(np.radians([30, 25, 35, 70, 0]))
+    assert f[0] == pytest.approx(a.foot_peak) and f[1] == pytest.approx(f[2]) and f[1] > 0.85 * a.foot_peak
+    assert f[3] < 1e-3 * a.foot_peak and f[4] < 0.05 * a.foot_peak
+    # E. arcuata: 38.12 nN x 624,000 setules = 2.38e-2 N; over 15.1 mg x g it is ~160
+    assert 38.12e-9 * 624_000 == pytest.approx(E_ARCUATA.total_force, rel=2e-3)
+    assert E_ARCUATA.safety_factor == pytest.approx(160, rel=0.01)
+    pull, shear = a.demand((0.0, 0.0, -1.0))  # ceiling
+    assert pull == pytest.approx(0.5 * 9.81) and shear == pytest.approx(0.0, abs=1e-12)
+    assert a.margin(np.radians([30] * 4), (0, 0, 1)) == math.inf
+
+
+def test_outputs_and_cli(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "--slope-deg", "45", "--cycles", "1", "--dt", "0.02", "--out", str(out), "--quiet"]) == 0
+    assert {p.name for p in out.iterdir()} == {"trajectory.npz", "summary.json", "gait.png", "angles.png", "adhesion.png"}
+    data = np.load(out / "trajectory.npz")
+    n = len(data["t"])
+    shapes = {"T_world_body": (n, 4, 4), "pose": (n, 6), "q": (n, 8, 4), "contact": (n, 8), "foot": (n, 8, 3),
+              "approach": (n, 8), "phase": (n, 8), "adhesion_margin": (n,)}
+    for key, shape in shapes.items():
+        assert data[key].shape == shape, key
+    assert json.loads(str(data["model"])) == MODEL.to_dict()
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("distance_travelled_m", "mean_speed_m_s", "min_adhesion_margin", "support_approach_deg",
+                "min_joint_limit_margin_rad", "min_leg_clearance_m", "max_foot_slip_m", "slip_events"):
+        assert key in s
+    assert s["min_leg_clearance_m"] > 0.005
+    capsys.readouterr()
+    # bad options: a clear error and no output folder
+    for argv, message in (
+        (["--slope-deg", "190"], "--slope-deg must be in 0..180"),
+        (["--cycles", "-2"], "--cycles must be >= 1"),
+        (["--dt", "0"], "dt must be in (0, 0.1]"),
+    ):
+        target = tmp_path / "never"
+        assert main(["simulate", "--out", str(target), "--quiet", *argv]) == 2
+        assert message in capsys.readouterr().err and not target.exists()
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["simulate", "--out", str(f), "--quiet", "--cycles", "1"]) == 2
+    assert "is a file" in capsys.readouterr().err and f.read_text() == "x"
+    assert not list(tmp_path.glob(".never-*"))
+
+
+def test_bad_parameters():
+    with pytest.raises(ValidationError, match="transition"):
+        GaitParams(transition=1.5)
+    with pytest.raises(ValidationError, match="slope must be in"):
+        simulate(MODEL, slope=-0.1)
+    with pytest.raises(ValidationError, match="cycles must be an integer >= 1"):
+        simulate(MODEL, cycles=0)
+    with pytest.raises(ValueError, match="is a file"):
+        traj = simulate(MODEL, cycles=1, dt=0.05)
+        import tempfile
+        from pathlib import Path
+
+        with tempfile.NamedTemporaryFile() as fh:
+            write_outputs(traj, Path(fh.name))
