@@ -64,6 +64,7 @@ class ProgramFunction:
         self._fn: Callable[..., tuple] = namespace["_program"]
 
     def __call__(self, *groups: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """Evaluate on one array per input group (see the class docstring)."""
         if len(groups) != len(self.groups):
             raise TypeError(f"{self.program.name} takes {len(self.groups)} input groups, got {len(groups)}")
         scalars = []

@@ -9,8 +9,8 @@ import sys
 import casadi as ca
 import numpy as np
 import pytest
-
 from conftest import REPO, TOL_C, requires_cc
+
 from spidersym import CodegenError, SpiderModel
 from spidersym.cli import main
 from spidersym.codegen import build_functions, check_sources, generate_sources, write_sources

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import TOL_IK
+
 from spidersym import ContactError, JointLimitError, UnreachableError, ValidationError
 from spidersym.kinematics import Branch, body_from_contacts, contact_frame
 from spidersym.plane import Plane

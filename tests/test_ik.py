@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from conftest import TOL_IK, random_q
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import TOL_IK, random_q
 from spidersym import SpiderModel, UnreachableError, ValidationError
 from spidersym.kinematics import Branch
 

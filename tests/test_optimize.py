@@ -20,7 +20,10 @@ def stance(sigma):
     return plane, T, feet
 
 
-def check_hard(result, contacts, problem_window=(np.radians(25), np.radians(35))):
+WINDOW = (np.radians(25), np.radians(35))
+
+
+def check_hard(result, contacts, problem_window=WINDOW):
     T, Q = result.T_world_body, result.q
     for k, p in contacts.items():
         foot = (T @ MODEL.leg_fk(k, Q[k]))[:3, 3]

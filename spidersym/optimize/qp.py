@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import qpsolvers
-from scipy import sparse
 from numpy.typing import NDArray
+from scipy import sparse
 
 from ..model import N_LEGS
 from ..pose import difference
