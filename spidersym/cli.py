@@ -194,6 +194,45 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    import math
+    from pathlib import Path
+
+    from .errors import ValidationError
+    from .export import to_mjcf, to_urdf
+    from .plane import Plane
+
+    model = _load_model(args.model)
+    out = Path(args.out)
+    if out.is_dir():
+        raise ValidationError(f"--out {args.out!r} is a folder; give a file name")
+    if args.format == "urdf":
+        text = to_urdf(model, args.name)
+    else:
+        plane = None if args.slope_deg is None else Plane.incline(math.radians(args.slope_deg))
+        text = to_mjcf(model, args.name, substrate=plane)
+    try:
+        out.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise ValidationError(f"cannot write {args.out!r}: {exc.strerror}") from exc
+    print(f"wrote {out} ({args.format.upper()}, {len(text)} bytes)")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import math
+
+    from .errors import ValidationError
+    from .viewer import view
+
+    if not 0.0 <= args.slope_deg <= 180.0:
+        raise ValidationError(f"--slope-deg must be in 0..180, got {args.slope_deg}")
+    done = view(_load_model(args.model), slope=math.radians(args.slope_deg), png=args.png)
+    if done != "viewer":
+        print(f"rendered {args.png or 'spider_view.png'} with {done}")
+    return 0
+
+
 def _load_model(path: str | None):
     from .model import SpiderModel
 
@@ -254,6 +293,20 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--animate", action="store_true", help="also write animation.gif")
     si.add_argument("--quiet", action="store_true", help="no progress bar")
     si.set_defaults(func=_cmd_simulate)
+
+    ex = sub.add_parser("export", help="URDF or MJCF of the model (frames as the DH frames)")
+    ex.add_argument("format", choices=["urdf", "mjcf"])
+    ex.add_argument("--out", required=True, metavar="FILE")
+    ex.add_argument("--name", default="spider", help="robot/model name in the file")
+    ex.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
+    ex.add_argument("--slope-deg", type=float, help="MJCF only: add an incline of this slope under the robot")
+    ex.set_defaults(func=_cmd_export)
+
+    vw = sub.add_parser("view", help="the robot in MuJoCo's viewer; headless (or with --png) a PNG")
+    vw.add_argument("--slope-deg", type=float, default=30.0)
+    vw.add_argument("--png", metavar="FILE", help="write a PNG instead of opening the viewer")
+    vw.add_argument("--model", metavar="FILE", help="model JSON (default: SpiderModel.default())")
+    vw.set_defaults(func=_cmd_view)
     return parser
 
 
