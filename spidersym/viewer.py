@@ -37,7 +37,7 @@ def _mujoco_scene(model: SpiderModel, slope: float):
     T, plane = nominal_stance(model, slope)
     mj = mujoco.MjModel.from_xml_string(to_mjcf(model, substrate=plane, body_pose=T))
     data = mujoco.MjData(mj)
-    for k, leg in enumerate(model.leg_names):
+    for leg in model.leg_names:
         for j in range(4):
             jid = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_theta{j + 1}")
             data.qpos[mj.jnt_qposadr[jid]] = model.nominal[j]
