@@ -13,7 +13,7 @@ import qpsolvers
 from scipy.optimize import minimize
 
 from spidersym import Plane, SpiderModel
-from spidersym.optimize import solve_body_pose
+from spidersym.optimize import QPWorkspace, solve_body_pose
 from spidersym.pose import difference, make_transform, retract
 
 MODEL = SpiderModel.default()
@@ -31,12 +31,14 @@ def targets(n: int, rng: np.random.Generator) -> list[np.ndarray]:
 
 def warm_ticks(solver: str, contacts, steps: int = 100) -> tuple[float, float]:
     """A body sliding 0.1 mm per tick: the per-tick case of a gait. Returns (median, p90) [ms]."""
-    r = solve_body_pose(MODEL, T0, contacts, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0, solver=solver)
+    ws = QPWorkspace() if solver == "osqp+workspace" else None
+    solver = "osqp" if ws is not None else solver
+    r = solve_body_pose(MODEL, T0, contacts, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0, solver=solver, workspace=ws)
     times = []
     for i in range(steps):
         target = retract(T0, [1e-4 * i, 0.0, 0.0, 0.0, 0.0, 2e-4 * i])
         t = time.perf_counter()
-        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=solver)
+        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=solver, workspace=ws)
         times.append(time.perf_counter() - t)
         assert r.status.value == "optimal"
     return float(np.median(times) * 1e3), float(np.percentile(times, 90) * 1e3)
@@ -45,8 +47,9 @@ def warm_ticks(solver: str, contacts, steps: int = 100) -> tuple[float, float]:
 def cold(solver: str, contacts, tgts) -> tuple[float, int]:
     times, ok = [], 0
     for target in tgts:
+        ws = QPWorkspace() if solver == "osqp+workspace" else None  # a new one: nothing kept from before
         t = time.perf_counter()
-        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, solver=solver)
+        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, solver="osqp" if ws else solver, workspace=ws)
         times.append(time.perf_counter() - t)
         ok += r.status.value == "optimal"
     return float(np.median(times) * 1e3), ok
@@ -97,14 +100,14 @@ def slsqp(contacts, target, start_T, start_Q):
 def main() -> int:
     rng = np.random.default_rng(2008)
     tgts = targets(20, rng)
-    solvers = [s for s in ("osqp", "daqp") if s in qpsolvers.available_solvers]
+    solvers = [s for s in ("osqp", "daqp") if s in qpsolvers.available_solvers] + ["osqp+workspace"]
     print("body-pose solver, default model on a 30 deg incline (times in ms)")
-    print(f"{'solver':8s} {'stance':8s} {'warm median':>12s} {'warm p90':>9s} {'cold median':>12s} {'cold optimal':>13s}")
+    print(f"{'solver':14s} {'stance':8s} {'warm median':>12s} {'warm p90':>9s} {'cold median':>12s} {'cold optimal':>13s}")
     for solver in solvers:
         for label, contacts in (("8 legs", FEET), ("tetrapod", TETRAPOD)):
             wm, wp = warm_ticks(solver, contacts)
             cm, ok = cold(solver, contacts, tgts)
-            print(f"{solver:8s} {label:8s} {wm:12.2f} {wp:9.2f} {cm:12.2f} {ok:>10d}/{len(tgts)}")
+            print(f"{solver:14s} {label:8s} {wm:12.2f} {wp:9.2f} {cm:12.2f} {ok:>10d}/{len(tgts)}")
     print("\nSciPy SLSQP on the same problems (8 legs, same targets, started from the same feasible pose):")
     ours, theirs, worst_ours, worst_theirs = [], [], {}, {}
     for target in tgts[:10]:

@@ -188,3 +188,22 @@ def test_approach_jacobian_of_the_linearisation_is_the_symbolic_one():
     for k in range(8):
         np.testing.assert_allclose(lin.Ja[k][:, 6:], MODEL.approach_jacobian(k, Q[k]), atol=1e-12)
         np.testing.assert_allclose(lin.J[k][:, 6:], MODEL.leg_jacobian(k, Q[k]), atol=1e-12)
+
+
+def test_workspace_gives_the_same_solutions():
+    from spidersym.optimize import QPWorkspace
+
+    plane, T0, feet = stance(np.radians(30))
+    ws = QPWorkspace()
+    r_a = r_b = None
+    for i in range(5):
+        target = retract(T0, [0.002 * i, 0.0, 0.0, 0.0, 0.0, 0.01 * i])
+        warm_a = {} if r_a is None else {"q0": r_a.q, "T0": r_a.T_world_body}
+        warm_b = {} if r_b is None else {"q0": r_b.q, "T0": r_b.T_world_body}
+        r_a = solve_body_pose(MODEL, target, feet, substrate=plane, **warm_a)
+        r_b = solve_body_pose(MODEL, target, feet, substrate=plane, workspace=ws, **warm_b)
+        assert r_a.status is r_b.status is Status.OPTIMAL
+        np.testing.assert_allclose(r_b.T_world_body, r_a.T_world_body, atol=1e-9)
+        np.testing.assert_allclose(r_b.q, r_a.q, atol=1e-6)
+        check_hard(r_b, feet)
+    assert ws.setups == 1 and ws.solves >= 5

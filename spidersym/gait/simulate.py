@@ -1,7 +1,7 @@
 """Kinematic simulation of the alternate-tetrapod gait on an inclined plane, with adhesion control.
 
 At every tick (default 100 Hz) the body pose is solved with :func:`spidersym.optimize.solve_body_pose`
-(warm-started) for the planned pose and the supporting feet; detaching legs follow their approach-angle
+(warm-started from the previous tick, OSQP kept set up in a :class:`~spidersym.optimize.QPWorkspace`) for the planned pose and the supporting feet; detaching legs follow their approach-angle
 ramp by the closed-form contact IK (their feet stay on their points); swinging legs follow their swing
 paths by the free-flight IK. Every foot in contact is placed by the exact contact IK, so no stance foot
 slides.
@@ -21,7 +21,7 @@ from .. import numeric
 from .._validate import scalar
 from ..errors import ValidationError
 from ..model import N_LEGS, SpiderModel
-from ..optimize import solve_body_pose
+from ..optimize import QPWorkspace, solve_body_pose
 from ..optimize.problem import engine
 from ..plane import Plane
 from ..pose import transform_to_pose
@@ -147,6 +147,7 @@ def simulate(
     ticks = int(round(plan.duration / step)) + 1
     times = np.linspace(0.0, plan.duration, ticks)
     kin = engine(model)
+    workspace = QPWorkspace()  # OSQP kept set up from tick to tick
     out_T = np.empty((ticks, 4, 4))
     out_q = np.empty((ticks, N_LEGS, 4))
     contact = np.zeros((ticks, N_LEGS), dtype=bool)
@@ -164,7 +165,7 @@ def simulate(
         support = [k for k in range(N_LEGS) if phases[k] is Phase.SUPPORT]
         contacts = {k: plan.contact_point(k, t) for k in support}
         warm = {} if prev is None else {"q0": prev.q, "T0": prev.T_world_body}
-        res = solve_body_pose(model, T_plan, contacts, substrate=plane, **warm)
+        res = solve_body_pose(model, T_plan, contacts, substrate=plane, workspace=workspace, **warm)
         statuses.append(res.status.value)
         T = res.T_world_body
         Q = res.q.copy()

@@ -3,10 +3,12 @@
 from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, linearize
 from .qp import N_VARS, TrustRegion, build_qp
 from .solve import BodyPoseResult, Status, feasible_start, solve_body_pose
+from .workspace import QPWorkspace
 
 __all__ = [
     "COMPONENTS",
     "N_VARS",
+    "QPWorkspace",
     "BodyPoseProblem",
     "BodyPoseResult",
     "Linearization",

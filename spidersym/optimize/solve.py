@@ -30,6 +30,7 @@ from ..plane import Plane
 from ..pose import as_transform, difference, make_transform, retract, transform_to_pose
 from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, engine, linearize
 from .qp import TrustRegion, build_qp
+from .workspace import QPWorkspace
 
 __all__ = ["Status", "BodyPoseResult", "solve_body_pose", "feasible_start"]
 
@@ -297,10 +298,11 @@ def _result(problem, status, T, Q, iterations, start, lin: Linearization) -> Bod
     )
 
 
-def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, target_tol):
+def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, target_tol, workspace=None):
     """SQP iterations from a feasible ``(T, Q)``; every accepted iterate is exactly feasible.
 
-    Returns ``(T, Q, iterations, solved)``; ``solved`` is False when a QP had no solution.
+    Returns ``(T, Q, iterations, solved, lin)``; ``solved`` is False when a QP had no solution; ``lin``
+    is the linearisation at the returned iterate.
     """
     model = problem.model
     n = problem.substrate.n
@@ -313,18 +315,19 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
     for iterations in range(1, max_iter + 1):
         if np.max(np.abs(difference(problem.T_target, T))) <= target_tol:
             break
-        qp = build_qp(problem, T, Q, lin, trust, sparse_matrices=solver in qpsolvers.sparse_solvers)
+        sparse_qp = solver in qpsolvers.sparse_solvers and workspace is None
+        qp = build_qp(problem, T, Q, lin, trust, sparse_matrices=sparse_qp)
         try:
             with warnings.catch_warnings():  # an inaccurate QP is handled below
                 warnings.simplefilter("ignore")
-                sol = qpsolvers.solve_problem(qp, solver=solver, **opts)
+                sol = workspace.solve(qp) if workspace is not None else qpsolvers.solve_problem(qp, solver=solver, **opts)
         except Exception as exc:  # backend errors become ours
             raise SolverError(f"QP solver {solver} failed: {exc}", problem=qp) from exc
         if not sol.found or sol.x is None:
             # no (accurate) QP solution: a smaller step, or stop at the current feasible iterate
             failures += 1
             if failures > 3 or problem.hard.all():
-                return T, Q, iterations, False
+                return T, Q, iterations, False, lin
             trust = trust.scaled(0.25)
             continue
         failures = 0
@@ -354,7 +357,7 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
         lin = linearize(model, T, Q, n)
         if step < STEP_TOL or (step < CONVERGED_STEP and np.max(np.abs(difference(problem.T_target, T))) <= TARGET_TOL):
             break  # (a step this small leaves the next one at the QP's accuracy: SQP converges quadratically)
-    return T, Q, iterations, True
+    return T, Q, iterations, True, lin
 
 
 def solve_body_pose(
@@ -375,6 +378,7 @@ def solve_body_pose(
     max_iter: int = 50,
     target_tol: float = TARGET_TOL,
     solver_options: Mapping | None = None,
+    workspace: QPWorkspace | None = None,
 ) -> BodyPoseResult:
     """The body pose closest to ``target`` with every leg's joints, holding the stance feet.
 
@@ -395,6 +399,8 @@ def solve_body_pose(
         max_iter: SQP iterations at most.
         target_tol: target residual [m, rad] that counts as met.
         solver_options: extra keyword arguments for the QP solver.
+        workspace: a :class:`~spidersym.optimize.QPWorkspace` to keep OSQP set up between calls (solves
+            the same QPs with OSQP directly instead of through qpsolvers; for repeated nearby solves).
 
     Returns:
         A :class:`BodyPoseResult`; an unreachable target is a status, not an exception.
@@ -428,18 +434,17 @@ def solve_body_pose(
     held = replace(problem, hard=np.ones(6, dtype=bool))
     iterations = 0
     if np.max(np.abs(difference(problem.T_target, T))) <= NEAR:
-        T, Q, iterations, solved = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0)
+        T, Q, iterations, solved, lin = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0, workspace)
         met = solved and np.max(np.abs(difference(problem.T_target, T))) <= target_tol
     else:
         met = False
     if not met:
         priority = replace(problem, weights=replace(w, approach=w.approach * 1e-6, swing_target=w.swing_target * 1e-6))
-        T, Q, it1, _ = _sqp(priority, T, Q, branches, solver, opts, max_iter, target_tol)
+        T, Q, it1, _, lin = _sqp(priority, T, Q, branches, solver, opts, max_iter, target_tol, workspace)
         iterations += it1
         met = np.max(np.abs(difference(problem.T_target, T))) <= target_tol
         if met and not problem.hard.all():
-            T, Q, it2, _ = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0)
+            T, Q, it2, _, lin = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0, workspace)
             iterations += it2
     status = Status.OPTIMAL if np.max(np.abs(difference(problem.T_target, T))) <= target_tol else Status.TARGET_UNREACHABLE
-    lin = linearize(model, T, Q, problem.substrate.n)
     return _result(problem, status, T, Q, iterations, start, lin)
