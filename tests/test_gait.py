@@ -20,17 +20,17 @@ def walk(request):
 
 
 def contact_runs(traj, k):
-    c = traj.contact[:, k]
-    i = 0
-    while i < len(c):
-        if c[i]:
-            j = i
-            while j + 1 < len(c) and c[j + 1]:
-                j += 1
-            yield i, j
-            i = j + 1
-        else:
-            i += 1
+    """Runs of contact of leg k, found independently of the package's helper."""
+    runs, start = [], None
+    for i, c in enumerate(traj.contact[:, k]):
+        if c and start is None:
+            start = i
+        if not c and start is not None:
+            runs.append((start, i - 1))
+            start = None
+    if start is not None:
+        runs.append((start, len(traj.t) - 1))
+    return runs
 
 
 def test_stance_feet_do_not_move(walk):

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ValidationError
 from .plan import Phase
-from .simulate import Trajectory
+from .simulate import Trajectory, true_runs
 
 __all__ = ["summary", "leg_clearance", "write_outputs", "plot_gait", "plot_angles", "plot_adhesion", "animate"]
 
@@ -76,18 +76,9 @@ def summary(traj: Trajectory) -> dict:
     # foot slip: how far a foot moves while in contact
     slip = 0.0
     for k in range(8):
-        c = traj.contact[:, k]
-        i = 0
-        while i < len(c):
-            if c[i]:
-                j = i
-                while j + 1 < len(c) and c[j + 1]:
-                    j += 1
-                seg = traj.foot[i : j + 1, k]
-                slip = max(slip, float(np.max(np.linalg.norm(seg - seg[0], axis=1))))
-                i = j + 1
-            else:
-                i += 1
+        for i, j in true_runs(traj.contact[:, k]):
+            seg = traj.foot[i : j + 1, k]
+            slip = max(slip, float(np.max(np.linalg.norm(seg - seg[0], axis=1))))
     per_cycle = []
     step = plan.params.step_time
     for c in range(plan.half_steps // 2):

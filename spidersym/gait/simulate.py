@@ -28,7 +28,7 @@ from ..pose import transform_to_pose
 from .adhesion import SAFETY_FACTOR, AdhesionModel
 from .plan import GaitError, GaitParams, GaitPlan, Phase
 
-__all__ = ["GaitError", "Trajectory", "simulate"]
+__all__ = ["GaitError", "Trajectory", "simulate", "true_runs"]
 
 
 @dataclass
@@ -61,22 +61,21 @@ class Trajectory:
     def slip_events(self) -> list[dict]:
         """Intervals where the adhesion margin drops below 1: start, end [s], the legs in contact."""
         events = []
-        low = self.adhesion_margin < 1.0
-        i = 0
-        while i < len(low):
-            if low[i]:
-                j = i
-                while j + 1 < len(low) and low[j + 1]:
-                    j += 1
-                legs = sorted({self.model.leg_names[k] for r in range(i, j + 1) for k in np.flatnonzero(self.contact[r])})
-                events.append({
-                    "t_start": float(self.t[i]), "t_end": float(self.t[j]),
-                    "min_margin": float(self.adhesion_margin[i : j + 1].min()), "legs_in_contact": legs,
-                })
-                i = j + 1
-            else:
-                i += 1
+        for i, j in true_runs(self.adhesion_margin < 1.0):
+            legs = sorted({self.model.leg_names[k] for r in range(i, j + 1) for k in np.flatnonzero(self.contact[r])})
+            events.append({
+                "t_start": float(self.t[i]), "t_end": float(self.t[j]),
+                "min_margin": float(self.adhesion_margin[i : j + 1].min()), "legs_in_contact": legs,
+            })
         return events
+
+
+def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """``(first, last)`` index of every run of True in a 1-D mask."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    starts = np.flatnonzero(m[1:] & ~m[:-1])
+    ends = np.flatnonzero(~m[1:] & m[:-1]) - 1
+    return list(zip(starts.tolist(), ends.tolist()))
 
 
 def _solve_swing(model: SpiderModel, kin, leg: int, T: NDArray, p_world: NDArray, beta: float, plane: Plane, prev: NDArray):
