@@ -218,13 +218,13 @@ def plane_frame(normal: sp.Matrix) -> sp.Matrix:
     m1 = sp.sqrt(nz**2 + nx**2)
     m2 = sp.sqrt(nz**2 + ny**2)
     use_first = m1 > 1e-9
-    safe1 = sp.Max(m1, 1e-300)
-    safe2 = sp.Max(m2, 1e-300)
+    inv1 = 1 / sp.Max(m1, 1e-300)  # one division each, then products
+    inv2 = 1 / sp.Max(m2, 1e-300)
     x = sp.Matrix(
         [
-            sp.Piecewise((nz / safe1, use_first), (0, True)),
-            sp.Piecewise((0, use_first), (nz / safe2, True)),
-            sp.Piecewise((-nx / safe1, use_first), (-ny / safe2, True)),
+            sp.Piecewise((nz * inv1, use_first), (0, True)),
+            sp.Piecewise((0, use_first), (nz * inv2, True)),
+            sp.Piecewise((-nx * inv1, use_first), (-ny * inv2, True)),
         ]
     )
     z = sp.Matrix([nx, ny, nz])
@@ -245,8 +245,11 @@ def zyz_from_rotation(R: sp.Matrix) -> sp.Matrix:
     sb = sp.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)
     b = sp.atan2(sb, R[2, 2])
     lock = sb < ZYZ_TOL
-    # at b = 0, R = Rz(a + c); at b = pi, R01 = -sin(a - c), R11 = cos(a - c): with c = 0 both give a
-    a = sp.Piecewise((sp.atan2(-R[0, 1], R[1, 1]), lock), (sp.atan2(R[1, 2], R[0, 2]), True))
+    # at b = 0, R = Rz(a + c); at b = pi, R01 = -sin(a - c), R11 = cos(a - c): with c = 0 both give
+    # a = atan2(-R01, R11). One atan2 serves both cases: at the lock R02, R12 are below 1e-12 and only
+    # perturb it by as much; away from it the lock terms are switched off exactly.
+    on = sp.Piecewise((1, lock), (0, True))
+    a = sp.atan2(R[1, 2] - on * R[0, 1], R[0, 2] + on * R[1, 1])
     c = sp.Piecewise((0, lock), (sp.atan2(R[2, 1], -R[2, 0]), True))
     return sp.Matrix([a, b, c])
 
