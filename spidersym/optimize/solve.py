@@ -58,8 +58,7 @@ class BodyPoseResult:
 
     Attributes:
         status: optimal (target met), target_unreachable (the nearest feasible pose) or infeasible.
-        T_world_body: the body pose (4x4).
-        pose: the same as ZYZ ``(x, y, z, phi_B, theta_B, psi_B)`` [m, rad].
+        T_world_body: the body pose (4x4); ``pose`` gives it as ZYZ ``(x, y, z, phi_B, theta_B, psi_B)``.
         q: (8, 4) joints [rad].
         approach: (8,) approach angles to the substrate [rad] (NaN for swing legs).
         stance: stance leg names.
@@ -73,7 +72,6 @@ class BodyPoseResult:
 
     status: Status
     T_world_body: NDArray[np.float64]
-    pose: NDArray[np.float64]
     q: NDArray[np.float64]
     approach: NDArray[np.float64]
     stance: tuple[str, ...]
@@ -82,6 +80,11 @@ class BodyPoseResult:
     active: list[str]
     solve_time: float
     problem: BodyPoseProblem = field(repr=False)
+
+    @property
+    def pose(self) -> NDArray[np.float64]:
+        """The body pose as ZYZ ``(x, y, z, phi_B, theta_B, psi_B)`` [m, rad]."""
+        return transform_to_pose(self.T_world_body)
 
     def to_dict(self) -> dict:
         """JSON-ready form (radians, metres)."""
@@ -262,13 +265,11 @@ def _result(problem, status, T, Q, iterations, start, lin: Linearization) -> Bod
     lo, hi = problem.beta_window
     window = float(np.max(np.maximum(lo - approach[stance], approach[stance] - hi), initial=0.0))
     margin = model.limit_margin(Q)
-    active = []
-    for k in range(N_LEGS):
-        for j in range(4):
-            if Q[k, j] - model.lower[j] < 1e-6:
-                active.append(f"{model.leg_names[k]}.theta{j + 1} lower")
-            if model.upper[j] - Q[k, j] < 1e-6:
-                active.append(f"{model.leg_names[k]}.theta{j + 1} upper")
+    active = [
+        f"{model.leg_names[k]}.theta{j + 1} {side}"
+        for side, gap in (("lower", Q - model.lower), ("upper", model.upper - Q))
+        for k, j in zip(*np.nonzero(gap < 1e-6))
+    ]
     for k in stance:
         if approach[k] - lo < 1e-6:
             active.append(f"{model.leg_names[k]}.beta lower")
@@ -286,7 +287,6 @@ def _result(problem, status, T, Q, iterations, start, lin: Linearization) -> Bod
     return BodyPoseResult(
         status=status,
         T_world_body=T,
-        pose=transform_to_pose(T),
         q=Q,
         approach=approach,
         stance=tuple(model.leg_names[k] for k in stance),
