@@ -216,7 +216,7 @@ def test_fast_path_falls_back_without_a_compiler(monkeypatch, model):
 def test_prefix(tmp_path):
     files = generate_sources(SpiderModel.default(), prefix="acme_")
     assert "acme_spidersym.h" in files and "acme_spidersym_kinematics.c" in files
-    assert "int acme_leg_fk(" in files["acme_spidersym_kinematics.h"] or "acme_leg_fk(" in files["acme_spidersym_kinematics.h"]
+    assert re.search(r"\bint acme_leg_fk\(", files["acme_spidersym_kinematics.h"])
     assert "acme_spidersym_leg_fk(" in files["acme_spidersym.h"]
     with pytest.raises(CodegenError, match="prefix must be empty or a C identifier"):
         generate_sources(SpiderModel.default(), prefix="9bad-")

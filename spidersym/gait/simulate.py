@@ -70,6 +70,15 @@ class Trajectory:
         return events
 
 
+@dataclass(frozen=True)
+class _Tick:
+    """The previous tick's state that the next one starts from."""
+
+    q: NDArray[np.float64]
+    T_world_body: NDArray[np.float64]
+    approach: NDArray[np.float64]  # NaN for legs not in contact
+
+
 def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     """``(first, last)`` index of every run of True in a 1-D mask."""
     m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
@@ -219,7 +228,7 @@ def simulate(
         a = feet_b[:, :3, 0] @ T[:3, :3].T
         approach[i] = np.arcsin(np.clip(-(a @ plane.n), -1.0, 1.0))
         margin[i] = adhesion.margin(approach[i][contact[i]], plane.n)
-        prev = type("Prev", (), {"q": Q, "T_world_body": T, "approach": np.where(contact[i], approach[i], np.nan)})()
+        prev = _Tick(Q, T, np.where(contact[i], approach[i], np.nan))
         if progress is not None:
             progress(i + 1, ticks)
     feet = np.einsum("tij,tkj->tki", out_T[:, :3, :3], model.robot_fk(out_q)[..., :3, 3]) + out_T[:, None, :3, 3]

@@ -232,7 +232,6 @@ def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
         if not oks.any(axis=(0, 1)).all():
             continue
         Qs = np.empty((g, 4))
-        chosen_betas = np.empty(g)
         branches = []
         for i in range(g):
             m_idx = int(np.flatnonzero(oks[:, :, i].any(axis=0))[0])  # the beta closest to the optimum
@@ -245,7 +244,6 @@ def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
                 br = int(np.flatnonzero(ok_b)[0])
             branches.append(br)
             Qs[i] = qs[br, m_idx, i]
-            chosen_betas[i] = betas[m_idx]
         return T, _assemble(problem, Qs), branches
     return None
 
