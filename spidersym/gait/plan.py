@@ -64,8 +64,10 @@ class GaitParams:
         support_beta: approach angle at touch-down [rad] (30°).
         detach_beta: approach angle reached before lift-off [rad] (72°, past 70°).
         attach_fraction: last part of the swing counted as attaching.
-        stance_radius: distance of the footholds from the body centre, in the substrate plane [m]
-            (the nominal posture's is 0.1838 m; a little less leaves room to detach at 72°).
+        stance_radius: distance of the footholds from the body centre, in the substrate plane [m];
+            default ``len_hip + 0.923 (r_nominal - len_hip)`` with ``r_nominal`` the nominal posture's
+            foot distance (0.1735 m for the default model: a little inside the nominal foot leaves
+            room to detach at 72°).
     """
 
     stride: float = 0.03
@@ -77,19 +79,25 @@ class GaitParams:
     support_beta: float = float(np.radians(30.0))
     detach_beta: float = float(np.radians(72.0))
     attach_fraction: float = 0.3
-    stance_radius: float = 0.1735
+    stance_radius: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("stride", "step_time", "transition", "lift", "retract", "support_beta", "detach_beta", "attach_fraction", "stance_radius"):
+        for name in ("stride", "step_time", "transition", "lift", "retract", "support_beta", "detach_beta", "attach_fraction"):
             value = scalar(getattr(self, name), name)
             if value < 0 or (name in ("step_time",) and value == 0):
                 raise ValidationError(f"{name} must be {'> 0' if name == 'step_time' else '>= 0'}, got {value}")
         if self.transition >= self.step_time / 2:
             raise ValidationError(f"transition ({self.transition} s) must be shorter than a half-step ({self.step_time / 2} s)")
+        if self.stance_radius is not None and scalar(self.stance_radius, "stance_radius") <= 0:
+            raise ValidationError(f"stance_radius must be > 0 m, got {self.stance_radius}")
         if self.height is not None and scalar(self.height, "height") <= 0:
             raise ValidationError(f"height must be > 0 m, got {self.height}")
         if not 0 < self.attach_fraction < 1:
             raise ValidationError(f"attach_fraction must be in (0, 1), got {self.attach_fraction}")
+
+
+#: Default footholds: this fraction of the nominal foot's distance from the hip (see GaitParams).
+STANCE_FRACTION = 0.923
 
 
 def _smooth(s: float) -> float:
@@ -139,9 +147,12 @@ class GaitPlan:
         self.last_fraction = float(last_stride_fraction)
         self.groups = (tuple(model.leg_index(n) for n in GROUP_A), tuple(model.leg_index(n) for n in GROUP_B))
         theta0 = model.mount_angles_array
-        self._stance_feet = np.stack(
-            [params.stance_radius * np.cos(theta0), params.stance_radius * np.sin(theta0), np.full(8, -height)], axis=1
-        )
+        radius = params.stance_radius
+        if radius is None:
+            nominal = float(np.hypot(*model.leg_fk(0, model.nominal)[:2, 3]))
+            radius = model.len_hip + STANCE_FRACTION * (nominal - model.len_hip)
+        self.stance_radius = radius
+        self._stance_feet = np.stack([radius * np.cos(theta0), radius * np.sin(theta0), np.full(8, -height)], axis=1)
         self._footholds: dict[tuple[int, int], NDArray[np.float64]] = {}
         self._landing_beta: dict[tuple[int, int], float] = {}
 
@@ -231,15 +242,17 @@ class GaitPlan:
                 raise GaitError(
                     f"foothold {b} of {self.model.leg_names[leg]} at {np.round(self.foothold(leg, b), 4).tolist()} m cannot be "
                     f"reached inside the joint limits at any approach angle of the support window; try a smaller stride "
-                    f"(now {self.params.stride} m) or another stance_radius (now {self.params.stance_radius} m)"
+                    f"(now {self.params.stride} m) or another stance_radius (now {self.stance_radius:.4f} m)"
                 )
             self._landing_beta[key] = chosen
         return self._landing_beta[key]
 
     def detach_beta(self, t: float, start_beta: float) -> float:
-        """Approach angle of a detaching leg at time ``t``, from ``start_beta`` to ``detach_beta``."""
+        """Approach angle of a detaching leg at time ``t``, from ``start_beta`` to ``detach_beta``
+        (reached at 3/4 of the transition, then held)."""
         h = self.half_step(t)
-        s = (t - h * self.half) / self.params.transition if self.params.transition > 0 else 1.0
+        # the ramp ends at 3/4 of the transition and holds: past 70 deg before lift-off at any tick
+        s = (t - h * self.half) / (0.75 * self.params.transition) if self.params.transition > 0 else 1.0
         return start_beta + (self.params.detach_beta - start_beta) * _smooth(s)
 
     def swing(self, leg: int, t: float) -> tuple[NDArray[np.float64], float]:
