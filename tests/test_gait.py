@@ -173,3 +173,12 @@ def test_bad_parameters():
 
         with tempfile.NamedTemporaryFile() as fh:
             write_outputs(traj, Path(fh.name))
+
+
+def test_a_larger_model_walks_with_scaled_footholds():
+    big = SpiderModel(len_hip=0.075, len_f=0.09, len_t=0.09, len_m=0.075, mass=1.2)
+    traj = simulate(big, slope=math.radians(90), cycles=1, dt=0.05)
+    s = summary(traj)
+    assert traj.plan.stance_radius == pytest.approx(1.5 * 0.05 + 0.923 * 1.5 * (0.183830 - 0.05), rel=1e-4)
+    assert big.within_limits(traj.q).all() and s["max_foot_slip_m"] <= 1e-9
+    assert s["liftoff_approach_deg_min"] > 70 and s["advance_per_cycle_m"][0] > 0.029
