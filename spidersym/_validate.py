@@ -12,6 +12,9 @@ from .errors import ValidationError
 #: Tolerance on |n| - 1 for a unit normal, and on R^T R - I for a rotation.
 UNIT_TOL = 1e-6
 
+_EYE3 = np.eye(3)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+
 
 def _fmt(value: object) -> str:
     text = np.array2string(np.asarray(value), precision=6, threshold=12) if not isinstance(value, str) else repr(value)
@@ -74,8 +77,13 @@ def rotation(value: ArrayLike, name: str) -> NDArray[np.float64]:
     if arr.shape != (3, 3):
         raise ValidationError(f"{name} must have shape (3, 3), got shape {arr.shape}")
     finite(arr, name)
-    err = float(np.max(np.abs(arr.T @ arr - np.eye(3))))
-    if err > UNIT_TOL or np.linalg.det(arr) < 0:
+    err = float(np.abs(arr.T @ arr - _EYE3).max())
+    det = (
+        arr[0, 0] * (arr[1, 1] * arr[2, 2] - arr[1, 2] * arr[2, 1])
+        - arr[0, 1] * (arr[1, 0] * arr[2, 2] - arr[1, 2] * arr[2, 0])
+        + arr[0, 2] * (arr[1, 0] * arr[2, 1] - arr[1, 1] * arr[2, 0])
+    )
+    if err > UNIT_TOL or det < 0:
         raise ValidationError(
             f"{name} must be a rotation matrix (R^T R = I to {UNIT_TOL:g}, det R = +1); "
             f"got max |R^T R - I| = {err:.3g}, det = {np.linalg.det(arr):.6g}"
@@ -89,7 +97,7 @@ def transform(value: ArrayLike, name: str) -> NDArray[np.float64]:
     if arr.shape != (4, 4):
         raise ValidationError(f"{name} must be a 4x4 homogeneous transform, got shape {arr.shape}")
     finite(arr, name)
-    if not np.allclose(arr[3], (0.0, 0.0, 0.0, 1.0), atol=UNIT_TOL, rtol=0.0):
+    if float(np.abs(arr[3] - _LAST_ROW).max()) > UNIT_TOL:
         raise ValidationError(f"{name} must have last row (0, 0, 0, 1), got {_fmt(arr[3])}")
     rotation(arr[:3, :3], f"{name}[:3, :3]")
     out = arr.copy()

@@ -9,7 +9,7 @@ from functools import cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import scalar, vector
+from .._validate import finite, scalar, vector
 from ..errors import ContactError, ValidationError
 from ..model import N_LEGS, SpiderModel
 from ..plane import Plane
@@ -120,10 +120,16 @@ class BodyPoseProblem:
         stance = sorted({model.leg_index(leg) for leg in contacts})
         if len(stance) != len(contacts):
             raise ValidationError("contacts names a leg twice (by index and by name)")
-        by_index = {model.leg_index(leg): vector(p, f"contacts[{model.leg_name(leg)}]", 3) for leg, p in contacts.items()}
-        points = np.array([by_index[k] for k in stance]).reshape(len(stance), 3)
-        for k, p in zip(stance, points):
-            d = float(substrate.signed_distance(p))
+        index = {model.leg_index(leg): leg for leg in contacts}
+        try:
+            points = np.array([contacts[index[k]] for k in stance], dtype=np.float64).reshape(len(stance), 3)
+            finite(points, "contacts")
+        except (ValueError, TypeError):  # name the culprit
+            for k in stance:
+                vector(contacts[index[k]], f"contacts[{model.leg_names[k]}]", 3)
+            raise
+        off = (points - np.array(substrate.point)) @ substrate.n
+        for k, p, d in zip(stance, points, off):
             if abs(d) > CONTACT_TOL:
                 raise ContactError(
                     f"contact point of {model.leg_names[k]} {p.tolist()} is {d:.3g} m off the substrate (tolerance {CONTACT_TOL:g} m)"

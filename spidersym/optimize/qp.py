@@ -89,15 +89,25 @@ def build_qp(
     P[6:, 6:] += 2 * w.step * np.eye(4 * N_LEGS)
     A_rows, b_rows, G_rows, h_rows = [], [], [], []
     lo_b, hi_b = problem.beta_window
-    for k, point in zip(problem.stance, problem.contacts):
-        A_rows.append(_full(lin.J[k], k))
-        b_rows.append(point - lin.foot[k])
-        cosb = max(np.cos(lin.beta[k]), 1e-9)
-        g = _full((-(n @ lin.Ja[k]) / cosb)[None, :], k)[0]  # d beta / d x
-        G_rows += [g, -g]
-        h_rows += [hi_b - lin.beta[k], lin.beta[k] - lo_b]
-        P += 2 * w.approach * np.outer(g, g)
-        c += 2 * w.approach * (lin.beta[k] - problem.beta_opt) * g
+    st = np.array(problem.stance, dtype=int)
+    g = len(st)
+    if g:
+        rows = np.arange(g)[:, None]
+        cols = 6 + 4 * st[:, None] + np.arange(4)  # (g, 4): each stance leg's joint columns
+        A_st = np.zeros((g, 3, N_VARS))
+        A_st[:, :, :6] = lin.J[st, :, :6]
+        A_st[rows[:, :, None], np.arange(3)[None, :, None], cols[:, None, :]] = lin.J[st, :, 6:]
+        A_rows.append(A_st.reshape(3 * g, N_VARS))
+        b_rows.append((problem.contacts - lin.foot[st]).reshape(-1))
+        beta = lin.beta[st]
+        grad = -np.einsum("i,kij->kj", n, lin.Ja[st]) / np.maximum(np.cos(beta), 1e-9)[:, None]  # d beta / d (xi, q_k)
+        Gb = np.zeros((g, N_VARS))
+        Gb[:, :6] = grad[:, :6]
+        Gb[rows, cols] = grad[:, 6:]
+        G_rows += [Gb, -Gb]
+        h_rows += [hi_b - beta, beta - lo_b]
+        P += 2 * w.approach * Gb.T @ Gb
+        c += 2 * w.approach * (beta - problem.beta_opt) @ Gb
     for k in problem.swing:
         cols = _cols(k)
         if k in problem.swing_targets:
@@ -131,5 +141,5 @@ def build_qp(
     A = fmt(np.vstack(A_rows)) if A_rows else None
     b = np.concatenate(b_rows) if b_rows else None
     G = fmt(np.vstack(G_rows)) if G_rows else None
-    h = np.array(h_rows) if h_rows else None
+    h = np.concatenate(h_rows) if h_rows else None
     return qpsolvers.Problem(fmt(0.5 * (P + P.T)), c, G, h, A, b, lb, ub)

@@ -164,11 +164,13 @@ def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
     T = as_transform(T0, "T0")
     Q = problem.q0
     stance = list(problem.stance)
-    lin = linearize(model, T, Q, problem.substrate.n)
+    Tb, _ = engine(model).robot_kinematics(Q)
+    feet = Tb[stance, :3, 3] @ T[:3, :3].T + T[:3, 3]
+    a = Tb[stance, :3, 0] @ T[:3, :3].T
     lo, hi = problem.beta_window
-    beta = lin.beta[stance]
+    beta = np.arcsin(np.clip(-(a @ problem.substrate.n), -1.0, 1.0))
     if (
-        np.max(np.linalg.norm(lin.foot[stance] - problem.contacts, axis=1), initial=0.0) > 1e-9
+        np.max(np.linalg.norm(feet - problem.contacts, axis=1), initial=0.0) > 1e-9
         or np.any(beta < lo) or np.any(beta > hi) or not model.within_limits(Q).all()
     ):
         return None
@@ -254,9 +256,9 @@ def _assemble(problem: BodyPoseProblem, Qs: NDArray[np.float64]) -> NDArray[np.f
     return Q
 
 
-def _result(problem, status, T, Q, iterations, start, lin: Linearization) -> BodyPoseResult:
+def _result(problem, status, T, Q, iterations, start, lin: Linearization, e=None) -> BodyPoseResult:
     model = problem.model
-    e = difference(problem.T_target, T)
+    e = difference(problem.T_target, T) if e is None else e
     stance = list(problem.stance)
     approach = np.full(N_LEGS, np.nan)
     approach[stance] = lin.beta[stance]
@@ -311,7 +313,7 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
     iterations = 0
     failures = 0
     for iterations in range(1, max_iter + 1):
-        if np.max(np.abs(difference(problem.T_target, T))) <= target_tol:
+        if target_tol >= 0 and np.max(np.abs(difference(problem.T_target, T))) <= target_tol:
             break
         sparse_qp = solver in qpsolvers.sparse_solvers and workspace is None
         qp = build_qp(problem, T, Q, lin, trust, sparse_matrices=sparse_qp)
@@ -332,9 +334,9 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
         xi = sol.x[:6]
         dq = sol.x[6:].reshape(N_LEGS, 4)
         # predicted approach angles, clipped into the window
-        dbeta = np.array(
-            [-(n @ (lin.Ja[k] @ np.concatenate([xi, dq[k]]))) / max(np.cos(lin.beta[k]), 1e-9) for k in stance]
-        ).reshape(len(stance))
+        st = np.array(stance, dtype=int)
+        step_k = np.concatenate([np.broadcast_to(xi, (len(st), 6)), dq[st]], axis=1)  # (g, 10)
+        dbeta = -np.einsum("i,kij,kj->k", n, lin.Ja[st], step_k) / np.maximum(np.cos(lin.beta[st]), 1e-9)
         accepted = False
         for _ in range(8):
             T_new = retract(T, xi)
@@ -444,5 +446,6 @@ def solve_body_pose(
         if met and not problem.hard.all():
             T, Q, it2, _, lin = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0, workspace)
             iterations += it2
-    status = Status.OPTIMAL if np.max(np.abs(difference(problem.T_target, T))) <= target_tol else Status.TARGET_UNREACHABLE
-    return _result(problem, status, T, Q, iterations, start, lin)
+    e = difference(problem.T_target, T)
+    status = Status.OPTIMAL if np.max(np.abs(e)) <= target_tol else Status.TARGET_UNREACHABLE
+    return _result(problem, status, T, Q, iterations, start, lin, e)

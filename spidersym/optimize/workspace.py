@@ -9,6 +9,8 @@ that the pattern never changes between updates.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import qpsolvers
 from scipy import sparse
@@ -21,7 +23,11 @@ def _dense(M) -> np.ndarray:
 
 
 class QPWorkspace:
-    """Keeps OSQP set up between solves of QPs of one shape.
+    """Keeps OSQP set up between solves of QPs of one shape and sparsity.
+
+    The sparsity pattern is that of the first problem (upper triangle of ``P``; ``[A; G; I]``); a later
+    problem with an entry outside it is set up anew on the union of both patterns, so the pattern
+    settles after a solve or two and every further solve is an in-place update.
 
     Args:
         eps: OSQP's absolute and relative tolerances.
@@ -32,28 +38,23 @@ class QPWorkspace:
         self.eps = eps
         self.max_iter = max_iter
         self._solver = None
-        self._shape: tuple[int, int, int] | None = None
+        self._key: tuple | None = None
+        self._P_idx = self._A_idx = None
+        self._P_mask = self._A_mask = None
         self._x = None
         self._y = None
         self.setups = 0
         self.solves = 0
 
-    def _pattern(self, n: int, m: int):
-        iu = np.triu_indices(n)
-        P = sparse.csc_matrix((np.ones(len(iu[0])), iu), shape=(n, n))
-        A = sparse.csc_matrix(np.ones((m, n)))
-        return P, A
-
     def solve(self, problem: qpsolvers.Problem) -> qpsolvers.Solution:
         """Solve ``problem``; the result is a ``qpsolvers.Solution`` (``found``, ``x``)."""
         import osqp
 
-        P = _dense(problem.P)
+        P = np.triu(_dense(problem.P))
         n = P.shape[0]
         blocks, lows, highs = [], [], []
         if problem.A is not None:
-            A = _dense(problem.A)
-            blocks.append(A)
+            blocks.append(_dense(problem.A))
             lows.append(problem.b)
             highs.append(problem.b)
         if problem.G is not None:
@@ -66,25 +67,34 @@ class QPWorkspace:
         highs.append(problem.ub if problem.ub is not None else np.full(n, np.inf))
         A_full = np.vstack(blocks)
         lo, hi = np.concatenate(lows), np.concatenate(highs)
-        m = A_full.shape[0]
-        shape = (n, m, 0 if problem.A is None else problem.A.shape[0])
-        # the data arrays in the order of the fixed (full) CSC patterns
-        Px = _upper_data(P)
-        Ax = A_full.flatten(order="F")
-        if self._solver is None or shape != self._shape:
-            Pp, Ap = self._pattern(n, m)
-            Pp.data = Px.copy()
-            Ap.data = Ax.copy()
+        key = (n, A_full.shape[0], 0 if problem.A is None else problem.A.shape[0])
+        P_nz, A_nz = P != 0, A_full != 0
+        fits = (
+            self._solver is not None
+            and key == self._key
+            and not np.any(P_nz & ~self._P_mask)
+            and not np.any(A_nz & ~self._A_mask)
+        )
+        if not fits:
+            if key == self._key and self._P_mask is not None:
+                P_nz |= self._P_mask
+                A_nz |= self._A_mask
+            P_nz |= np.eye(n, dtype=bool)  # keep the diagonal: the regularised KKT needs it
+            self._P_mask, self._A_mask = P_nz, A_nz
+            self._P_idx = np.nonzero(P_nz.T)[::-1]  # column-major (CSC) order
+            self._A_idx = np.nonzero(A_nz.T)[::-1]
+            Pp = sparse.csc_matrix((P[self._P_idx], self._P_idx), shape=P.shape)
+            Ap = sparse.csc_matrix((A_full[self._A_idx], self._A_idx), shape=A_full.shape)
             self._solver = osqp.OSQP()
             self._solver.setup(
                 Pp, problem.q, Ap, lo, hi, verbose=False, eps_abs=self.eps, eps_rel=self.eps, polish=True,
                 max_iter=self.max_iter, warm_starting=True,
             )
-            self._shape = shape
+            self._key = key
             self._x = self._y = None
             self.setups += 1
         else:
-            self._solver.update(Px=Px, Ax=Ax, q=problem.q, l=lo, u=hi)
+            self._solver.update(Px=P[self._P_idx], Ax=A_full[self._A_idx], q=problem.q, l=lo, u=hi)
         if self._x is not None:
             self._solver.warm_start(x=self._x, y=self._y)
         result = self._solver.solve()
@@ -98,7 +108,14 @@ class QPWorkspace:
         return sol
 
 
+@cache
+def _upper_index(n: int) -> tuple[np.ndarray, np.ndarray]:
+    cols = np.concatenate([np.full(j + 1, j) for j in range(n)])
+    rows = np.concatenate([np.arange(j + 1) for j in range(n)])
+    return rows, cols
+
+
 def _upper_data(P: np.ndarray) -> np.ndarray:
     """Entries of the upper triangle of ``P`` in CSC order (column by column, rows 0..j)."""
-    n = P.shape[0]
-    return np.concatenate([P[: j + 1, j] for j in range(n)])
+    rows, cols = _upper_index(P.shape[0])
+    return P[rows, cols]
