@@ -87,20 +87,28 @@ def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), ends.tolist()))
 
 
-def _solve_swing(model: SpiderModel, kin, leg: int, T: NDArray, p_world: NDArray, beta: float, plane: Plane, prev: NDArray):
+def _solve_swing(model: SpiderModel, kin, legs: list[int], T: NDArray, targets: NDArray, betas: NDArray,
+                 plane: Plane, prev: NDArray) -> list[NDArray | None]:
+    """Joints of the swinging ``legs`` for world foot targets at approach angles ``betas``: the pitch of
+    every leg in one call, then the IK branch inside the limits closest to the previous joints."""
     R, t = T[:3, :3], T[:3, 3]
-    p_body = R.T @ (p_world - t)
+    p_body = (targets - t) @ R
     n_body = R.T @ plane.n
-    pitch = numeric.pitch_fn()(model.mount_angles[leg], p_body, beta, n_body, model.lengths)
-    if pitch["valid"][0] < 0.5:
-        return None
-    q, valid = kin.leg_ik(leg, p_body, float(pitch["phi"][0]))
-    ok = valid & model.within_limits(q)
-    if not ok.any():
-        return None
-    dist = np.max(np.abs((q - prev + np.pi) % (2 * np.pi) - np.pi), axis=-1)
-    dist[~ok] = np.inf
-    return q[int(np.argmin(dist))]
+    pitch = numeric.pitch_fn()(model.mount_angles_array[legs], p_body, betas, n_body, model.lengths)
+    out: list[NDArray | None] = []
+    for i, leg in enumerate(legs):
+        if pitch["valid"][i, 0] < 0.5:
+            out.append(None)
+            continue
+        q, valid = kin.leg_ik(leg, p_body[i], float(pitch["phi"][i, 0]))
+        ok = valid & model.within_limits(q)
+        if not ok.any():
+            out.append(None)
+            continue
+        dist = np.max(np.abs((q - prev[leg] + np.pi) % (2 * np.pi) - np.pi), axis=-1)
+        dist[~ok] = np.inf
+        out.append(q[int(np.argmin(dist))])
+    return out
 
 
 def simulate(
@@ -208,11 +216,13 @@ def simulate(
                     f"limits; try a smaller stride (now {params.stride} m) or a lower detach angle"
                 )
             Q[detaching] = qd
-        for k in range(N_LEGS):
-            if phases[k] in (Phase.RETURN, Phase.ATTACH):
-                p, beta = plan.swing(k, t)
-                previous = prev.q[k] if prev is not None else Q[k]
-                qk = _solve_swing(model, kin, k, T, p, beta, plane, previous)
+        swinging = [k for k in range(N_LEGS) if phases[k] in (Phase.RETURN, Phase.ATTACH)]
+        if swinging:
+            paths = [plan.swing(k, t) for k in swinging]
+            targets = np.array([p for p, _ in paths])
+            betas = np.array([b for _, b in paths])
+            previous = prev.q if prev is not None else Q
+            for k, qk in zip(swinging, _solve_swing(model, kin, swinging, T, targets, betas, plane, previous)):
                 if qk is None:
                     raise GaitError(
                         f"t = {t:.3f} s: the swing path of {model.leg_names[k]} leaves the reach or the joint limits; "
