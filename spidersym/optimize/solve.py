@@ -38,6 +38,8 @@ __all__ = ["Status", "BodyPoseResult", "solve_body_pose", "feasible_start"]
 TARGET_TOL = 1e-7
 #: Within this of the target [m, rad] the target is tried as a hard constraint from the start.
 NEAR = 0.02
+#: Largest joint change [rad] between q0 and the warm start at the target that keeps q0's branch.
+WARM_JOINT_STEP = 0.5
 #: With the target met, a step below this [m, rad] ends the iterations.
 CONVERGED_STEP = 1e-6
 #: An SQP step below this [m, rad] ends the iterations (the QP's own accuracy is ~1e-9).
@@ -154,9 +156,9 @@ def _all_branches(problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArr
 def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
     """``(T0, q0, branches)`` when they already hold every hard constraint exactly, else ``None``.
 
-    The branch of each stance leg is recognised as branch 0 when the closed form of branch 0 at
-    ``q0``'s own approach angle gives ``q0`` back; otherwise the full search decides. When the stance
-    legs reach the target pose at their current approach angles, the start is the target itself.
+    When the stance legs reach the target pose at their current approach angles on branch 0, close to
+    ``q0`` (within :data:`WARM_JOINT_STEP`), the start is the target itself. Otherwise ``(T0, q0)``, when
+    branch 0 at ``q0``'s own approach angles gives ``q0`` back; otherwise the full search decides.
     """
     if T0 is None or problem.q0 is None:
         return None
@@ -174,17 +176,19 @@ def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
         or np.any(beta < lo) or np.any(beta > hi) or not model.within_limits(Q).all()
     ):
         return None
+    branches = [0] * len(stance)
+    # the target itself, every stance leg keeping its approach angle: usually feasible per tick. Branch 0
+    # is q0's own when its solution there is next to q0 (a nearby target moves the joints a little; a
+    # branch change moves them by far more).
+    Qs, ok = _project(problem, problem.T_target, beta, branches)
+    if ok and np.all(np.abs((Qs - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < WARM_JOINT_STEP):
+        Q_target = Q.copy()
+        Q_target[stance] = Qs
+        return problem.T_target, Q_target, branches
     q, valid = engine(model).contact_ik_legs(np.array(stance), T, problem.contacts, beta, problem.substrate.n)
     same = valid & np.all(np.abs((q - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < 1e-6, axis=1)
     if not same.all():
         return None
-    branches = [0] * len(stance)
-    # the target itself, every stance leg keeping its approach angle: usually feasible per tick
-    Qs, ok = _project(problem, problem.T_target, beta, branches)
-    if ok:
-        Q_target = Q.copy()
-        Q_target[stance] = Qs
-        return problem.T_target, Q_target, branches
     return T, Q.copy(), branches
 
 
