@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from os import PathLike
 from typing import Any, Union
 
@@ -158,25 +159,25 @@ class SpiderModel:
         """``(len_hip, len_f, len_t, len_m)`` [m]."""
         return (self.len_hip, self.len_f, self.len_t, self.len_m)
 
-    @property
+    @cached_property
     def mount_angles_array(self) -> NDArray[np.float64]:
-        """Mount angles theta0, shape (8,) [rad]."""
-        return np.array(self.mount_angles)
+        """Mount angles theta0, shape (8,) [rad] (read-only)."""
+        return _frozen(np.array(self.mount_angles))
 
-    @property
+    @cached_property
     def lower(self) -> NDArray[np.float64]:
-        """Lower joint limits, shape (4,) [rad]."""
-        return np.array([lo for lo, _ in self.joint_limits])
+        """Lower joint limits, shape (4,) [rad] (read-only)."""
+        return _frozen(np.array([lo for lo, _ in self.joint_limits]))
 
-    @property
+    @cached_property
     def upper(self) -> NDArray[np.float64]:
-        """Upper joint limits, shape (4,) [rad]."""
-        return np.array([hi for _, hi in self.joint_limits])
+        """Upper joint limits, shape (4,) [rad] (read-only)."""
+        return _frozen(np.array([hi for _, hi in self.joint_limits]))
 
-    @property
+    @cached_property
     def nominal(self) -> NDArray[np.float64]:
-        """Nominal posture, shape (4,) [rad]."""
-        return np.array(self.nominal_q)
+        """Nominal posture, shape (4,) [rad] (read-only)."""
+        return _frozen(np.array(self.nominal_q))
 
     @property
     def reach(self) -> tuple[float, float]:
@@ -300,6 +301,11 @@ class SpiderModel:
     def robot_ik(self, T_world_body: ArrayLike, contacts: dict, **kwargs: Any) -> NDArray[np.float64]:
         """Whole-robot joints ``(8, 4)`` for a body pose and stance feet; see :func:`spidersym.kinematics.robot_ik`."""
         return _kin.robot_ik(self, T_world_body, contacts, **kwargs)
+
+
+def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
+    arr.setflags(write=False)
+    return arr
 
 
 def _jsonable(value: Any) -> Any:

@@ -12,6 +12,8 @@ vector ``w`` [rad] about the body origin (:func:`retract`, :func:`difference`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -120,32 +122,34 @@ def skew(w: ArrayLike) -> NDArray[np.float64]:
 
 def so3_exp(w: ArrayLike) -> NDArray[np.float64]:
     """Rotation of the rotation vector ``w`` [rad] (Rodrigues)."""
-    w = np.asarray(w, dtype=np.float64)
-    angle = float(np.linalg.norm(w))
-    K = skew(w)
+    x, y, z = (float(v) for v in np.asarray(w, dtype=np.float64))
+    angle = math.sqrt(x * x + y * y + z * z)
+    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     if angle < 1e-8:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + np.sin(angle) / angle * K + (1.0 - np.cos(angle)) / angle**2 * K @ K
+        a, b = 1.0, 0.5
+    else:
+        a, b = math.sin(angle) / angle, (1.0 - math.cos(angle)) / angle**2
+    return np.eye(3) + a * K + b * (K @ K)
 
 
 def so3_log(R: ArrayLike) -> NDArray[np.float64]:
     """Rotation vector of a rotation matrix [rad], angle in [0, pi]."""
     R = np.asarray(R, dtype=np.float64)
-    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
+    cos = min(1.0, max(-1.0, (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0))
+    angle = math.acos(cos)
     vee = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     if angle < 1e-8:
         return 0.5 * vee
-    if np.pi - angle < 1e-6:
+    if math.pi - angle < 1e-6:
         # near pi: axis from the symmetric part
         B = (R + np.eye(3)) / 2.0
         k = int(np.argmax(np.diag(B)))
-        axis = B[:, k] / np.sqrt(max(B[k, k], 1e-300))
+        axis = B[:, k] / math.sqrt(max(B[k, k], 1e-300))
         axis = axis / np.linalg.norm(axis)
         if axis @ vee < 0:
             axis = -axis
         return angle * axis
-    return angle / (2.0 * np.sin(angle)) * vee
+    return angle / (2.0 * math.sin(angle)) * vee
 
 
 def retract(T: ArrayLike, xi: ArrayLike) -> NDArray[np.float64]:

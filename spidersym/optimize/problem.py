@@ -242,9 +242,11 @@ def linearize(model: SpiderModel, T: NDArray[np.float64], Q: NDArray[np.float64]
     foot = Tb[:, :3, 3] @ R.T + p
     a_b = Tb[:, :3, 0]
     z4 = Tb[:, :3, 2]
-    Ja_b = np.empty((N_LEGS, 3, 4))
-    Ja_b[:, :, 0] = np.stack([-a_b[:, 1], a_b[:, 0], np.zeros(N_LEGS)], axis=-1)  # z_B x a
-    Ja_b[:, :, 1:] = _cross(z4, a_b)[:, :, None]
+    Ja_b = np.zeros((N_LEGS, 3, 4))
+    Ja_b[:, 0, 0], Ja_b[:, 1, 0] = -a_b[:, 1], a_b[:, 0]  # z_B x a
+    Ja_b[:, :, 1] = _cross(z4, a_b)  # z4 x a, the same for theta2..theta4
+    Ja_b[:, :, 2] = Ja_b[:, :, 1]
+    Ja_b[:, :, 3] = Ja_b[:, :, 1]
     a = a_b @ R.T
     J = np.empty((N_LEGS, 3, 10))
     J[:, :, :3] = np.eye(3)

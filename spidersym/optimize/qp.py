@@ -13,6 +13,7 @@ legs, ``x[6 + 4 k : 10 + 4 k]`` for leg k. Objective ``1/2 x^T P x + c^T x``; co
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 import qpsolvers
@@ -40,6 +41,24 @@ class TrustRegion:
     def scaled(self, factor: float) -> TrustRegion:
         """The region scaled by ``factor``."""
         return TrustRegion(self.translation * factor, self.rotation * factor, self.joints * factor)
+
+
+_EYE = np.eye(N_VARS)
+
+
+@cache
+def _base_hessian(w) -> NDArray[np.float64]:
+    """The weights' constant part of P: the pose weights and the joint-step regularisation."""
+    P = np.zeros((N_VARS, N_VARS))
+    P[:6, :6] = 2 * np.diag(w.pose) + 2e-9 * np.eye(6)
+    P[6:, 6:] = 2 * w.step * np.eye(4 * N_LEGS)
+    P.setflags(write=False)
+    return P
+
+
+@cache
+def _tiled_limits(model) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    return np.tile(model.lower, N_LEGS), np.tile(model.upper, N_LEGS)
 
 
 def _cols(k: int) -> slice:
@@ -78,15 +97,11 @@ def build_qp(
     w = problem.weights
     model = problem.model
     n = problem.substrate.n
-    P = np.zeros((N_VARS, N_VARS))
+    P = _base_hessian(w).copy()
     c = np.zeros(N_VARS)
     # body towards the target: sum_i w_i (xi_i - e_i)^2
     e = difference(problem.T_target, T)
-    wp = np.array(w.pose)
-    P[:6, :6] += 2 * np.diag(wp)
-    c[:6] += -2 * wp * e
-    P[:6, :6] += 2e-9 * np.eye(6)
-    P[6:, 6:] += 2 * w.step * np.eye(4 * N_LEGS)
+    c[:6] += -2 * np.asarray(w.pose) * e
     A_rows, b_rows, G_rows, h_rows = [], [], [], []
     lo_b, hi_b = problem.beta_window
     st = np.array(problem.stance, dtype=int)
@@ -100,7 +115,7 @@ def build_qp(
         A_rows.append(A_st.reshape(3 * g, N_VARS))
         b_rows.append((problem.contacts - lin.foot[st]).reshape(-1))
         beta = lin.beta[st]
-        grad = -np.einsum("i,kij->kj", n, lin.Ja[st]) / np.maximum(np.cos(beta), 1e-9)[:, None]  # d beta / d (xi, q_k)
+        grad = -(n @ lin.Ja[st]) / np.maximum(np.cos(beta), 1e-9)[:, None]  # d beta / d (xi, q_k)
         Gb = np.zeros((g, N_VARS))
         Gb[:, :6] = grad[:, :6]
         Gb[rows, cols] = grad[:, 6:]
@@ -118,11 +133,9 @@ def build_qp(
         else:
             P[cols, cols] += 2 * w.swing_posture * np.eye(4)
             c[cols] += 2 * w.swing_posture * (Q[k] - problem.swing_posture[k])
-    for i in np.flatnonzero(problem.hard):
-        row = np.zeros(N_VARS)
-        row[i] = 1.0
-        A_rows.append(row[None, :])
-        b_rows.append(np.array([e[i]]))
+    if problem.hard.any():
+        A_rows.append(_EYE[:6][problem.hard])
+        b_rows.append(e[problem.hard])
     lb = np.empty(N_VARS)
     ub = np.empty(N_VARS)
     box = np.array([trust.translation] * 3 + [trust.rotation] * 3)
@@ -130,8 +143,8 @@ def build_qp(
     lb[:6][problem.hard] = -np.inf
     ub[:6][problem.hard] = np.inf
     q = Q.reshape(-1)
-    lo = np.tile(model.lower + margin, N_LEGS)
-    hi = np.tile(model.upper - margin, N_LEGS)
+    lo_all, hi_all = _tiled_limits(model)
+    lo, hi = lo_all + margin, hi_all - margin
     lb[6:] = np.maximum(lo - q, -trust.joints)
     ub[6:] = np.minimum(hi - q, trust.joints)
     # an iterate a hair outside a tightened bound must not make the QP infeasible

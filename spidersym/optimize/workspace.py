@@ -50,7 +50,7 @@ class QPWorkspace:
         """Solve ``problem``; the result is a ``qpsolvers.Solution`` (``found``, ``x``)."""
         import osqp
 
-        P = np.triu(_dense(problem.P))
+        P = _dense(problem.P)
         n = P.shape[0]
         blocks, lows, highs = [], [], []
         if problem.A is not None:
@@ -68,7 +68,7 @@ class QPWorkspace:
         A_full = np.vstack(blocks)
         lo, hi = np.concatenate(lows), np.concatenate(highs)
         key = (n, A_full.shape[0], 0 if problem.A is None else problem.A.shape[0])
-        P_nz, A_nz = P != 0, A_full != 0
+        P_nz, A_nz = (P != 0) & _upper_mask(n), A_full != 0
         fits = (
             self._solver is not None
             and key == self._key
@@ -109,13 +109,7 @@ class QPWorkspace:
 
 
 @cache
-def _upper_index(n: int) -> tuple[np.ndarray, np.ndarray]:
-    cols = np.concatenate([np.full(j + 1, j) for j in range(n)])
-    rows = np.concatenate([np.arange(j + 1) for j in range(n)])
-    return rows, cols
-
-
-def _upper_data(P: np.ndarray) -> np.ndarray:
-    """Entries of the upper triangle of ``P`` in CSC order (column by column, rows 0..j)."""
-    rows, cols = _upper_index(P.shape[0])
-    return P[rows, cols]
+def _upper_mask(n: int) -> np.ndarray:
+    mask = np.triu(np.ones((n, n), dtype=bool))
+    mask.setflags(write=False)
+    return mask
