@@ -54,6 +54,9 @@ class Weights:
             object.__setattr__(self, name, value)
 
 
+_DEFAULT_WEIGHTS = Weights()
+
+
 @dataclass(frozen=True)
 class BodyPoseProblem:
     """Everything :func:`solve_body_pose` is asked, validated once.
@@ -174,7 +177,7 @@ class BodyPoseProblem:
             beta_window=(lo, hi),
             beta_opt=bopt,
             hard=hard_mask,
-            weights=weights or Weights(),
+            weights=weights or _DEFAULT_WEIGHTS,
             swing_targets=targets,
             swing_posture=posture,
             q0=q0_arr,

@@ -12,6 +12,7 @@ window.
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -172,7 +173,7 @@ def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
     lo, hi = problem.beta_window
     beta = np.arcsin(np.clip(-(a @ problem.substrate.n), -1.0, 1.0))
     if (
-        np.max(np.linalg.norm(feet - problem.contacts, axis=1), initial=0.0) > 1e-9
+        np.max(np.abs(feet - problem.contacts), initial=0.0) > 1e-9 / math.sqrt(3.0)
         or np.any(beta < lo) or np.any(beta > hi) or not model.within_limits(Q).all()
     ):
         return None
@@ -280,7 +281,8 @@ def _result(problem, status, T, Q, iterations, start, lin: Linearization, e=None
         if hi - approach[k] < 1e-6:
             active.append(f"{model.leg_names[k]}.beta upper")
     active += [f"hard {COMPONENTS[i]}" for i in np.flatnonzero(problem.hard)]
-    foot_err = float(np.max(np.linalg.norm(lin.foot[stance] - problem.contacts, axis=1), initial=0.0))
+    d = lin.foot[stance] - problem.contacts
+    foot_err = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d), initial=0.0)))
     residuals = {
         "target_position": float(np.linalg.norm(e[:3])),
         "target_orientation": float(np.linalg.norm(e[3:])),
