@@ -89,18 +89,6 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     return 0
 
 
-def _nominal_stance(model, plane):
-    """Body parallel to ``plane`` at the nominal height over the origin, and its eight feet."""
-    import numpy as np
-
-    from .pose import make_transform
-
-    height = -model.leg_fk(0, model.nominal)[2, 3]
-    T = make_transform(plane.rotation, np.array(plane.point) + plane.n * height)
-    feet = {model.leg_names[k]: (T @ model.leg_fk(k, model.nominal))[:3, 3] for k in range(8)}
-    return T, feet
-
-
 def _cmd_solve(args: argparse.Namespace) -> int:
     import json
     import math
@@ -108,6 +96,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .errors import ValidationError
+    from .kinematics import nominal_stance
     from .optimize import solve_body_pose
     from .plane import Plane
     from .pose import make_transform, pose_to_transform
@@ -116,7 +105,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if not 0.0 <= args.slope_deg <= 180.0:
         raise ValidationError(f"--slope-deg must be in 0..180, got {args.slope_deg}")
     plane = Plane.incline(math.radians(args.slope_deg))
-    T_nominal, feet = _nominal_stance(model, plane)
+    T_nominal, feet_array = nominal_stance(model, plane)
+    feet = dict(zip(model.leg_names, feet_array))
     if args.contacts:
         try:
             with open(args.contacts, encoding="utf-8") as fh:

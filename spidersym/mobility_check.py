@@ -20,7 +20,7 @@ from . import numeric, symbolic
 from .dh import CONTACT_TABLE, LEG_JOINTS, LENGTHS, SPHERICAL_JOINTS, THETA
 from .mobility import robot_leg_dof, system_mobility
 from .model import N_LEGS, SpiderModel
-from .pose import make_transform, so3_exp
+from .pose import make_transform, skew, so3_exp
 from .symbolic.program import Program
 
 __all__ = ["constraint_jacobian", "numeric_mobility", "MobilityCheck", "ModelCheckReport", "model_check"]
@@ -63,16 +63,12 @@ def constraint_jacobian(
         # body increment: the point moves by v + w x (p7 - p_body), the frame turns by w
         J[rows, 0:3] = np.vstack([np.eye(3), np.zeros((3, 3))])
         r = p7 - T_world_body[:3, 3]
-        J[rows, 3:6] = np.vstack([-_skew(r), np.eye(3)])
+        J[rows, 3:6] = np.vstack([-skew(r), np.eye(3)])
         for j in range(7):  # joint j+1 turns about z of frame j
             z = frames[j][:3, 2]
             o = frames[j][:3, 3]
             J[rows, 6 + 7 * i + j] = np.concatenate([np.cross(z, p7 - o), z])
     return J
-
-
-def _skew(w: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def numeric_mobility(J: NDArray[np.float64], rtol: float = 1e-9) -> int:

@@ -179,6 +179,11 @@ class SpiderModel:
         """Nominal posture, shape (4,) [rad] (read-only)."""
         return _frozen(np.array(self.nominal_q))
 
+    @cached_property
+    def nominal_height(self) -> float:
+        """Height of the body origin over the feet in the nominal posture [m] (0.04096 m by default)."""
+        return float(-self.leg_fk(0, self.nominal)[2, 3])
+
     @property
     def reach(self) -> tuple[float, float]:
         """Inner and outer radius of the ankle's (P4's) annulus about the hip [m]."""

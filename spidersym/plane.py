@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,6 +21,11 @@ def plane_rotation(normal: ArrayLike) -> NDArray[np.float64]:
     "uphill" reference ``normalize(y_W × n)`` (``normalize(n × x_W)`` where n ∥ y_W)."""
     n = unit_vector(normal, "normal")
     return numeric.plane_frame_fn()(n)["R"]
+
+
+def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
+    arr.setflags(write=False)
+    return arr
 
 
 @dataclass(frozen=True)
@@ -52,15 +58,15 @@ class Plane:
         """The level floor z = 0."""
         return cls((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
 
-    @property
+    @cached_property
     def n(self) -> NDArray[np.float64]:
-        """The normal as an array."""
-        return np.array(self.normal)
+        """The normal as an array (read-only)."""
+        return _frozen(np.array(self.normal))
 
-    @property
+    @cached_property
     def rotation(self) -> NDArray[np.float64]:
-        """``R_world_plane``: z along the normal, x uphill (see :func:`plane_rotation`)."""
-        return plane_rotation(self.normal)
+        """``R_world_plane``: z along the normal, x uphill (see :func:`plane_rotation`); read-only."""
+        return _frozen(plane_rotation(self.normal))
 
     @property
     def uphill(self) -> NDArray[np.float64]:

@@ -15,18 +15,17 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SpiderSymError
+from .kinematics import nominal_stance
 from .model import SpiderModel
 from .plane import Plane
-from .pose import make_transform
 
-__all__ = ["nominal_stance", "view", "render_png"]
+__all__ = ["view", "render_png"]
 
 
-def nominal_stance(model: SpiderModel, slope: float) -> tuple[np.ndarray, Plane]:
+def _stance(model: SpiderModel, slope: float) -> tuple[np.ndarray, Plane]:
     """``T_world_body`` of the nominal stance on the incline of slope ``slope`` [rad], and the plane."""
     plane = Plane.incline(slope)
-    height = -model.leg_fk(0, model.nominal)[2, 3]
-    return make_transform(plane.rotation, plane.n * height), plane
+    return nominal_stance(model, plane)[0], plane
 
 
 def _mujoco_scene(model: SpiderModel, slope: float):
@@ -34,7 +33,7 @@ def _mujoco_scene(model: SpiderModel, slope: float):
 
     from .export import to_mjcf
 
-    T, plane = nominal_stance(model, slope)
+    T, plane = _stance(model, slope)
     mj = mujoco.MjModel.from_xml_string(to_mjcf(model, substrate=plane, body_pose=T))
     data = mujoco.MjData(mj)
     for leg in model.leg_names:
@@ -74,7 +73,7 @@ def render_png(model: SpiderModel, path: str | PathLike[str], *, slope: float = 
 
         from .plotting import draw_robot
 
-        T, plane = nominal_stance(model, slope)
+        T, plane = _stance(model, slope)
         fig = plt.figure(figsize=(width / 100, height / 100))
         ax = fig.add_subplot(projection="3d")
         draw_robot(ax, model, T, model.nominal_robot_q(), contact=[True] * 8, plane=plane)

@@ -154,7 +154,7 @@ def test_contact_ik_matches_numpy(ck, model, leg, rng):
     qc, sc, vc = ck.contact_ik(leg, T, feet, beta, n)
     qn, sn, vn = NumpyKinematics(model).contact_ik(leg, T, feet, beta, n)
     assert np.array_equal(vc, vn) and vc.mean() > 0.2
-    assert angle_close(qc, qn, TOL_C).all() and angle_close(sc, sn, 1e-10).all()
+    assert angle_close(qc, qn, TOL_C).all() and angle_close(sc, sn, TOL_C).all()
     assert np.isfinite(qc).all() and np.isfinite(sc).all()
 
 

@@ -59,7 +59,6 @@ def build_functions(model: SpiderModel, prefix: str = "") -> dict[str, ca.Functi
     )
     Q = ca.SX.sym("Q", 4, 8)
     feet = ca.horzcat(*(fk(model.mount_angles[k], Q[:, k])[:3, 3] for k in range(8)))
+    # calling leg_fk on SX arguments inlines it: robot_fk is one self-contained SX function
     robot = ca.Function(prefix + "robot_fk", [Q], [feet], ["Q"], ["feet"])
-    # expand the call to leg_fk inside robot_fk into plain SX: one self-contained function
-    robot = robot.expand() if not robot.is_a("SXFunction") else robot
     return {"leg_fk": fk, "leg_jacobian": jac, "leg_ik": ik, "contact_ik": contact, "robot_fk": robot}

@@ -57,7 +57,7 @@ def leg_placements(model: SpiderModel, leg: int) -> LegPlacement:
     from .. import dh
 
     rows = dh.FREE_FLIGHT_TABLE
-    lengths = dict(zip(dh.LENGTHS, model.lengths))
+    lengths = dh.length_values(*model.lengths)
     vals = [(float(r.a.subs(lengths)), float(r.alpha)) for r in rows]
     mount = _rz(model.mount_angles[leg]) @ _tx_rx(*vals[0])
     # joint theta_{i+1} sits at DH frame i: placement in the link moved by theta_i = rest of row i

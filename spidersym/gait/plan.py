@@ -139,7 +139,7 @@ class GaitPlan:
         self.duration = self.half_steps * self.half
         R = plane.rotation
         self.R = R
-        height = params.height if params.height is not None else -model.leg_fk(0, model.nominal)[2, 3]
+        height = params.height if params.height is not None else model.nominal_height
         start = np.array(plane.point) if origin is None else plane.project(origin)
         self.origin = start + plane.n * height
         self.direction_world = math.cos(direction) * R[:, 0] + math.sin(direction) * R[:, 1]

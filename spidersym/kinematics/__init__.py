@@ -8,6 +8,7 @@ from .contact import (
     contact_fk,
     contact_frame,
     contact_ik,
+    nominal_stance,
     robot_ik,
 )
 from .ik import Branch, approach_angle, leg_ik, leg_ik_branches, pitch_for_approach
@@ -24,6 +25,7 @@ __all__ = [
     "contact_ik",
     "leg_ik",
     "leg_ik_branches",
+    "nominal_stance",
     "pitch_for_approach",
     "robot_ik",
 ]

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import numeric
 from .._validate import scalar, unit_vector, vector
 from ..errors import ContactError, JointLimitError, SpiderSymError, UnreachableError, ValidationError
-from ..plane import plane_rotation
+from ..plane import Plane, plane_rotation
 from ..pose import as_transform, invert, make_transform, so3_log
 from .ik import Branch
 
@@ -29,6 +29,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ContactSolution",
     "contact_frame",
+    "nominal_stance",
     "contact_ik",
     "contact_fk",
     "BodyEstimate",
@@ -58,6 +59,14 @@ class ContactSolution:
     spherical: NDArray[np.float64]
     phi: float
     branch: Branch
+
+
+def nominal_stance(model: SpiderModel, plane: Plane) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The body parallel to ``plane`` (``R_world_body`` = the plane's frame) at the nominal height over
+    the plane's point, every leg in the nominal posture: ``(T_world_body, feet (8, 3) [m])``."""
+    T = make_transform(plane.rotation, np.array(plane.point) + plane.n * model.nominal_height)
+    feet = model.robot_fk(model.nominal_robot_q())[:, :3, 3] @ T[:3, :3].T + T[:3, 3]
+    return T, feet
 
 
 def contact_frame(p_world: ArrayLike, normal: ArrayLike) -> NDArray[np.float64]:
