@@ -85,6 +85,26 @@ int spidersym_robot_kinematics(const double Q[32], double T[128], double J[96]);
 int spidersym_contact_ik_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                               const double *beta, const double normal[3], double *q, double *spherical, int *valid);
 
+/* The self-motion of a stance leg (foot and body fixed) per unit change of its approach angle beta:
+ * tangent[4] = dq/dbeta [rad/rad] at joints q, for the substrate's outward unit normal in the BODY
+ * frame; sin_beta = sin(beta); conditioning = |dbeta| / (|v| |grad beta|) along the null vector v of the
+ * foot Jacobian (0: the self-motion leaves beta unchanged, tangent meaningless). */
+int spidersym_stance_tangent(int leg, const double q[4], const double normal_body[3], double tangent[4],
+                             double *sin_beta, double *conditioning);
+
+/* The same for n legs legs[0..n-1]: q[4 * i ..] -> tangent[4 * i ..], sin_beta[i], conditioning[i]. */
+int spidersym_stance_tangents(int n, const int *legs, const double *q, const double normal_body[3], double *tangent,
+                              double *sin_beta, double *conditioning);
+
+/* Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK (branch 0) of
+ * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; ok[i] = 1 where the foot is reached, every joint is
+ * inside its limits and, when q_ref is not NULL, within max_jump [rad] of q_ref[4 * i ..] (angles wrapped);
+ * tangent[4 * i ..], sin_beta[i], conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent)
+ * for the substrate of outward unit normal `normal` (WORLD frame). */
+int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                          const double *beta, const double normal[3], const double *q_ref, double max_jump,
+                          double *q, int *ok, double *tangent, double *sin_beta, double *conditioning);
+
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);
 int spidersym_leg_jacobian_batch(int leg, long n, const double *q, double *J);

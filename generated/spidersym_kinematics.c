@@ -41,6 +41,7 @@ extern "C" {
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
@@ -1739,6 +1740,276 @@ CASADI_SYMBOL_EXPORT int robot_fk_work(casadi_int *sz_arg, casadi_int* sz_res, c
 CASADI_SYMBOL_EXPORT int robot_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* stance_tangent:(theta0,q[4],normal[3])->(tangent[4],sin_beta,conditioning) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=-5.9999999999999998e-02;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=arg[1]? arg[1][0] : 0;
+  a01=(a01+a02);
+  a02=cos(a01);
+  a03=(a00*a02);
+  a04=arg[1]? arg[1][1] : 0;
+  a05=sin(a04);
+  a03=(a03*a05);
+  a06=-5.0000000000000003e-02;
+  a07=(a06*a02);
+  a08=arg[1]? arg[1][2] : 0;
+  a09=(a04+a08);
+  a10=arg[1]? arg[1][3] : 0;
+  a09=(a09+a10);
+  a10=sin(a09);
+  a07=(a07*a10);
+  a03=(a03+a07);
+  a11=(a00*a02);
+  a08=(a04+a08);
+  a12=sin(a08);
+  a11=(a11*a12);
+  a03=(a03+a11);
+  a01=sin(a01);
+  a13=(a06*a01);
+  a13=(a13*a10);
+  a14=(a00*a01);
+  a14=(a14*a12);
+  a12=(a13+a14);
+  a15=(a03*a12);
+  a16=5.0000000000000003e-02;
+  a09=cos(a09);
+  a17=(a16*a09);
+  a15=(a15*a17);
+  a11=(a07+a11);
+  a18=(a11*a13);
+  a19=5.9999999999999998e-02;
+  a04=cos(a04);
+  a20=(a19*a04);
+  a20=(a20+a17);
+  a08=cos(a08);
+  a21=(a19*a08);
+  a20=(a20+a21);
+  a18=(a18*a20);
+  a15=(a15+a18);
+  a05=(a00*a05);
+  a05=(a05*a01);
+  a05=(a05+a13);
+  a05=(a05+a14);
+  a14=(a07*a05);
+  a21=(a17+a21);
+  a14=(a14*a21);
+  a15=(a15+a14);
+  a14=(a03*a13);
+  a14=(a14*a21);
+  a15=(a15-a14);
+  a14=(a11*a05);
+  a14=(a14*a17);
+  a15=(a15-a14);
+  a14=(a07*a12);
+  a14=(a14*a20);
+  a15=(a15-a14);
+  a14=0.;
+  a18=(a09*a01);
+  a22=arg[2]? arg[2][0] : 0;
+  a23=(a18*a22);
+  a24=(a02*a09);
+  a25=arg[2]? arg[2][1] : 0;
+  a26=(a24*a25);
+  a23=(a23-a26);
+  a26=1.0000000000000000e-300;
+  a27=1.;
+  a28=(a24*a22);
+  a29=(a18*a25);
+  a28=(a28+a29);
+  a29=arg[2]? arg[2][2] : 0;
+  a30=(a10*a29);
+  a28=(a28+a30);
+  a30=casadi_sq(a28);
+  a30=(a27-a30);
+  a26=casadi_fmax(a26,a30);
+  a26=sqrt(a26);
+  a23=(a23/a26);
+  a30=(a23*a15);
+  a25=(a10*a25);
+  a25=(a25*a01);
+  a18=(a18*a01);
+  a24=(a24*a02);
+  a18=(a18+a24);
+  a29=(a29*a18);
+  a25=(a25-a29);
+  a10=(a10*a22);
+  a10=(a10*a02);
+  a25=(a25+a10);
+  a25=(a25/a26);
+  a26=(a00*a04);
+  a26=(a26*a01);
+  a06=(a06*a09);
+  a06=(a06*a01);
+  a26=(a26+a06);
+  a00=(a00*a08);
+  a00=(a00*a01);
+  a26=(a26+a00);
+  a00=(a26*a13);
+  a00=(a00*a21);
+  a04=(a19*a04);
+  a04=(a04*a02);
+  a16=(a16*a02);
+  a16=(a16*a09);
+  a04=(a04+a16);
+  a19=(a19*a02);
+  a19=(a19*a08);
+  a04=(a04+a19);
+  a19=(a11*a04);
+  a19=(a19*a17);
+  a00=(a00+a19);
+  a19=(a26*a12);
+  a19=(a19*a17);
+  a00=(a00-a19);
+  a19=(a07*a04);
+  a19=(a19*a21);
+  a00=(a00-a19);
+  a19=(a26*a05);
+  a19=(a19*a17);
+  a07=(a07*a04);
+  a07=(a07*a20);
+  a19=(a19+a07);
+  a13=(a26*a13);
+  a13=(a13*a20);
+  a19=(a19-a13);
+  a13=(a03*a04);
+  a13=(a13*a17);
+  a19=(a19-a13);
+  a13=(a00+a19);
+  a12=(a26*a12);
+  a12=(a12*a20);
+  a03=(a03*a04);
+  a03=(a03*a21);
+  a12=(a12+a03);
+  a26=(a26*a05);
+  a26=(a26*a21);
+  a12=(a12-a26);
+  a11=(a11*a04);
+  a11=(a11*a20);
+  a12=(a12-a11);
+  a13=(a13+a12);
+  a13=(a25*a13);
+  a30=(a30+a13);
+  a13=casadi_fabs(a30);
+  a11=(a14<a13);
+  a30=(a11?a30:0);
+  a11=(!a11);
+  a11=(a11?a27:0);
+  a30=(a30+a11);
+  a11=(a15/a30);
+  if (res[0]!=0) res[0][0]=a11;
+  a11=(a00/a30);
+  if (res[0]!=0) res[0][1]=a11;
+  a11=(a19/a30);
+  if (res[0]!=0) res[0][2]=a11;
+  a30=(a12/a30);
+  if (res[0]!=0) res[0][3]=a30;
+  a28=(-a28);
+  if (res[1]!=0) res[1][0]=a28;
+  a23=casadi_sq(a23);
+  a28=3.;
+  a25=casadi_sq(a25);
+  a28=(a28*a25);
+  a23=(a23+a28);
+  a23=sqrt(a23);
+  a15=casadi_sq(a15);
+  a00=casadi_sq(a00);
+  a15=(a15+a00);
+  a19=casadi_sq(a19);
+  a15=(a15+a19);
+  a12=casadi_sq(a12);
+  a15=(a15+a12);
+  a15=sqrt(a15);
+  a23=(a23*a15);
+  a14=(a14<a23);
+  a13=(a13/a23);
+  a14=(a14?a13:0);
+  if (res[2]!=0) res[2][0]=a14;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int stance_tangent(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int stance_tangent_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void stance_tangent_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void stance_tangent_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void stance_tangent_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int stance_tangent_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int stance_tangent_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real stance_tangent_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* stance_tangent_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "theta0";
+    case 1: return "q";
+    case 2: return "normal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* stance_tangent_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "tangent";
+    case 1: return "sin_beta";
+    case 2: return "conditioning";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* stance_tangent_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* stance_tangent_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int stance_tangent_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int stance_tangent_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

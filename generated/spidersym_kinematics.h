@@ -110,6 +110,24 @@ int robot_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_i
 #define robot_fk_SZ_RES 1
 #define robot_fk_SZ_IW 0
 #define robot_fk_SZ_W 0
+int stance_tangent(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int stance_tangent_checkout(void);
+void stance_tangent_release(int mem);
+void stance_tangent_incref(void);
+void stance_tangent_decref(void);
+casadi_int stance_tangent_n_in(void);
+casadi_int stance_tangent_n_out(void);
+casadi_real stance_tangent_default_in(casadi_int i);
+const char* stance_tangent_name_in(casadi_int i);
+const char* stance_tangent_name_out(casadi_int i);
+const casadi_int* stance_tangent_sparsity_in(casadi_int i);
+const casadi_int* stance_tangent_sparsity_out(casadi_int i);
+int stance_tangent_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int stance_tangent_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define stance_tangent_SZ_ARG 3
+#define stance_tangent_SZ_RES 3
+#define stance_tangent_SZ_IW 0
+#define stance_tangent_SZ_W 0
 void spidersym_kinematics_casadi_version(int* major, int* minor, int* patch);
 int spidersym_kinematics_casadi_int_size(void);
 int spidersym_kinematics_casadi_real_size(void);

@@ -12,7 +12,6 @@ from .errors import ValidationError
 #: Tolerance on |n| - 1 for a unit normal, and on R^T R - I for a rotation.
 UNIT_TOL = 1e-6
 
-_EYE3 = np.eye(3)
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -71,22 +70,32 @@ def unit_vector(value: ArrayLike, name: str) -> NDArray[np.float64]:
     return arr / norm
 
 
+def _orthonormality(r: list[float]) -> tuple[float, float]:
+    """``max |R^T R - I|`` and ``det R`` of a row-major 3x3 given as 9 floats (plain floats: cheaper
+    than NumPy for one small matrix)."""
+    cols = (r[0::3], r[1::3], r[2::3])
+    err = 0.0
+    for i in range(3):
+        a = cols[i]
+        for j in range(i, 3):
+            b = cols[j]
+            dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+            err = max(err, abs(dot - (1.0 if i == j else 0.0)))
+    det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) + r[2] * (r[3] * r[7] - r[4] * r[6])
+    return err, det
+
+
 def rotation(value: ArrayLike, name: str) -> NDArray[np.float64]:
     """A 3x3 proper rotation matrix (orthonormal to :data:`UNIT_TOL`, det +1)."""
     arr = as_float_array(value, name)
     if arr.shape != (3, 3):
         raise ValidationError(f"{name} must have shape (3, 3), got shape {arr.shape}")
     finite(arr, name)
-    err = float(np.abs(arr.T @ arr - _EYE3).max())
-    det = (
-        arr[0, 0] * (arr[1, 1] * arr[2, 2] - arr[1, 2] * arr[2, 1])
-        - arr[0, 1] * (arr[1, 0] * arr[2, 2] - arr[1, 2] * arr[2, 0])
-        + arr[0, 2] * (arr[1, 0] * arr[2, 1] - arr[1, 1] * arr[2, 0])
-    )
+    err, det = _orthonormality(arr.ravel().tolist())
     if err > UNIT_TOL or det < 0:
         raise ValidationError(
             f"{name} must be a rotation matrix (R^T R = I to {UNIT_TOL:g}, det R = +1); "
-            f"got max |R^T R - I| = {err:.3g}, det = {np.linalg.det(arr):.6g}"
+            f"got max |R^T R - I| = {err:.3g}, det = {det:.6g}"
         )
     return arr
 
@@ -97,9 +106,15 @@ def transform(value: ArrayLike, name: str) -> NDArray[np.float64]:
     if arr.shape != (4, 4):
         raise ValidationError(f"{name} must be a 4x4 homogeneous transform, got shape {arr.shape}")
     finite(arr, name)
-    if float(np.abs(arr[3] - _LAST_ROW).max()) > UNIT_TOL:
+    v = arr.ravel().tolist()
+    if max(abs(v[12]), abs(v[13]), abs(v[14]), abs(v[15] - 1.0)) > UNIT_TOL:
         raise ValidationError(f"{name} must have last row (0, 0, 0, 1), got {_fmt(arr[3])}")
-    rotation(arr[:3, :3], f"{name}[:3, :3]")
+    err, det = _orthonormality(v[0:3] + v[4:7] + v[8:11])
+    if err > UNIT_TOL or det < 0:
+        raise ValidationError(
+            f"{name}[:3, :3] must be a rotation matrix (R^T R = I to {UNIT_TOL:g}, det R = +1); "
+            f"got max |R^T R - I| = {err:.3g}, det = {det:.6g}"
+        )
     out = arr.copy()
-    out[3] = (0.0, 0.0, 0.0, 1.0)
+    out[3] = _LAST_ROW
     return out

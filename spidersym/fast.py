@@ -16,6 +16,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
@@ -118,6 +119,38 @@ def _run(fn, n: int, arrays: list[tuple[NDArray, int]], *scalars) -> int:
     return min(_pool().map(chunk, range(workers)))
 
 
+class _Scratch:
+    """Contiguous input/output buffers of the unchecked calls, with their addresses (one per thread)."""
+
+    def __init__(self, capacity: int = 64):
+        self.Q = np.empty((8, 4))
+        self.T = np.empty((8, 4, 4))
+        self.J = np.empty((8, 3, 4))
+        self.T_in = np.empty((4, 4))
+        self.n = np.empty(3)
+        self.Q_ptr, self.T_ptr, self.J_ptr = _ptr(self.Q), _ptr(self.T), _ptr(self.J)
+        self.T_in_ptr, self.n_ptr = _ptr(self.T_in), _ptr(self.n)
+        self.grow(capacity)
+
+    def grow(self, capacity: int) -> None:
+        """Room for ``capacity`` legs in one contact-IK call."""
+        self.capacity = capacity
+        self.legs = np.empty(capacity, dtype=np.intc)
+        self.p = np.empty((capacity, 3))
+        self.beta = np.empty(capacity)
+        self.q = np.empty((capacity, 4))
+        self.sph = np.empty((capacity, 3))
+        self.valid = np.empty(capacity, dtype=np.intc)
+        self.q_in = np.empty((capacity, 4))
+        self.cond = np.empty(capacity)
+        self.tangent = np.empty((capacity, 4))
+        self.sin = np.empty(capacity)
+        self.q_in_ptr, self.cond_ptr = _ptr(self.q_in), _ptr(self.cond)
+        self.tangent_ptr, self.sin_ptr = _ptr(self.tangent), _ptr(self.sin)
+        self.legs_ptr, self.p_ptr, self.beta_ptr = _ptr(self.legs), _ptr(self.p), _ptr(self.beta)
+        self.q_ptr, self.sph_ptr, self.valid_ptr = _ptr(self.q), _ptr(self.sph), _ptr(self.valid)
+
+
 class CKinematics(_Base):
     """Batched kinematics through the compiled C library of one model (large batches use every core)."""
 
@@ -137,12 +170,15 @@ class CKinematics(_Base):
             "spidersym_leg_fk": [ctypes.c_int, _D, _D],
             "spidersym_robot_kinematics": [_D, _D, _D],
             "spidersym_contact_ik_legs": [ctypes.c_int, _I, _D, _D, _D, _D, _D, _D, _I],
+            "spidersym_stance_tangents": [ctypes.c_int, _I, _D, _D, _D, _D, _D],
+            "spidersym_stance_legs": [ctypes.c_int, _I, _D, _D, _D, _D, _D, ctypes.c_double, _D, _I, _D, _D, _D],
         }
         for name, args in sig.items():
             fn = getattr(lib, name)
             fn.argtypes = args
             fn.restype = ctypes.c_int
         self._lib = lib
+        self._local = threading.local()
 
     def _check(self, rc: int, what: str) -> None:
         if rc < 0:
@@ -203,16 +239,22 @@ class CKinematics(_Base):
         self._check(rc, "contact_ik")
         return q, sph, valid.astype(bool)
 
+    def _scratch(self) -> _Scratch:
+        """This thread's buffers for the unchecked inner-loop calls (their addresses are taken once)."""
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None:
+            scratch = self._local.scratch = _Scratch()
+        return scratch
+
     def robot_kinematics(self, Q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Every leg's ``T_body_foot`` (8, 4, 4) and position Jacobian (8, 3, 4) for joints (8, 4).
 
-        Unchecked (for solvers' inner loops): ``Q`` must be a finite float64 (8, 4) array.
+        Unchecked (for solvers' inner loops): ``Q`` must be a finite (8, 4) array.
         """
-        Q = np.ascontiguousarray(Q, dtype=np.float64)
-        T = np.empty((8, 4, 4))
-        J = np.empty((8, 3, 4))
-        self._check(self._lib.spidersym_robot_kinematics(_ptr(Q), _ptr(T), _ptr(J)), "robot_kinematics")
-        return T, J
+        s = self._scratch()
+        s.Q[...] = Q
+        self._check(self._lib.spidersym_robot_kinematics(s.Q_ptr, s.T_ptr, s.J_ptr), "robot_kinematics")
+        return s.T.copy(), s.J.copy()
 
     def contact_ik_legs(
         self, legs: NDArray[np.intc], T_world_body: NDArray[np.float64], p_world: NDArray[np.float64],
@@ -220,20 +262,70 @@ class CKinematics(_Base):
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Contact IK (branch 0) of several legs of one body pose: ``q (g, 4)``, ``valid (g,)``.
 
-        Unchecked (for solvers' inner loops): finite float64 arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,).
+        Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,).
         """
-        legs = np.ascontiguousarray(legs, dtype=np.intc)
         g = len(legs)
-        T = np.ascontiguousarray(T_world_body, dtype=np.float64)
-        p = np.ascontiguousarray(p_world, dtype=np.float64)
-        b = np.ascontiguousarray(beta, dtype=np.float64)
-        n = np.ascontiguousarray(normal, dtype=np.float64)
-        q = np.empty((g, 4))
-        sph = np.empty((g, 3))
-        valid = np.empty(g, dtype=np.intc)
-        rc = self._lib.spidersym_contact_ik_legs(g, _ptr(legs), _ptr(T), _ptr(p), _ptr(b), _ptr(n), _ptr(q), _ptr(sph), _ptr(valid))
+        s = self._scratch()
+        if g > s.capacity:
+            s.grow(g)
+        s.legs[:g] = legs
+        s.T_in[...] = T_world_body
+        s.p[:g] = p_world
+        s.beta[:g] = beta
+        s.n[...] = normal
+        rc = self._lib.spidersym_contact_ik_legs(g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, s.q_ptr, s.sph_ptr, s.valid_ptr)
         self._check(rc, "contact_ik_legs")
-        return q, valid.astype(bool)
+        return s.q[:g].copy(), s.valid[:g] != 0
+
+    def stance_tangents(
+        self, legs: NDArray[np.intc], q: NDArray[np.float64], normal_body: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Self-motion tangents ``dq/dbeta (g, 4)``, ``sin beta (g,)`` and conditioning ``(g,)`` of stance
+        legs at joints ``q (g, 4)``, substrate normal in the body frame (see
+        :func:`spidersym.symbolic.stance_tangent_program`).
+
+        Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (g, 4), (3,).
+        """
+        g = len(legs)
+        s = self._scratch()
+        if g > s.capacity:
+            s.grow(g)
+        s.legs[:g] = legs
+        s.q_in[:g] = q
+        s.n[...] = normal_body
+        rc = self._lib.spidersym_stance_tangents(g, s.legs_ptr, s.q_in_ptr, s.n_ptr, s.q_ptr, s.beta_ptr, s.cond_ptr)
+        self._check(rc, "stance_tangents")
+        return s.q[:g].copy(), s.beta[:g].copy(), s.cond[:g].copy()
+
+    def stance_legs(
+        self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Contact IK (branch 0) of stance legs of one body pose with their self-motion there:
+        ``q (g, 4)``, ``ok (g,)`` (reached, inside the limits and, with ``q_ref (g, 4)``, within
+        ``max_jump`` [rad] of it in every joint, wrapped), ``tangent (g, 4)``, ``sin_beta (g,)``,
+        ``conditioning (g,)`` (see :meth:`stance_tangents`); ``normal`` in the world frame.
+
+        Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,), (g, 4).
+        """
+        g = len(legs)
+        s = self._scratch()
+        if g > s.capacity:
+            s.grow(g)
+        s.legs[:g] = legs
+        s.T_in[...] = T_world_body
+        s.p[:g] = p_world
+        s.beta[:g] = beta
+        s.n[...] = normal
+        ref = 0
+        if q_ref is not None:
+            s.q_in[:g] = q_ref
+            ref = s.q_in_ptr
+        rc = self._lib.spidersym_stance_legs(
+            g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, ref, float(max_jump), s.q_ptr, s.valid_ptr,
+            s.tangent_ptr, s.sin_ptr, s.cond_ptr,
+        )
+        self._check(rc, "stance_legs")
+        return s.q[:g].copy(), s.valid[:g] != 0, s.tangent[:g].copy(), s.sin[:g].copy(), s.cond[:g].copy()
 
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Every foot position in the body frame, ``(..., 8, 3)``, for ``Q`` of shape ``(..., 8, 4)``."""
@@ -285,6 +377,23 @@ class NumpyKinematics(_Base):
         T = numeric.leg_fk_fn()(theta0, Q, self.model.lengths)["T"]
         J = numeric.leg_jacobian_fn()(theta0, Q, self.model.lengths)["J"]
         return T, J
+
+    def stance_tangents(self, legs, q, normal_body) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """See :meth:`CKinematics.stance_tangents`."""
+        from . import numeric
+
+        out = numeric.stance_tangent_fn()(self.model.mount_angles_array[np.asarray(legs)], q, self.model.lengths, normal_body)
+        return out["tangent"], out["sin_beta"][..., 0], out["conditioning"][..., 0]
+
+    def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf):
+        """See :meth:`CKinematics.stance_legs`."""
+        T = np.asarray(T_world_body, dtype=np.float64)
+        q, ok = self.contact_ik_legs(legs, T, p_world, beta, normal)
+        ok = ok & ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1)
+        if q_ref is not None:
+            ok = ok & (np.abs((q - q_ref + np.pi) % (2 * np.pi) - np.pi) < max_jump).all(axis=-1)
+        tangent, sin_beta, conditioning = self.stance_tangents(legs, q, np.asarray(normal) @ T[:3, :3])
+        return q, ok, tangent, sin_beta, conditioning
 
     def contact_ik_legs(self, legs, T_world_body, p_world, beta, normal) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """See :meth:`CKinematics.contact_ik_legs`."""

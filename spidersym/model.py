@@ -116,6 +116,19 @@ class SpiderModel:
             raise ValidationError(f"leg_names must be {N_LEGS} distinct non-empty strings, got {names!r}")
         object.__setattr__(self, "leg_names", names)
 
+    def __hash__(self) -> int:
+        # computed once: models key the caches of compiled kinematics, looked up in inner loops
+        value = self.__dict__.get("_hash")
+        if value is None:
+            value = hash(tuple(getattr(self, f.name) for f in fields(self)))
+            object.__setattr__(self, "_hash", value)
+        return value
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state.pop("_hash", None)  # (string hashes differ between processes)
+        return state
+
     # ------------------------------------------------------------------ construction, I/O
     @classmethod
     def default(cls) -> SpiderModel:

@@ -115,6 +115,12 @@ def leg_points_fn() -> ProgramFunction:
     return compile_program(symbolic.leg_points_program())
 
 
+def stance_tangent_fn() -> ProgramFunction:
+    """``(theta0, q (4), lengths (4), normal (3), body frame)`` -> ``tangent`` (4) ``dq/dbeta``,
+    ``sin_beta``, ``conditioning`` (see :func:`spidersym.symbolic.stance_tangent_program`)."""
+    return compile_program(symbolic.stance_tangent_program())
+
+
 def leg_ik_fn() -> ProgramFunction:
     """``(theta0, p (3), phi, lengths)`` -> ``q`` (4x4, column j = branch j), ``valid`` (4), ``c3``,
     ``ankle_radius``, ``theta1``."""

@@ -105,6 +105,26 @@ int {P}spidersym_robot_kinematics(const double Q[32], double T[128], double J[96
 int {P}spidersym_contact_ik_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                               const double *beta, const double normal[3], double *q, double *spherical, int *valid);
 
+/* The self-motion of a stance leg (foot and body fixed) per unit change of its approach angle beta:
+ * tangent[4] = dq/dbeta [rad/rad] at joints q, for the substrate's outward unit normal in the BODY
+ * frame; sin_beta = sin(beta); conditioning = |dbeta| / (|v| |grad beta|) along the null vector v of the
+ * foot Jacobian (0: the self-motion leaves beta unchanged, tangent meaningless). */
+int {P}spidersym_stance_tangent(int leg, const double q[4], const double normal_body[3], double tangent[4],
+                             double *sin_beta, double *conditioning);
+
+/* The same for n legs legs[0..n-1]: q[4 * i ..] -> tangent[4 * i ..], sin_beta[i], conditioning[i]. */
+int {P}spidersym_stance_tangents(int n, const int *legs, const double *q, const double normal_body[3], double *tangent,
+                              double *sin_beta, double *conditioning);
+
+/* Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK (branch 0) of
+ * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; ok[i] = 1 where the foot is reached, every joint is
+ * inside its limits and, when q_ref is not NULL, within max_jump [rad] of q_ref[4 * i ..] (angles wrapped);
+ * tangent[4 * i ..], sin_beta[i], conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent)
+ * for the substrate of outward unit normal `normal` (WORLD frame). */
+int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                          const double *beta, const double normal[3], const double *q_ref, double max_jump,
+                          double *q, int *ok, double *tangent, double *sin_beta, double *conditioning);
+
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int {P}spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);
 int {P}spidersym_leg_jacobian_batch(int leg, long n, const double *q, double *J);
@@ -132,6 +152,8 @@ def api_source(model: SpiderModel, prefix: str, banner: str, functions: dict[str
     sz_w = max(1, max(f.sz_w() for f in functions.values()))
     mounts = ", ".join(_f(a) for a in model.mount_angles)
     return f"""{banner}
+#include <math.h>
+
 #include "{P}spidersym.h"
 #include "{P}spidersym_kinematics.h"
 
@@ -257,6 +279,61 @@ int {P}spidersym_contact_ik_legs(int n, const int *legs, const double T_world_bo
     rc = {P}spidersym_contact_ik(legs[i], T_world_body, p_world + 3 * i, beta[i], normal, q + 4 * i, spherical + 3 * i);
     if (rc < 0) return rc;
     valid[i] = rc == {U}SPIDERSYM_OK;
+  }}
+  return {U}SPIDERSYM_OK;
+}}
+
+int {P}spidersym_stance_tangent(int leg, const double q[4], const double normal_body[3], double tangent[4],
+                             double *sin_beta, double *conditioning) {{
+  WORK;
+  if (leg < 0 || leg >= 8) return {U}SPIDERSYM_EBADLEG;
+  if (!q || !normal_body || !tangent || !sin_beta || !conditioning) return {U}SPIDERSYM_EBADARG;
+  arg[0] = &mount_angle[leg];
+  arg[1] = q;
+  arg[2] = normal_body;
+  res[0] = tangent;
+  res[1] = sin_beta;
+  res[2] = conditioning;
+  if ({P}stance_tangent(arg, res, iw, w, 0)) return {U}SPIDERSYM_EINTERNAL;
+  return {U}SPIDERSYM_OK;
+}}
+
+int {P}spidersym_stance_tangents(int n, const int *legs, const double *q, const double normal_body[3], double *tangent,
+                              double *sin_beta, double *conditioning) {{
+  int i, rc;
+  if (n < 0 || !legs || !q || !tangent || !sin_beta || !conditioning) return {U}SPIDERSYM_EBADARG;
+  for (i = 0; i < n; ++i)
+    if ((rc = {P}spidersym_stance_tangent(legs[i], q + 4 * i, normal_body, tangent + 4 * i, sin_beta + i,
+                                       conditioning + i)) != {U}SPIDERSYM_OK)
+      return rc;
+  return {U}SPIDERSYM_OK;
+}}
+
+int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
+                          const double *beta, const double normal[3], const double *q_ref, double max_jump,
+                          double *q, int *ok, double *tangent, double *sin_beta, double *conditioning) {{
+  static const double lower[4] = {{{U}SPIDERSYM_THETA1_MIN, {U}SPIDERSYM_THETA2_MIN, {U}SPIDERSYM_THETA3_MIN,
+                                  {U}SPIDERSYM_THETA4_MIN}};
+  static const double upper[4] = {{{U}SPIDERSYM_THETA1_MAX, {U}SPIDERSYM_THETA2_MAX, {U}SPIDERSYM_THETA3_MAX,
+                                  {U}SPIDERSYM_THETA4_MAX}};
+  const double *R = T_world_body;
+  double nb[3], sph[3], *qi;
+  int i, j, rc;
+  if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !sin_beta ||
+      !conditioning)
+    return {U}SPIDERSYM_EBADARG;
+  for (j = 0; j < 3; ++j) nb[j] = R[j] * normal[0] + R[4 + j] * normal[1] + R[8 + j] * normal[2]; /* R^T n */
+  for (i = 0; i < n; ++i) {{
+    qi = q + 4 * i;
+    rc = {P}spidersym_contact_ik(legs[i], T_world_body, p_world + 3 * i, beta[i], normal, qi, sph);
+    if (rc < 0) return rc;
+    ok[i] = rc == {U}SPIDERSYM_OK;
+    for (j = 0; j < 4; ++j) {{
+      if (!(qi[j] >= lower[j] && qi[j] <= upper[j])) ok[i] = 0;
+      if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], 2.0 * 3.14159265358979323846)) < max_jump)) ok[i] = 0;
+    }}
+    rc = {P}spidersym_stance_tangent(legs[i], qi, nb, tangent + 4 * i, sin_beta + i, conditioning + i);
+    if (rc < 0) return rc;
   }}
   return {U}SPIDERSYM_OK;
 }}

@@ -10,6 +10,9 @@ Names, inputs and outputs (CasADi is column-major):
 - ``contact_ik(T_world_body[4x4], theta0[1], p_world[3], beta[1], normal[3]) -> q[4], spherical[3], valid[1]``:
   IK branch 0.
 - ``robot_fk(Q[4x8]) -> feet[3x8]``: column k = leg k, body frame.
+- ``stance_tangent(theta0[1], q[4], normal[3]) -> tangent[4], sin_beta[1], conditioning[1]``: the
+  self-motion of a stance leg (foot and body fixed) per unit change of its approach angle, for the
+  substrate normal in the body frame (see :func:`spidersym.symbolic.stance_tangent_program`).
 
 The model's lengths (and, for ``robot_fk``, the mount angles) are constants of the functions.
 """
@@ -25,11 +28,11 @@ from ..model import SpiderModel
 __all__ = ["FUNCTION_NAMES", "build_functions"]
 
 #: The emitted functions, in file order.
-FUNCTION_NAMES = ("leg_fk", "leg_jacobian", "leg_ik", "contact_ik", "robot_fk")
+FUNCTION_NAMES = ("leg_fk", "leg_jacobian", "leg_ik", "contact_ik", "robot_fk", "stance_tangent")
 
 
 def build_functions(model: SpiderModel, prefix: str = "") -> dict[str, ca.Function]:
-    """The five CasADi functions for ``model``, keyed by their base name (CasADi names carry ``prefix``)."""
+    """The CasADi functions for ``model``, keyed by their base name (CasADi names carry ``prefix``)."""
     lengths = {"lengths": model.lengths}
     theta0 = InputSpec("theta0", 1, 1, "theta0")
     q = InputSpec("q", 4, 1, "q")
@@ -61,4 +64,11 @@ def build_functions(model: SpiderModel, prefix: str = "") -> dict[str, ca.Functi
     feet = ca.horzcat(*(fk(model.mount_angles[k], Q[:, k])[:3, 3] for k in range(8)))
     # calling leg_fk on SX arguments inlines it: robot_fk is one self-contained SX function
     robot = ca.Function(prefix + "robot_fk", [Q], [feet], ["Q"], ["feet"])
-    return {"leg_fk": fk, "leg_jacobian": jac, "leg_ik": ik, "contact_ik": contact, "robot_fk": robot}
+    tangent = program_to_function(
+        symbolic.stance_tangent_program(),
+        prefix + "stance_tangent",
+        [theta0, q, InputSpec("normal", 3, 1, "normal")],
+        [OutputSpec("tangent", "tangent"), OutputSpec("sin_beta", "sin_beta"), OutputSpec("conditioning", "conditioning")],
+        lengths,
+    )
+    return {"leg_fk": fk, "leg_jacobian": jac, "leg_ik": ik, "contact_ik": contact, "robot_fk": robot, "stance_tangent": tangent}

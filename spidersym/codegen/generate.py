@@ -131,9 +131,10 @@ def generate_sources(model: SpiderModel, prefix: str = "") -> dict[str, str]:
             "header": f"{prefix}spidersym.h",
             "layout": "row-major",
             "functions": [
-                f"{prefix}spidersym_{n}" for n in ("mount_angle", *FUNCTION_NAMES, "robot_kinematics", "contact_ik_legs")
+                f"{prefix}spidersym_{n}"
+                for n in ("mount_angle", *FUNCTION_NAMES, "robot_kinematics", "contact_ik_legs", "stance_tangents", "stance_legs")
             ]
-            + [f"{prefix}spidersym_{n}_batch" for n in FUNCTION_NAMES],
+            + [f"{prefix}spidersym_{n}_batch" for n in FUNCTION_NAMES if n != "stance_tangent"],
         },
         "files": sorted([*files, "manifest.json"]),
     }

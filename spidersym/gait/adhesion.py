@@ -94,3 +94,13 @@ class AdhesionModel:
         need = float(np.hypot(pull, shear))
         hold = float(np.sum(self.foot_force(beta_in_contact)))
         return float("inf") if need == 0.0 else hold / need
+
+    def margins(self, beta: ArrayLike, in_contact: ArrayLike, normal: ArrayLike) -> NDArray[np.float64]:
+        """:meth:`margin` at every tick: approach angles ``beta (T, 8)`` [rad] of the feet, of which those
+        where ``in_contact (T, 8)`` hold -> ``(T,)``."""
+        pull, shear = self.demand(normal)
+        need = float(np.hypot(pull, shear))
+        b = np.asarray(beta, dtype=np.float64)
+        mask = np.asarray(in_contact, dtype=bool)
+        hold = np.where(mask, self.foot_force(np.where(mask, b, self.beta_peak)), 0.0).sum(axis=-1)
+        return np.full(hold.shape, np.inf) if need == 0.0 else hold / need

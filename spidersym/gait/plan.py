@@ -29,7 +29,7 @@ from ..model import GROUP_A, GROUP_B, SpiderModel
 from ..plane import Plane
 from ..pose import make_transform
 
-__all__ = ["Phase", "GaitParams", "GaitPlan", "GaitError"]
+__all__ = ["Phase", "GaitParams", "GaitPlan", "GaitError", "PlanSamples"]
 
 
 class GaitError(SpiderSymError):
@@ -103,6 +103,35 @@ STANCE_FRACTION = 0.923
 def _smooth(s: float) -> float:
     s = min(max(s, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s)
+
+
+def _smooth_array(s: NDArray[np.float64]) -> NDArray[np.float64]:
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+@dataclass(frozen=True)
+class PlanSamples:
+    """The plan sampled at T times (:meth:`GaitPlan.sample`); NaN where an entry does not apply.
+
+    Attributes:
+        t: (T,) times [s]; body: (T, 4, 4) planned ``T_world_body``; half_step: (T,) half-step index;
+        phase: (T, 8) phase codes (:class:`Phase`); landing: (T, 8) the boundary index of each leg's
+        last touch-down (its foothold's index); contact: (T, 8, 3) the contact point of each leg in
+        contact (support or detach) [m]; swing: (T, 8, 3) the swing target of each leg in return or
+        attach [m]; swing_beta: (T, 8) its approach angle [rad]; detach_ramp: (T,) the fraction (0…1)
+        of the detach ramp reached (see :meth:`GaitPlan.detach_beta`).
+    """
+
+    t: NDArray[np.float64]
+    body: NDArray[np.float64]
+    half_step: NDArray[np.int64]
+    phase: NDArray[np.int64]
+    landing: NDArray[np.int64]
+    contact: NDArray[np.float64]
+    swing: NDArray[np.float64]
+    swing_beta: NDArray[np.float64]
+    detach_ramp: NDArray[np.float64]
 
 
 class GaitPlan:
@@ -224,28 +253,40 @@ class GaitPlan:
         closest to ``support_beta`` for which the leg is inside its joint limits there."""
         key = (leg, b)
         if key not in self._landing_beta:
-            from ..kinematics.ik import leg_ik
+            self._landing_betas([key])
+        return self._landing_beta[key]
 
-            T = self.body(min(b * self.half, self.duration))
-            p_body = T[:3, :3].T @ (self.foothold(leg, b) - T[:3, 3])
-            n_body = T[:3, :3].T @ self.plane.n
-            candidates = self.params.support_beta + np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
-            chosen = None
-            for beta in candidates:
-                try:
-                    if len(leg_ik(self.model, leg, p_body, beta=float(beta), normal_body=n_body, within_limits=True)):
-                        chosen = float(beta)
-                        break
-                except SpiderSymError:
-                    continue
-            if chosen is None:
+    def _landing_betas(self, keys: list[tuple[int, int]]) -> None:
+        """:meth:`landing_beta` of every ``(leg, b)`` of ``keys`` at once (cached): every candidate
+        angle of every foothold through one batched pitch and free-flight IK."""
+        from .. import numeric
+
+        keys = [k for k in dict.fromkeys(keys) if k not in self._landing_beta]
+        if not keys:
+            return
+        offsets = np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
+        m = len(offsets)
+        n_body = self.R.T @ self.plane.n
+        legs = np.array([leg for leg, _ in keys])
+        p_body = np.array([
+            self.R.T @ (self.foothold(leg, b) - self.body(min(b * self.half, self.duration))[:3, 3]) for leg, b in keys
+        ])
+        theta0 = np.repeat(self.model.mount_angles_array[legs], m)
+        p = np.repeat(p_body, m, axis=0)
+        beta = np.tile(self.params.support_beta + offsets, len(keys))
+        pitch = numeric.pitch_fn()(theta0, p, beta, n_body, self.model.lengths)
+        ik = numeric.leg_ik_fn()(theta0, p, pitch["phi"][:, 0], self.model.lengths)
+        q = np.swapaxes(ik["q"], -1, -2)  # (N, branch, joint)
+        inside = ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1).any(axis=-1)
+        ok = ((pitch["valid"][:, 0] > 0.5) & (ik["valid"][:, 0] > 0.5) & inside).reshape(len(keys), m)
+        for i, (leg, b) in enumerate(keys):
+            if not ok[i].any():
                 raise GaitError(
                     f"foothold {b} of {self.model.leg_names[leg]} at {np.round(self.foothold(leg, b), 4).tolist()} m cannot be "
                     f"reached inside the joint limits at any approach angle of the support window; try a smaller stride "
                     f"(now {self.params.stride} m) or another stance_radius (now {self.stance_radius:.4f} m)"
                 )
-            self._landing_beta[key] = chosen
-        return self._landing_beta[key]
+            self._landing_beta[(leg, b)] = float(self.params.support_beta + offsets[int(np.argmax(ok[i]))])
 
     def detach_beta(self, t: float, start_beta: float) -> float:
         """Approach angle of a detaching leg at time ``t``, from ``start_beta`` to ``detach_beta``
@@ -276,3 +317,73 @@ class GaitPlan:
         landing = self.landing_beta(leg, h + 1)
         beta = self.params.detach_beta + (landing - self.params.detach_beta) * _smooth(min(1.0, s / (1.0 - self.params.attach_fraction / 2)))
         return p, beta
+
+    # ---------------------------------------------------------------- the whole plan at once
+    def _landing_array(self, leg: int, t: NDArray[np.float64]) -> NDArray[np.int64]:
+        """:meth:`landing` at every time of ``t``."""
+        bounds = np.array([h + 1 for h in range(self.half_steps) if leg in self.moving_group(h)], dtype=np.int64)
+        if len(bounds) == 0:
+            return np.zeros(len(t), dtype=np.int64)
+        count = np.searchsorted(bounds * self.half, t + 1e-12, side="right")  # touch-downs at or before t
+        return np.where(count > 0, bounds[np.maximum(count - 1, 0)], 0)
+
+    def sample(self, times: NDArray[np.float64]) -> PlanSamples:
+        """Everything the simulator needs of the plan at ``times`` [s], computed at once (the same
+        numbers as :meth:`body`, :meth:`phase`, :meth:`contact_point`, :meth:`swing` and
+        :meth:`detach_beta` one time at a time)."""
+        t = np.asarray(times, dtype=np.float64)
+        T = len(t)
+        params = self.params
+        tc = np.clip(t, 0.0, self.duration)
+        last_start = self.duration - params.step_time if self.half_steps >= 2 else 0.0
+        if self.last_fraction == 1.0:
+            dist = self.speed * tc
+        else:
+            dist = np.where(tc <= last_start, self.speed * tc, self.speed * last_start + self.speed * self.last_fraction * (tc - last_start))
+        body = np.zeros((T, 4, 4))
+        body[:, :3, :3] = self.R
+        body[:, :3, 3] = self.origin + dist[:, None] * self.direction_world
+        body[:, 3, 3] = 1.0
+        h = np.minimum((t // self.half).astype(np.int64), self.half_steps - 1)
+        local = t - h * self.half
+        s_swing = (local - params.transition) / (self.half - params.transition)
+        phase = np.empty((T, 8), dtype=np.int64)
+        landing = np.empty((T, 8), dtype=np.int64)
+        contact = np.full((T, 8, 3), np.nan)
+        swing = np.full((T, 8, 3), np.nan)
+        swing_beta = np.full((T, 8), np.nan)
+        moving_keys = [(leg, int(hh) + 1) for leg in range(8) for hh in np.unique(h) if leg in self.moving_group(int(hh))]
+        self._landing_betas(moving_keys)
+        n = self.plane.n
+        point = np.array(self.plane.point)
+        centre = body[:, :3, 3] - np.outer((body[:, :3, 3] - point) @ n, n)
+        for leg in range(8):
+            supporting = np.isin(h % 2, [g for g in (0, 1) if leg in self.groups[g]]) | (t >= self.duration)
+            code = np.where(local < params.transition, Phase.DETACH.code,
+                            np.where(s_swing >= 1.0 - params.attach_fraction, Phase.ATTACH.code, Phase.RETURN.code))
+            phase[:, leg] = np.where(supporting, Phase.SUPPORT.code, code)
+            landing[:, leg] = self._landing_array(leg, t)
+            footholds = np.array([self.foothold(leg, b) for b in range(self.half_steps + 1)])
+            touching = phase[:, leg] <= Phase.DETACH.code
+            contact[touching, leg] = footholds[landing[touching, leg]]
+            moving = ~touching
+            if not moving.any():
+                continue
+            hm = h[moving]
+            sm = s_swing[moving]
+            lift_t = hm * self.half + params.transition
+            start = footholds[self._landing_array(leg, lift_t)]
+            end = footholds[hm + 1]
+            p = start + (end - start) * _smooth_array(sm)[:, None]
+            radial = p - centre[moving]
+            radial -= np.outer(radial @ n, n)
+            u = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-12)[:, None]
+            sc = np.clip(sm, 0.0, 1.0)
+            lift = np.sin(np.pi * sc)
+            pull = np.sin(np.pi * sc) * (1.0 - sc) * 2.0
+            swing[moving, leg] = p + np.outer(lift * params.lift, n) - u * (params.retract * pull)[:, None]
+            land = np.array([self.landing_beta(leg, int(b)) for b in hm + 1])
+            ramp = _smooth_array(np.minimum(1.0, sc / (1.0 - params.attach_fraction / 2)))
+            swing_beta[moving, leg] = params.detach_beta + (land - params.detach_beta) * ramp
+        detach_ramp = _smooth_array(local / (0.75 * params.transition)) if params.transition > 0 else np.ones(T)
+        return PlanSamples(t, body, h, phase, landing, contact, swing, swing_beta, detach_ramp)

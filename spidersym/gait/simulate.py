@@ -1,7 +1,9 @@
 """Kinematic simulation of the alternate-tetrapod gait on an inclined plane, with adhesion control.
 
-At every tick (default 100 Hz) the body pose is solved with :func:`spidersym.optimize.solve_body_pose`
-(warm-started from the previous tick, OSQP kept set up in a :class:`~spidersym.optimize.QPWorkspace`) for the planned pose and the supporting feet; detaching legs follow their approach-angle
+At every tick (default 100 Hz) the body pose is solved with the optimisation API, a
+:class:`~spidersym.optimize.BodyPoseTracker` per set of footholds (validated once, warm-started from
+the previous tick: the QP in the stance legs' redundant DOF; OSQP kept set up in a
+:class:`~spidersym.optimize.QPWorkspace`) for the planned pose and the supporting feet; detaching legs follow their approach-angle
 ramp by the closed-form contact IK (their feet stay on their points); swinging legs follow their swing
 paths by the free-flight IK. Every foot in contact is placed by the exact contact IK, so no stance foot
 slides.
@@ -21,10 +23,9 @@ from .. import numeric
 from .._validate import scalar
 from ..errors import ValidationError
 from ..model import N_LEGS, SpiderModel
-from ..optimize import QPWorkspace, solve_body_pose
+from ..optimize import BodyPoseTracker, QPWorkspace
 from ..optimize.problem import engine
 from ..plane import Plane
-from ..pose import transform_to_pose
 from .adhesion import SAFETY_FACTOR, AdhesionModel
 from .plan import GaitError, GaitParams, GaitPlan, Phase
 
@@ -68,15 +69,6 @@ class Trajectory:
                 "min_margin": float(self.adhesion_margin[i : j + 1].min()), "legs_in_contact": legs,
             })
         return events
-
-
-@dataclass(frozen=True)
-class _Tick:
-    """The previous tick's state that the next one starts from."""
-
-    q: NDArray[np.float64]
-    T_world_body: NDArray[np.float64]
-    approach: NDArray[np.float64]  # NaN for legs not in contact
 
 
 def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -162,53 +154,63 @@ def simulate(
     adhesion = AdhesionModel(model.mass, safety_factor)
     ticks = int(round(plan.duration / step)) + 1
     times = np.linspace(0.0, plan.duration, ticks)
+    samples = plan.sample(times)
     kin = engine(model)
     workspace = QPWorkspace()  # OSQP kept set up from tick to tick
+    swing_q, swing_ok = _swing_candidates(model, kin, samples, plane)
+    phase = samples.phase
+    contact = phase <= Phase.DETACH.code
     out_T = np.empty((ticks, 4, 4))
     out_q = np.empty((ticks, N_LEGS, 4))
-    contact = np.zeros((ticks, N_LEGS), dtype=bool)
-    phase = np.zeros((ticks, N_LEGS), dtype=np.int64)
-    approach = np.empty((ticks, N_LEGS))
-    margin = np.empty(ticks)
     statuses: list[str] = []
-    prev = None
+    tracker: BodyPoseTracker | None = None
+    tracker_key = None
+    prev_T = prev_q = None
+    prev_beta = np.full(N_LEGS, np.nan)  # approach angles of the legs in contact at the previous tick
     detach_start: dict[int, tuple[int, float]] = {}
     last_beta: dict[int, float] = {}
     for i, t in enumerate(times):
-        T_plan = plan.body(t)
-        h = plan.half_step(t)
-        phases = [plan.phase(t, k) for k in range(N_LEGS)]
-        support = [k for k in range(N_LEGS) if phases[k] is Phase.SUPPORT]
-        contacts = {k: plan.contact_point(k, t) for k in support}
-        warm = {} if prev is None else {"q0": prev.q, "T0": prev.T_world_body}
-        res = solve_body_pose(model, T_plan, contacts, substrate=plane, workspace=workspace, **warm)
+        h = int(samples.half_step[i])
+        codes = phase[i]
+        support = np.flatnonzero(codes == Phase.SUPPORT.code).tolist()
+        # one tracker per set of footholds: the problem is validated once, every tick warm-starts it
+        key = tuple((k, int(samples.landing[i, k])) for k in support)
+        if key != tracker_key:
+            contacts = {k: samples.contact[i, k] for k in support}
+            tracker = BodyPoseTracker(model, contacts, substrate=plane, q0=prev_q, T0=prev_T, workspace=workspace)
+            tracker_key = key
+        res = tracker.solve(samples.body[i])
         statuses.append(res.status.value)
         T = res.T_world_body
         Q = res.q.copy()
-        detaching = [k for k in range(N_LEGS) if phases[k] is Phase.DETACH]
+        beta_now = res.approach.copy()
+        detaching = np.flatnonzero(codes == Phase.DETACH.code).tolist()
         if detaching:
             for k in detaching:
                 if k not in detach_start or detach_start[k][0] != h:
                     last_beta.pop(k, None)
-                    start_beta = prev.approach[k] if prev is not None and not np.isnan(prev.approach[k]) else params.support_beta
+                    start_beta = prev_beta[k] if not np.isnan(prev_beta[k]) else params.support_beta
                     detach_start[k] = (h, float(start_beta))
             # the planned ramp, never below the angle already reached; where the joints would leave their
             # limits (the body keeps moving), the metatarsus turns further, as detaching does anyway
-            betas = np.array([max(plan.detach_beta(t, detach_start[k][1]), last_beta.get(k, -np.inf)) for k in detaching])
-            pts = np.array([plan.contact_point(k, t) for k in detaching])
-            legs_arr = np.array(detaching)
-            qd, valid = kin.contact_ik_legs(legs_arr, T, pts, betas, plane.n)
-            ok = valid & model.within_limits(qd)
+            ramp = float(samples.detach_ramp[i])
+            betas = np.array([
+                max(detach_start[k][1] + (params.detach_beta - detach_start[k][1]) * ramp, last_beta.get(k, -np.inf))
+                for k in detaching
+            ])
+            pts = samples.contact[i, detaching]
+            qd, valid = kin.contact_ik_legs(detaching, T, pts, betas, plane.n)
+            ok = valid & _inside(model, qd)
             for extra in np.radians([0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0]):
                 if ok.all():
                     break
                 trial = np.where(ok, betas, np.minimum(betas + extra, params.detach_beta + np.radians(5.0)))
-                qt, vt = kin.contact_ik_legs(legs_arr, T, pts, trial, plane.n)
-                okt = vt & model.within_limits(qt)
+                qt, vt = kin.contact_ik_legs(detaching, T, pts, trial, plane.n)
+                okt = vt & _inside(model, qt)
                 take = ~ok & okt
                 betas, qd, ok = np.where(take, trial, betas), np.where(take[:, None], qt, qd), ok | okt
-            for k, b in zip(detaching, betas):
-                last_beta[k] = float(b)
+            for k, b in zip(detaching, betas.tolist()):
+                last_beta[k] = b
             bad = [model.leg_names[k] for k, good in zip(detaching, ok) if not good]
             if bad:
                 raise GaitError(
@@ -216,13 +218,20 @@ def simulate(
                     f"limits; try a smaller stride (now {params.stride} m) or a lower detach angle"
                 )
             Q[detaching] = qd
-        swinging = [k for k in range(N_LEGS) if phases[k] in (Phase.RETURN, Phase.ATTACH)]
+            beta_now[detaching] = betas
+        swinging = np.flatnonzero(codes >= Phase.RETURN.code).tolist()
         if swinging:
-            paths = [plan.swing(k, t) for k in swinging]
-            targets = np.array([p for p, _ in paths])
-            betas = np.array([b for _, b in paths])
-            previous = prev.q if prev is not None else Q
-            for k, qk in zip(swinging, _solve_swing(model, kin, swinging, T, targets, betas, plane, previous)):
+            previous = prev_q if prev_q is not None else Q
+            if np.array_equal(T, samples.body[i]):  # the body where planned: the precomputed solutions
+                cand, ok = swing_q[i, swinging], swing_ok[i, swinging]  # (s, 4 branches, 4), (s, 4)
+                dist = np.abs((cand - previous[swinging][:, None] + np.pi) % (2 * np.pi) - np.pi).max(axis=-1)
+                dist[~ok] = np.inf
+                best = dist.argmin(axis=1)
+                found = ok[np.arange(len(swinging)), best]
+                chosen = [cand[j, best[j]] if found[j] else None for j in range(len(swinging))]
+            else:
+                chosen = _solve_swing(model, kin, swinging, T, samples.swing[i, swinging], samples.swing_beta[i, swinging], plane, previous)
+            for k, qk in zip(swinging, chosen):
                 if qk is None:
                     raise GaitError(
                         f"t = {t:.3f} s: the swing path of {model.leg_names[k]} leaves the reach or the joint limits; "
@@ -231,19 +240,45 @@ def simulate(
                 Q[k] = qk
         out_T[i] = T
         out_q[i] = Q
-        for k in range(N_LEGS):
-            phase[i, k] = phases[k].code
-            contact[i, k] = phases[k] in (Phase.SUPPORT, Phase.DETACH)
-        feet_b = model.robot_fk(Q)
-        a = feet_b[:, :3, 0] @ T[:3, :3].T
-        approach[i] = np.arcsin(np.clip(-(a @ plane.n), -1.0, 1.0))
-        margin[i] = adhesion.margin(approach[i][contact[i]], plane.n)
-        prev = _Tick(Q, T, np.where(contact[i], approach[i], np.nan))
+        prev_T, prev_q = T, Q
+        prev_beta = np.where(contact[i], beta_now, np.nan)
         if progress is not None:
             progress(i + 1, ticks)
-    feet = np.einsum("tij,tkj->tki", out_T[:, :3, :3], model.robot_fk(out_q)[..., :3, 3]) + out_T[:, None, :3, 3]
-    pose = np.array([transform_to_pose(T) for T in out_T])
-    return Trajectory(times, out_T, pose, out_q, contact, feet, approach, phase, margin, statuses, plane, model, adhesion, plan)
+    frames = model.robot_fk(out_q)  # (T, 8, 4, 4) T_body_foot
+    R = out_T[:, :3, :3]
+    feet = np.einsum("tij,tkj->tki", R, frames[..., :3, 3]) + out_T[:, None, :3, 3]
+    a = np.einsum("tij,tkj->tki", R, frames[..., :3, 0])
+    approach = np.arcsin(np.clip(-(a @ plane.n), -1.0, 1.0))
+    margin = adhesion.margins(approach, contact, plane.n)
+    angles = numeric.zyz_fn()(R.transpose(0, 2, 1).reshape(ticks, 9))["angles"]
+    pose = np.concatenate([out_T[:, :3, 3], angles], axis=1)
+    return Trajectory(times, out_T, pose, out_q, contact, feet, approach, phase.copy(), margin, statuses, plane, model, adhesion, plan)
+
+
+def _inside(model: SpiderModel, q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    return ((q >= model.lower) & (q <= model.upper)).all(axis=-1)
+
+
+def _swing_candidates(model: SpiderModel, kin, samples, plane: Plane) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Every IK branch of every swinging leg at every tick, for the planned body poses:
+    ``q (T, 8, 4, 4)`` (tick, leg, branch, joint) and ``ok (T, 8, 4)`` (reached and inside the limits)."""
+    T = len(samples.t)
+    q = np.zeros((T, N_LEGS, 4, 4))
+    ok = np.zeros((T, N_LEGS, 4), dtype=bool)
+    ti, legs = np.nonzero(samples.phase >= Phase.RETURN.code)
+    if len(ti) == 0:
+        return q, ok
+    R = samples.body[ti, :3, :3]
+    p_body = np.einsum("nji,nj->ni", R, samples.swing[ti, legs] - samples.body[ti, :3, 3])
+    n_body = np.einsum("nji,j->ni", R, plane.n)
+    pitch = numeric.pitch_fn()(model.mount_angles_array[legs], p_body, samples.swing_beta[ti, legs], n_body, model.lengths)
+    reached = pitch["valid"][:, 0] > 0.5
+    for leg in np.unique(legs).tolist():
+        sel = np.flatnonzero(legs == leg)
+        qs, valid = kin.leg_ik(leg, p_body[sel], pitch["phi"][sel, 0])
+        q[ti[sel], leg] = qs
+        ok[ti[sel], leg] = valid & _inside(model, qs) & reached[sel, None]
+    return q, ok
 
 
 def text_progress(stream=sys.stderr) -> Callable[[int, int], None]:

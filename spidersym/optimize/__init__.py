@@ -3,6 +3,7 @@
 from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, linearize
 from .qp import N_VARS, TrustRegion, build_qp
 from .solve import BodyPoseResult, Status, feasible_start, solve_body_pose
+from .tracker import BodyPoseTracker
 from .workspace import QPWorkspace
 
 __all__ = [
@@ -11,6 +12,7 @@ __all__ = [
     "QPWorkspace",
     "BodyPoseProblem",
     "BodyPoseResult",
+    "BodyPoseTracker",
     "Linearization",
     "Status",
     "TrustRegion",

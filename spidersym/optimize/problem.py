@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -89,10 +89,26 @@ class BodyPoseProblem:
     swing_posture: NDArray[np.float64] | None = None
     q0: NDArray[np.float64] | None = None
 
-    @property
+    @cached_property
     def swing(self) -> tuple[int, ...]:
         """Legs not in stance."""
         return tuple(k for k in range(N_LEGS) if k not in self.stance)
+
+    @cached_property
+    def swing_rest(self) -> NDArray[np.float64]:
+        """(8, 4) the swing posture clipped into the joint limits: where the swing legs go without swing
+        targets (read-only)."""
+        out = np.clip(self.swing_posture, self.model.lower, self.model.upper)
+        out.setflags(write=False)
+        return out
+
+    def retarget(self, T_target: NDArray[np.float64]) -> BodyPoseProblem:
+        """The same problem for another target, a 4x4 transform already validated (no checks: for
+        per-tick loops; see :class:`~spidersym.optimize.BodyPoseTracker`)."""
+        new = object.__new__(BodyPoseProblem)
+        new.__dict__.update(self.__dict__)
+        new.__dict__["T_target"] = T_target
+        return new
 
     @classmethod
     def create(

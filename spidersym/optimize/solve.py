@@ -17,6 +17,7 @@ import time
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cache, cached_property
 from enum import Enum
 
 import numpy as np
@@ -31,6 +32,7 @@ from ..plane import Plane
 from ..pose import as_transform, difference, make_transform, retract, transform_to_pose
 from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, engine, linearize
 from .qp import TrustRegion, build_qp
+from .redundancy import SINGULAR, solve_held
 from .workspace import QPWorkspace
 
 __all__ = ["Status", "BodyPoseResult", "solve_body_pose", "feasible_start"]
@@ -65,11 +67,10 @@ class BodyPoseResult:
         q: (8, 4) joints [rad].
         approach: (8,) approach angles to the substrate [rad] (NaN for swing legs).
         stance: stance leg names.
-        iterations: SQP iterations.
-        residuals: target position/orientation error [m, rad], max stance foot error [m], approach
-            window violation [rad], joint limit violation [rad] (0 when inside).
-        active: names of the active constraints (``"L1.theta3 upper"``, ``"R2.beta lower"``, ``"hard x"``…).
+        iterations: SQP iterations (QPs solved).
         solve_time: wall time [s].
+
+    ``residuals`` and ``active`` are computed on first access.
         problem: the validated problem.
     """
 
@@ -79,10 +80,51 @@ class BodyPoseResult:
     approach: NDArray[np.float64]
     stance: tuple[str, ...]
     iterations: int
-    residuals: dict[str, float]
-    active: list[str]
     solve_time: float
     problem: BodyPoseProblem = field(repr=False)
+
+    @cached_property
+    def residuals(self) -> dict[str, float]:
+        """Target position/orientation error [m, rad], max stance foot error [m] (from the forward
+        kinematics of ``q`` at ``T_world_body``), approach window violation [rad], joint limit violation
+        [rad] (0 when inside)."""
+        problem = self.problem
+        model = problem.model
+        e = difference(problem.T_target, self.T_world_body)
+        stance = list(problem.stance)
+        lo, hi = problem.beta_window
+        beta = self.approach[stance]
+        window = float(np.max(np.maximum(lo - beta, beta - hi), initial=0.0))
+        R, p = self.T_world_body[:3, :3], self.T_world_body[:3, 3]
+        feet = model.robot_fk(self.q)[stance, :3, 3] @ R.T + p
+        d = feet - problem.contacts
+        return {
+            "target_position": float(np.linalg.norm(e[:3])),
+            "target_orientation": float(np.linalg.norm(e[3:])),
+            "foot": float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d), initial=0.0))),
+            "approach_window": max(window, 0.0),
+            "joint_limits": float(max(-model.limit_margin(self.q).min(), 0.0)),
+        }
+
+    @cached_property
+    def active(self) -> list[str]:
+        """Names of the active constraints (within 1e-6): ``"L1.theta3 upper"``, ``"R2.beta lower"``, ``"hard x"``…"""
+        problem = self.problem
+        model = problem.model
+        Q = self.q
+        out = [
+            f"{model.leg_names[k]}.theta{j + 1} {side}"
+            for side, gap in (("lower", Q - model.lower), ("upper", model.upper - Q))
+            for k, j in zip(*np.nonzero(gap < 1e-6))
+        ]
+        lo, hi = problem.beta_window
+        for k in problem.stance:
+            if self.approach[k] - lo < 1e-6:
+                out.append(f"{model.leg_names[k]}.beta lower")
+            if hi - self.approach[k] < 1e-6:
+                out.append(f"{model.leg_names[k]}.beta upper")
+        out += [f"hard {COMPONENTS[i]}" for i in np.flatnonzero(problem.hard)]
+        return out
 
     @property
     def pose(self) -> NDArray[np.float64]:
@@ -111,6 +153,9 @@ def _project(
 ) -> tuple[NDArray[np.float64], bool]:
     """Stance joints (g, 4) from the contact IK at body pose ``T``; ok = valid and inside the limits."""
     model = problem.model
+    if not any(branches):  # every leg on branch 0 (the usual case): one call of the generated C
+        q, valid = engine(model).contact_ik_legs(problem.stance, T, problem.contacts, betas, problem.substrate.n)
+        return q, bool(valid.all()) and _inside(model, q)
     g = len(problem.stance)
     out = np.empty((g, 4))
     ok = True
@@ -127,8 +172,17 @@ def _project(
             q, valid = res["q"], res["valid"][..., 0] > 0.5
         out[idx] = q
         ok = ok and bool(np.all(valid))
-    ok = ok and bool(np.all(model.within_limits(out)))
-    return out, ok
+    return out, ok and _inside(model, out)
+
+
+@cache
+def _names(model: SpiderModel, legs: tuple[int, ...]) -> tuple[str, ...]:
+    return tuple(model.leg_names[k] for k in legs)
+
+
+def _inside(model: SpiderModel, q: NDArray[np.float64]) -> bool:
+    """Whether every joint of ``q (..., 4)`` lies inside the limits (unchecked input)."""
+    return bool(((q >= model.lower) & (q <= model.upper)).all())
 
 
 #: Approach angles are set this far inside the window [rad], so that rounding keeps them inside.
@@ -154,12 +208,51 @@ def _all_branches(problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArr
     return np.array(qs), np.array(oks)
 
 
-def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
-    """``(T0, q0, branches)`` when they already hold every hard constraint exactly, else ``None``.
+#: Approach-angle changes [rad] tried, smallest first, for a warm-started leg that leaves its limits at the target.
+_NUDGES = np.radians([0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.5, -0.5, 1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 10.0, -10.0])
 
-    When the stance legs reach the target pose at their current approach angles on branch 0, close to
-    ``q0`` (within :data:`WARM_JOINT_STEP`), the start is the target itself. Otherwise ``(T0, q0)``, when
-    branch 0 at ``q0``'s own approach angles gives ``q0`` back; otherwise the full search decides.
+
+def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np.float64]):
+    """The stance legs at the target pose, each keeping its approach angle ``beta (g,)``.
+
+    Branch 0, close to ``Q`` (within :data:`WARM_JOINT_STEP`: a nearby target moves the joints a little,
+    a branch change moves them by far more). A leg that would leave its limits there (a leg at a limit
+    as the body moves on) takes the nearest approach angle of :data:`_NUDGES` inside the window that
+    keeps it inside. Returns ``(Qs (g, 4), beta (g,), tangent (g, 4))`` (the stance joints, their
+    approach angles and self-motion tangents), or ``None`` where some leg has no such solution or a
+    singular self-motion.
+    """
+    model = problem.model
+    kin = engine(model)
+    stance = problem.stance
+    n = problem.substrate.n
+    Q0 = Q[stance, :]
+    Qs, ok, tangent, sin_beta, cond = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP)
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        m = len(_NUDGES)
+        lo, hi = problem.beta_window
+        trial = np.minimum(np.maximum(beta[bad, None] + _NUDGES, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
+        qt, okt, tt, st, ct = kin.stance_legs(
+            np.repeat(np.asarray(stance)[bad], m), problem.T_target, np.repeat(problem.contacts[bad], m, axis=0), trial, n,
+            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP,
+        )
+        okt = okt.reshape(len(bad), m)
+        if not okt.any(axis=1).all():
+            return None
+        pick = np.arange(len(bad)) * m + np.argmax(okt, axis=1)  # the smallest change of approach angle that works
+        Qs[bad], tangent[bad], sin_beta[bad], cond[bad] = qt[pick], tt[pick], st[pick], ct[pick]
+    if not (cond > SINGULAR).all() or not math.isfinite(tangent.sum()):
+        return None
+    return Qs, np.arcsin(np.minimum(np.maximum(sin_beta, -1.0), 1.0)), tangent
+
+
+def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
+    """A warm start ``(T, Q, branches)`` from ``(T0, q0)``, or ``None`` (the full search decides).
+
+    When the stance legs reach the target pose at ``q0``'s approach angles (clipped into the window;
+    :func:`at_target`), the start is the target itself. Otherwise ``(T0, q0)``, when they already hold
+    every hard constraint exactly (feet on their points, approach angles in the window, branch 0).
     """
     if T0 is None or problem.q0 is None:
         return None
@@ -167,27 +260,25 @@ def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
     T = as_transform(T0, "T0")
     Q = problem.q0
     stance = list(problem.stance)
+    if not _inside(model, Q):
+        return None
     Tb, _ = engine(model).robot_kinematics(Q)
-    feet = Tb[stance, :3, 3] @ T[:3, :3].T + T[:3, 3]
     a = Tb[stance, :3, 0] @ T[:3, :3].T
     lo, hi = problem.beta_window
     beta = np.arcsin(np.clip(-(a @ problem.substrate.n), -1.0, 1.0))
-    if (
-        np.max(np.abs(feet - problem.contacts), initial=0.0) > 1e-9 / math.sqrt(3.0)
-        or np.any(beta < lo) or np.any(beta > hi) or not model.within_limits(Q).all()
-    ):
-        return None
     branches = [0] * len(stance)
-    # the target itself, every stance leg keeping its approach angle: usually feasible per tick. Branch 0
-    # is q0's own when its solution there is next to q0 (a nearby target moves the joints a little; a
-    # branch change moves them by far more).
-    Qs, ok = _project(problem, problem.T_target, beta, branches)
-    if ok and np.all(np.abs((Qs - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < WARM_JOINT_STEP):
+    # the target itself, each stance leg at q0's approach angle (into the window: a leg touching down
+    # comes with the approach angle of its swing's end)
+    found = at_target(problem, Q, np.clip(beta, lo + WINDOW_EPS, hi - WINDOW_EPS))
+    if found is not None:
         Q_target = Q.copy()
-        Q_target[stance] = Qs
+        Q_target[stance] = found[0]
         return problem.T_target, Q_target, branches
-    q, valid = engine(model).contact_ik_legs(np.array(stance), T, problem.contacts, beta, problem.substrate.n)
-    same = valid & np.all(np.abs((q - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < 1e-6, axis=1)
+    feet = Tb[stance, :3, 3] @ T[:3, :3].T + T[:3, 3]
+    if (np.abs(feet - problem.contacts) > 1e-9 / math.sqrt(3.0)).any() or (beta < lo).any() or (beta > hi).any():
+        return None
+    q, valid = engine(model).contact_ik_legs(stance, T, problem.contacts, beta, problem.substrate.n)
+    same = valid & (np.abs((q - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < 1e-6).all(axis=1)
     if not same.all():
         return None
     return T, Q.copy(), branches
@@ -261,44 +352,19 @@ def _assemble(problem: BodyPoseProblem, Qs: NDArray[np.float64]) -> NDArray[np.f
     return Q
 
 
-def _result(problem, status, T, Q, iterations, start, lin: Linearization, e=None) -> BodyPoseResult:
-    model = problem.model
-    e = difference(problem.T_target, T) if e is None else e
-    stance = list(problem.stance)
+def _result(problem, status, T, Q, beta, iterations, start, stance_only: bool = False) -> BodyPoseResult:
+    """The result; ``beta`` are the approach angles of every leg (8,) (stance ones are reported), or
+    with ``stance_only`` of the stance legs (g,)."""
+    stance = problem.stance
     approach = np.full(N_LEGS, np.nan)
-    approach[stance] = lin.beta[stance]
-    lo, hi = problem.beta_window
-    window = float(np.max(np.maximum(lo - approach[stance], approach[stance] - hi), initial=0.0))
-    margin = model.limit_margin(Q)
-    active = [
-        f"{model.leg_names[k]}.theta{j + 1} {side}"
-        for side, gap in (("lower", Q - model.lower), ("upper", model.upper - Q))
-        for k, j in zip(*np.nonzero(gap < 1e-6))
-    ]
-    for k in stance:
-        if approach[k] - lo < 1e-6:
-            active.append(f"{model.leg_names[k]}.beta lower")
-        if hi - approach[k] < 1e-6:
-            active.append(f"{model.leg_names[k]}.beta upper")
-    active += [f"hard {COMPONENTS[i]}" for i in np.flatnonzero(problem.hard)]
-    d = lin.foot[stance] - problem.contacts
-    foot_err = float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d), initial=0.0)))
-    residuals = {
-        "target_position": float(np.linalg.norm(e[:3])),
-        "target_orientation": float(np.linalg.norm(e[3:])),
-        "foot": foot_err,
-        "approach_window": max(window, 0.0),
-        "joint_limits": float(max(-margin.min(), 0.0)),
-    }
+    approach[stance,] = beta if stance_only else beta[stance,]
     return BodyPoseResult(
         status=status,
         T_world_body=T,
         q=Q,
         approach=approach,
-        stance=tuple(model.leg_names[k] for k in stance),
+        stance=_names(problem.model, stance),
         iterations=iterations,
-        residuals=residuals,
-        active=active,
         solve_time=time.perf_counter() - start,
         problem=problem,
     )
@@ -385,6 +451,7 @@ def solve_body_pose(
     target_tol: float = TARGET_TOL,
     solver_options: Mapping | None = None,
     workspace: QPWorkspace | None = None,
+    reduced: bool = True,
 ) -> BodyPoseResult:
     """The body pose closest to ``target`` with every leg's joints, holding the stance feet.
 
@@ -407,6 +474,10 @@ def solve_body_pose(
         solver_options: extra keyword arguments for the QP solver.
         workspace: a :class:`~spidersym.optimize.QPWorkspace` to keep OSQP set up between calls (solves
             the same QPs with OSQP directly instead of through qpsolvers; for repeated nearby solves).
+        reduced: when the start is the target itself (a warm start that reaches it, the per-tick case)
+            and there are no swing targets, solve the QP in the stance legs' redundant DOF alone
+            (:mod:`spidersym.optimize.redundancy`: one variable per stance leg, the same optimum);
+            ``False``: always the full QP over body and joints.
 
     Returns:
         A :class:`BodyPoseResult`; an unreachable target is a status, not an exception.
@@ -428,7 +499,7 @@ def solve_body_pose(
     if init is None:
         T = problem.T_target
         Q = np.array(problem.swing_posture)
-        return _result(problem, Status.INFEASIBLE, T, Q, 0, start, linearize(model, T, Q, n))
+        return _result(problem, Status.INFEASIBLE, T, Q, linearize(model, T, Q, n).beta, 0, start)
     T, Q, branches = init
     opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000, "polish": True} if solver == "osqp" else {}
     opts.update(solver_options or {})
@@ -438,6 +509,13 @@ def solve_body_pose(
     #    equalities from the start; if that QP has no solution, the two stages run in turn.
     w = problem.weights
     held = replace(problem, hard=np.ones(6, dtype=bool))
+    if reduced and T is problem.T_target and not problem.swing_targets:
+        # the start is the target itself: only the stance legs' redundant DOF remain (the reduced QP)
+        out = solve_held(held, Q, branches, _project, solver=solver, opts=opts, max_iter=max_iter, workspace=workspace,
+                         converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS)
+        if out is not None:
+            Q, beta, iterations = out
+            return _result(problem, Status.OPTIMAL, T, Q, beta, iterations, start, stance_only=True)
     iterations = 0
     if np.max(np.abs(difference(problem.T_target, T))) <= NEAR:
         T, Q, iterations, solved, lin = _sqp(held, T, Q, branches, solver, opts, max_iter, -1.0, workspace)
@@ -454,4 +532,4 @@ def solve_body_pose(
             iterations += it2
     e = difference(problem.T_target, T)
     status = Status.OPTIMAL if np.max(np.abs(e)) <= target_tol else Status.TARGET_UNREACHABLE
-    return _result(problem, status, T, Q, iterations, start, lin, e)
+    return _result(problem, status, T, Q, lin.beta, iterations, start)

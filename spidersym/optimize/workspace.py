@@ -15,7 +15,7 @@ import numpy as np
 import qpsolvers
 from scipy import sparse
 
-__all__ = ["QPWorkspace"]
+__all__ = ["QPWorkspace", "FixedQP"]
 
 
 def _dense(M) -> np.ndarray:
@@ -45,6 +45,7 @@ class QPWorkspace:
         self._y = None
         self.setups = 0
         self.solves = 0
+        self._fixed: dict[tuple, FixedQP] = {}
 
     def solve(self, problem: qpsolvers.Problem) -> qpsolvers.Solution:
         """Solve ``problem``; the result is a ``qpsolvers.Solution`` (``found``, ``x``)."""
@@ -87,7 +88,7 @@ class QPWorkspace:
             Ap = sparse.csc_matrix((A_full[self._A_idx], self._A_idx), shape=A_full.shape)
             self._solver = osqp.OSQP()
             self._solver.setup(
-                Pp, problem.q, Ap, lo, hi, verbose=False, eps_abs=self.eps, eps_rel=self.eps, polish=True,
+                Pp, problem.q, Ap, lo, hi, verbose=False, eps_abs=self.eps, eps_rel=self.eps, polishing=True,
                 max_iter=self.max_iter, warm_starting=True,
             )
             self._key = key
@@ -97,7 +98,7 @@ class QPWorkspace:
             self._solver.update(Px=P[self._P_idx], Ax=A_full[self._A_idx], q=problem.q, l=lo, u=hi)
         if self._x is not None:
             self._solver.warm_start(x=self._x, y=self._y)
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)
         self.solves += 1
         sol = qpsolvers.Solution(problem)
         status = str(getattr(result.info, "status", ""))
@@ -106,6 +107,106 @@ class QPWorkspace:
         if sol.found:
             self._x, self._y = result.x, result.y
         return sol
+
+    def fixed(self, key: tuple) -> FixedQP:
+        """The :class:`FixedQP` kept under ``key`` (created on first use with this workspace's settings)."""
+        qp = self._fixed.get(key)
+        if qp is None:
+            qp = self._fixed[key] = FixedQP(self.eps, self.max_iter, self)
+        return qp
+
+
+class FixedQP:
+    """One OSQP problem kept set up: ``min 1/2 x^T diag(p) x + q^T x`` s.t. ``l <= A x <= u`` (finite
+    bounds), ``A`` of a fixed CSC pattern. (The held-pose QP of :mod:`spidersym.optimize.redundancy`.)
+
+    Set up on the first :meth:`solve`, updated in place after (the matrices only where they changed),
+    warm-started from the previous solution. Updates and solves go to OSQP's compiled solver object
+    directly where the wrapper exposes it: for a QP this small the wrapper's per-call work (bound
+    clipping, an info namespace) costs several times the solve.
+    """
+
+    def __init__(self, eps: float, max_iter: int, owner: QPWorkspace | None = None):
+        self.eps = eps
+        self.max_iter = max_iter
+        self._owner = owner
+        self._osqp: _Direct | None = None
+        self._p = self._x = self._y = None
+
+    def solve(self, p, q, A_data, l, u, pattern: tuple) -> np.ndarray | None:
+        """``x``, or ``None`` where OSQP finds no solution; ``pattern = (indices, indptr, shape)`` of ``A``
+        (used at set-up), ``A_data`` its values in that order."""
+        if self._osqp is None:
+            import osqp
+
+            solver = osqp.OSQP()
+            indices, indptr, shape = pattern
+            # no polishing: a separable QP is solved to eps by ADMM itself (and OSQP would print that
+            # polishing is not needed); termination checked often: these QPs take a few iterations
+            solver.setup(
+                sparse.diags(p, format="csc"), q, sparse.csc_matrix((A_data, indices, indptr), shape=shape), l, u,
+                verbose=False, eps_abs=self.eps, eps_rel=self.eps, polishing=False, max_iter=self.max_iter,
+                warm_starting=True, check_termination=5,
+            )
+            self._osqp = _Direct(solver)
+            self._p = np.array(p)
+            if self._owner is not None:
+                self._owner.setups += 1
+        else:
+            same_p = np.array_equal(p, self._p)
+            self._osqp.update(None if same_p else p, A_data, q, l, u)
+            if not same_p:
+                self._p = np.array(p)
+            if self._x is not None:
+                self._osqp.warm_start(self._x, self._y)
+        x, y, solved = self._osqp.solve()
+        if self._owner is not None:
+            self._owner.solves += 1
+        if not solved:
+            self._x = self._y = None
+            return None
+        self._x, self._y = x, y
+        return x
+
+
+class _Direct:
+    """An OSQP solver driven through its compiled object (``OSQP._solver``) where present, else
+    through the public wrapper."""
+
+    _NEEDED = ("update_data_vec", "update_data_mat", "solve", "warm_start", "solution", "info")
+
+    def __init__(self, solver):
+        self.solver = solver
+        ext = getattr(solver, "_solver", None)
+        self.ext = ext if ext is not None and all(hasattr(ext, a) for a in self._NEEDED) else None
+        import osqp
+
+        self._ok = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
+
+    def update(self, Px, Ax, q, l, u) -> None:
+        """New values (``Px`` ``None``: P unchanged)."""
+        if self.ext is not None:
+            self.ext.update_data_vec(q=q, l=l, u=u)
+            self.ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
+        elif Px is None:
+            self.solver.update(Ax=Ax, q=q, l=l, u=u)
+        else:
+            self.solver.update(Px=Px, Ax=Ax, q=q, l=l, u=u)
+
+    def warm_start(self, x, y) -> None:
+        if self.ext is not None:
+            self.ext.warm_start(x, y)
+        else:
+            self.solver.warm_start(x=x, y=y)
+
+    def solve(self) -> tuple[np.ndarray, np.ndarray, bool]:
+        if self.ext is not None:
+            self.ext.solve()
+            solved = int(self.ext.info.status_val) in self._ok
+            return np.array(self.ext.solution.x), np.array(self.ext.solution.y), solved
+        result = self.solver.solve(raise_error=False)
+        solved = str(getattr(result.info, "status", "")) in ("solved", "solved inaccurate") and result.x is not None
+        return (np.array(result.x) if solved else None), (np.array(result.y) if solved else None), solved
 
 
 @cache

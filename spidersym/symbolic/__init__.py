@@ -14,6 +14,7 @@ from .chain import (
     leg_transform,
     position_jacobian,
     spherical_transform,
+    stance_tangent_program,
 )
 from .ik import (
     SYMBOLS,
@@ -50,6 +51,7 @@ __all__ = [
     "plane_frame_program",
     "position_jacobian",
     "spherical_transform",
+    "stance_tangent_program",
     "wrap_angle",
     "zyz_from_rotation",
     "zyz_program",

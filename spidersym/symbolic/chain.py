@@ -16,7 +16,7 @@ import sympy as sp
 from sympy.simplify.fu import TR10i
 
 from ..dh import CONTACT_TABLE, FREE_FLIGHT_TABLE, LEG_JOINTS, LENGTHS, THETA, DHRow
-from .program import Program
+from .program import Program, ProgramBuilder
 
 __all__ = [
     "dh_matrix",
@@ -32,6 +32,7 @@ __all__ = [
     "leg_fk_program",
     "leg_jacobian_program",
     "leg_points_program",
+    "stance_tangent_program",
 ]
 
 
@@ -132,3 +133,48 @@ def leg_points_program() -> Program:
     frames = leg_frames()
     points = sp.Matrix.vstack(*(frames[i][:3, 3].T for i in (0, 2, 3, 4)))
     return Program.from_matrices("leg_points", _FK_INPUTS, {"points": points})
+
+
+#: The normal of the substrate in the body frame (an input of :func:`stance_tangent_program`).
+NORMAL_BODY = sp.symbols("n_x n_y n_z", real=True)
+
+
+@cache
+def stance_tangent_program() -> Program:
+    """The self-motion of a stance leg, foot and body fixed, parametrised by its approach angle.
+
+    Inputs as :func:`leg_fk_program` plus ``normal`` (3), the substrate's outward unit normal in the
+    body frame. With the foot on its point, ``J dq = 0`` (J the 3x4 position Jacobian) leaves one
+    direction: the null vector ``v`` of signed 3x3 minors of J (Laplace: ``J v = 0``). The approach
+    angle ``beta = asin(-n . a)`` changes along it at ``d beta = grad_q beta . v``, with
+    ``d a / d theta1 = z_B x a`` and ``d a / d theta_j = z4 x a`` (j = 2…4). Outputs:
+
+    - ``tangent`` (4): ``dq / d beta = v / d beta`` [rad/rad];
+    - ``sin_beta``: ``-n . a`` (the approach angle's sine);
+    - ``conditioning``: ``|d beta| / (|v| |grad_q beta|)``, 0 where the self-motion leaves beta
+      unchanged (the tangent is then meaningless).
+    """
+    b = ProgramBuilder("stance_tangent", _FK_INPUTS + (("normal", NORMAL_BODY),))
+    T = leg_transform()
+    J = position_jacobian()
+    a = b.let_matrix("a", T[:3, 0])
+    z4 = b.let_matrix("z", T[:3, 2])
+    Js = b.let_matrix("J", J)
+    n = sp.Matrix(NORMAL_BODY)
+    minors = []
+    for i in range(4):
+        cols = [j for j in range(4) if j != i]
+        minors.append(b.let(f"v{i}", (-1) ** i * Js[:, cols].det(method="bareiss")))
+    sin_beta = b.let("sin_beta", -(n.T * a)[0])
+    cos_beta = b.let("cos_beta", sp.sqrt(sp.Max(1 - sin_beta**2, sp.Float(1e-300))))
+    # d beta / d theta1 = -n . (z_B x a) / cos beta; d beta / d theta_j = -n . (z4 x a) / cos beta
+    rate1 = b.let("rate1", (n[0] * a[1] - n[1] * a[0]) / cos_beta)
+    rate2 = b.let("rate2", -(n.T * z4.cross(a))[0] / cos_beta)
+    dbeta = b.let("dbeta", rate1 * minors[0] + rate2 * (minors[1] + minors[2] + minors[3]))
+    norm_v = b.let("norm_v", sp.sqrt(sum(m**2 for m in minors)))
+    norm_g = b.let("norm_g", sp.sqrt(rate1**2 + 3 * rate2**2))
+    scale = b.let("scale", norm_v * norm_g)
+    conditioning = sp.Piecewise((sp.Abs(dbeta) / scale, scale > 0), (sp.Integer(0), True))
+    safe = b.let("safe_dbeta", sp.Piecewise((dbeta, sp.Abs(dbeta) > 0), (sp.Integer(1), True)))
+    tangent = sp.Matrix([m / safe for m in minors])
+    return b.build({"tangent": tangent, "sin_beta": sp.Matrix([sin_beta]), "conditioning": sp.Matrix([conditioning])})

@@ -1,0 +1,128 @@
+"""Tracking a moving body-pose target on fixed contacts: one warm-started solve per control tick."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..model import N_LEGS, SpiderModel
+from ..plane import Plane
+from ..pose import as_transform
+from .problem import BodyPoseProblem, Weights
+from .redundancy import solve_held
+from .solve import CONVERGED_STEP, WINDOW_EPS, BodyPoseResult, Status, _project, _result, at_target, solve_body_pose
+from .workspace import QPWorkspace
+
+__all__ = ["BodyPoseTracker"]
+
+
+class BodyPoseTracker:
+    """Solves a sequence of nearby body-pose targets with one set of stance contacts (a gait's support phase).
+
+    The problem (contacts, substrate, window, weights, swing posture) is validated once. Every
+    :meth:`solve` validates only its target and starts from the previous solution: each stance leg is
+    put on its point at the new target keeping its approach angle (nudged where a joint limit is in
+    the way; on its branch, within :data:`~spidersym.optimize.solve.WARM_JOINT_STEP` of its joints), then
+    the QP in the stance legs' redundant DOF (:mod:`~spidersym.optimize.redundancy`) optimises them, the
+    body held at the target. Where that start does not exist (the first call, a target too far, a leg
+    off branch 0), the call is a full
+    :func:`~spidersym.optimize.solve_body_pose`, warm-started from the previous solution. Results are
+    those of :func:`~spidersym.optimize.solve_body_pose` (same statuses, same optimum).
+
+    Args:
+        model: the robot model.
+        contacts: stance leg (index or name) -> contact point on the substrate, world frame [m].
+        substrate: the plane the stance feet are on.
+        q0: (8, 4) current joints [rad]; T0: current body pose (4x4 or ZYZ 6-vector) [m, rad].
+        beta_window, beta_opt, weights, swing_posture, solver, solver_options, max_iter: as for
+            :func:`~spidersym.optimize.solve_body_pose` (the swing posture defaults to ``q0``).
+        workspace: the OSQP workspace (default: a new one).
+    """
+
+    def __init__(
+        self,
+        model: SpiderModel,
+        contacts: Mapping,
+        *,
+        substrate: Plane,
+        q0: ArrayLike | None = None,
+        T0: ArrayLike | None = None,
+        beta_window: Sequence[float] = (np.radians(25.0), np.radians(35.0)),
+        beta_opt: float = np.radians(30.0),
+        weights: Weights | None = None,
+        swing_posture: ArrayLike | None = None,
+        solver: str = "osqp",
+        solver_options: Mapping | None = None,
+        max_iter: int = 50,
+        workspace: QPWorkspace | None = None,
+    ):
+        start = np.eye(4) if T0 is None else as_transform(T0, "T0")
+        self._problem = BodyPoseProblem.create(
+            model, start, contacts, substrate=substrate, q0=q0, beta_window=beta_window, beta_opt=beta_opt,
+            weights=weights, swing_posture=swing_posture,
+        )
+        self._contacts = dict(contacts)
+        self._T = None if T0 is None else start
+        self._Q = self._problem.q0
+        self._beta: NDArray[np.float64] | None = None  # stance approach angles of the last solution
+        self._branches = [0] * len(self._problem.stance)
+        self.solver = solver
+        self._options = dict(solver_options or {})
+        self._opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000} if solver == "osqp" else {}
+        self._opts.update(self._options)
+        self.max_iter = max_iter
+        self.workspace = workspace if workspace is not None else QPWorkspace()
+        #: How the calls went: ``"tracked"`` (from the previous solution) or ``"full"`` solves.
+        self.counts = {"tracked": 0, "full": 0}
+
+    @property
+    def problem(self) -> BodyPoseProblem:
+        """The validated problem (its target is the last one solved)."""
+        return self._problem
+
+    def solve(self, target: ArrayLike) -> BodyPoseResult:
+        """The solution for ``target`` (4x4 ``T_world_body`` or ZYZ 6-vector [m, rad])."""
+        start = time.perf_counter()
+        T = as_transform(target, "target")
+        problem = self._problem.retarget(T)
+        result = None
+        if self._beta is not None:
+            found = at_target(problem, self._Q, self._beta)
+            if found is not None:
+                Qs, beta, tangent = found
+                Q = self._Q.copy()
+                Q[problem.stance, :] = Qs
+                out = solve_held(
+                    problem, Q, self._branches, _project, solver=self.solver, opts=self._opts, max_iter=self.max_iter,
+                    workspace=self.workspace, converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, start=(beta, tangent),
+                )
+                if out is not None:
+                    Q, beta, iterations = out
+                    result = _result(problem, Status.OPTIMAL, T, Q, beta, iterations, start, stance_only=True)
+                    self.counts["tracked"] += 1
+                    self._beta = beta
+        if result is None:
+            p = self._problem
+            result = solve_body_pose(
+                p.model, T, self._contacts, substrate=p.substrate, q0=self._Q, T0=self._T, beta_window=p.beta_window,
+                beta_opt=p.beta_opt, weights=p.weights, swing_posture=p.swing_posture, solver=self.solver,
+                max_iter=self.max_iter, solver_options=self._options, workspace=self.workspace,
+            )
+            self.counts["full"] += 1
+            # tracked from here on only where every stance leg is on branch 0 (the reduced path's)
+            feasible = result.status is not Status.INFEASIBLE
+            self._beta = result.approach[list(problem.stance)] if feasible and _branch0(problem, result) else None
+        self._problem = problem
+        if result.status is not Status.INFEASIBLE:
+            self._T, self._Q = result.T_world_body, result.q
+        return result
+
+
+def _branch0(problem: BodyPoseProblem, result: BodyPoseResult) -> bool:
+    """Whether the contact IK on branch 0 gives the result's stance joints back."""
+    stance = list(problem.stance)
+    Qs, ok = _project(problem, result.T_world_body, result.approach[stance], [0] * len(stance))
+    return bool(ok and np.abs((Qs - result.q[stance] + np.pi) % (2 * np.pi) - np.pi).max() < 1e-6)
