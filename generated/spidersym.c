@@ -158,18 +158,34 @@ int spidersym_stance_tangents(int n, const int *legs, const double *q, const dou
   return SPIDERSYM_OK;
 }
 
+int spidersym_pitch(int leg, const double p[3], double beta, const double normal_body[3], double *phi) {
+  double v;
+  WORK;
+  if (leg < 0 || leg >= 8) return SPIDERSYM_EBADLEG;
+  if (!p || !normal_body || !phi) return SPIDERSYM_EBADARG;
+  arg[0] = &mount_angle[leg];
+  arg[1] = p;
+  arg[2] = &beta;
+  arg[3] = normal_body;
+  res[0] = phi;
+  res[1] = &v;
+  if (pitch(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  return v > 0.5 ? SPIDERSYM_OK : SPIDERSYM_EUNREACHABLE;
+}
+
 int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double *q, int *ok, double *tangent, double *sin_beta, double *conditioning) {
+                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
+                          double *conditioning, double *dbeta_lo, double *dbeta_hi) {
   static const double lower[4] = {SPIDERSYM_THETA1_MIN, SPIDERSYM_THETA2_MIN, SPIDERSYM_THETA3_MIN,
                                   SPIDERSYM_THETA4_MIN};
   static const double upper[4] = {SPIDERSYM_THETA1_MAX, SPIDERSYM_THETA2_MAX, SPIDERSYM_THETA3_MAX,
                                   SPIDERSYM_THETA4_MAX};
   const double *R = T_world_body;
-  double nb[3], sph[3], *qi;
+  double nb[3], sph[3], *qi, *gi, lo, hi, room_lo, room_hi;
   int i, j, rc;
   if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !sin_beta ||
-      !conditioning)
+      !conditioning || !dbeta_lo || !dbeta_hi)
     return SPIDERSYM_EBADARG;
   for (j = 0; j < 3; ++j) nb[j] = R[j] * normal[0] + R[4 + j] * normal[1] + R[8 + j] * normal[2]; /* R^T n */
   for (i = 0; i < n; ++i) {
@@ -181,8 +197,24 @@ int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16],
       if (!(qi[j] >= lower[j] && qi[j] <= upper[j])) ok[i] = 0;
       if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], 2.0 * 3.14159265358979323846)) < max_jump)) ok[i] = 0;
     }
-    rc = spidersym_stance_tangent(legs[i], qi, nb, tangent + 4 * i, sin_beta + i, conditioning + i);
+    gi = tangent + 4 * i;
+    rc = spidersym_stance_tangent(legs[i], qi, nb, gi, sin_beta + i, conditioning + i);
     if (rc < 0) return rc;
+    room_lo = -HUGE_VAL;
+    room_hi = HUGE_VAL;
+    for (j = 0; j < 4; ++j) {
+      lo = fmin(fmax(lower[j] + margin - qi[j], -trust), 0.0); /* lo <= g_j dbeta <= hi */
+      hi = fmax(fmin(upper[j] - margin - qi[j], trust), 0.0);
+      if (gi[j] > 0.0) {
+        room_lo = fmax(room_lo, lo / gi[j]);
+        room_hi = fmin(room_hi, hi / gi[j]);
+      } else if (gi[j] < 0.0) {
+        room_lo = fmax(room_lo, hi / gi[j]);
+        room_hi = fmin(room_hi, lo / gi[j]);
+      }
+    }
+    dbeta_lo[i] = room_lo;
+    dbeta_hi[i] = room_hi;
   }
   return SPIDERSYM_OK;
 }
@@ -235,5 +267,18 @@ int spidersym_robot_fk_batch(long n, const double *Q, double *feet) {
   if (n < 0) return SPIDERSYM_EBADARG;
   for (k = 0; k < n; ++k)
     if ((rc = spidersym_robot_fk(Q + 32 * k, feet + 24 * k)) != SPIDERSYM_OK) return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_pitch_batch(int leg, long n, const double *p, const double *beta, const double *normal_body, double *phi,
+                          int *valid) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k) {
+    rc = spidersym_pitch(leg, p + 3 * k, beta[k], normal_body + 3 * k, phi + k);
+    if (rc < 0) return rc;
+    valid[k] = rc == SPIDERSYM_OK;
+  }
   return SPIDERSYM_OK;
 }

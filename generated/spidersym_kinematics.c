@@ -42,6 +42,7 @@ extern "C" {
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
@@ -2010,6 +2011,191 @@ CASADI_SYMBOL_EXPORT int stance_tangent_work(casadi_int *sz_arg, casadi_int* sz_
 CASADI_SYMBOL_EXPORT int stance_tangent_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pitch:(theta0,p[3],beta,normal[3])->(phi,valid) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=0.;
+  a01=arg[3]? arg[3][2] : 0;
+  a00=(a00<a01);
+  a02=3.1415926535897931e+00;
+  a03=-5.0000000000000003e-02;
+  a04=arg[0]? arg[0][0] : 0;
+  a05=cos(a04);
+  a06=arg[1]? arg[1][0] : 0;
+  a07=(a05*a06);
+  a03=(a03+a07);
+  a07=arg[1]? arg[1][1] : 0;
+  a04=sin(a04);
+  a08=(a07*a04);
+  a03=(a03+a08);
+  a08=casadi_sq(a03);
+  a07=(a05*a07);
+  a06=(a06*a04);
+  a07=(a07-a06);
+  a06=casadi_sq(a07);
+  a08=(a08+a06);
+  a06=9.9999999999999992e-25;
+  a06=(a08<a06);
+  a09=(a06?a05:0);
+  a10=(!a06);
+  a11=(a05*a03);
+  a12=(a07*a04);
+  a11=(a11-a12);
+  a12=9.9999999999999998e-13;
+  a08=sqrt(a08);
+  a08=casadi_fmax(a12,a08);
+  a11=(a11/a08);
+  a10=(a10?a11:0);
+  a09=(a09+a10);
+  a10=arg[3]? arg[3][0] : 0;
+  a09=(a09*a10);
+  a10=arg[3]? arg[3][1] : 0;
+  a11=(a06?a04:0);
+  a06=(!a06);
+  a05=(a05*a07);
+  a03=(a03*a04);
+  a05=(a05+a03);
+  a05=(a05/a08);
+  a06=(a06?a05:0);
+  a11=(a11+a06);
+  a10=(a10*a11);
+  a09=(a09+a10);
+  a10=atan2(a01,a09);
+  a11=1.;
+  a06=-1.;
+  a05=arg[2]? arg[2][0] : 0;
+  a05=sin(a05);
+  a08=1.0000000000000000e-300;
+  a09=casadi_sq(a09);
+  a01=casadi_sq(a01);
+  a09=(a09+a01);
+  a09=sqrt(a09);
+  a08=casadi_fmax(a08,a09);
+  a08=(a05/a08);
+  a08=(-a08);
+  a06=casadi_fmax(a06,a08);
+  a06=casadi_fmin(a11,a06);
+  a06=acos(a06);
+  a08=(a10-a06);
+  a01=(a02<a08);
+  a01=(a00?a01:0);
+  a03=(!a00);
+  a10=(a10+a06);
+  a02=(a02<a10);
+  a03=(a03?a02:0);
+  a01=(a01+a03);
+  a03=-6.2831853071795862e+00;
+  a02=(a00?a08:0);
+  a06=(!a00);
+  a06=(a06?a10:0);
+  a02=(a02+a06);
+  a03=(a03+a02);
+  a03=(a01?a03:0);
+  a01=(!a01);
+  a06=-3.1415926535897931e+00;
+  a08=(a08<=a06);
+  a08=(a00?a08:0);
+  a00=(!a00);
+  a10=(a10<=a06);
+  a00=(a00?a10:0);
+  a08=(a08+a00);
+  a00=6.2831853071795862e+00;
+  a00=(a00+a02);
+  a00=(a08?a00:0);
+  a08=(!a08);
+  a08=(a08?a02:0);
+  a00=(a00+a08);
+  a01=(a01?a00:0);
+  a03=(a03+a01);
+  if (res[0]!=0) res[0][0]=a03;
+  a05=casadi_fabs(a05);
+  a12=(a12+a09);
+  a05=(a05<=a12);
+  a05=(a05?a11:0);
+  if (res[1]!=0) res[1][0]=a05;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int pitch(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int pitch_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void pitch_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void pitch_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void pitch_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int pitch_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int pitch_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real pitch_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* pitch_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "theta0";
+    case 1: return "p";
+    case 2: return "beta";
+    case 3: return "normal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* pitch_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "valid";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* pitch_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s4;
+    case 2: return casadi_s0;
+    case 3: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* pitch_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int pitch_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int pitch_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

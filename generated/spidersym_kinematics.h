@@ -128,6 +128,24 @@ int stance_tangent_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define stance_tangent_SZ_RES 3
 #define stance_tangent_SZ_IW 0
 #define stance_tangent_SZ_W 0
+int pitch(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pitch_checkout(void);
+void pitch_release(int mem);
+void pitch_incref(void);
+void pitch_decref(void);
+casadi_int pitch_n_in(void);
+casadi_int pitch_n_out(void);
+casadi_real pitch_default_in(casadi_int i);
+const char* pitch_name_in(casadi_int i);
+const char* pitch_name_out(casadi_int i);
+const casadi_int* pitch_sparsity_in(casadi_int i);
+const casadi_int* pitch_sparsity_out(casadi_int i);
+int pitch_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pitch_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pitch_SZ_ARG 4
+#define pitch_SZ_RES 2
+#define pitch_SZ_IW 0
+#define pitch_SZ_W 0
 void spidersym_kinematics_casadi_version(int* major, int* minor, int* patch);
 int spidersym_kinematics_casadi_int_size(void);
 int spidersym_kinematics_casadi_real_size(void);

@@ -21,6 +21,7 @@ import warnings
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,7 +31,7 @@ from .codegen.generate import generate_sources, write_sources
 from .errors import CodegenError, ValidationError
 from .model import Leg, SpiderModel
 
-__all__ = ["CKinematics", "NumpyKinematics", "fast_kinematics", "find_compiler", "cache_dir", "SpiderSymWarning"]
+__all__ = ["CKinematics", "NumpyKinematics", "StanceLegs", "beta_room", "fast_kinematics", "find_compiler", "cache_dir", "SpiderSymWarning"]
 
 
 class SpiderSymWarning(UserWarning):
@@ -85,6 +86,32 @@ _I = ctypes.c_void_p  # int * (contiguous np.intc)
 
 def _ptr(a: NDArray) -> int:
     return a.__array_interface__["data"][0]
+
+
+class StanceLegs(NamedTuple):
+    """What :meth:`CKinematics.stance_legs` gives for g stance legs (see there)."""
+
+    q: NDArray[np.float64]
+    ok: NDArray[np.bool_]
+    tangent: NDArray[np.float64]
+    sin_beta: NDArray[np.float64]
+    conditioning: NDArray[np.float64]
+    room: NDArray[np.float64]
+
+
+def beta_room(model: SpiderModel, q: NDArray[np.float64], tangent: NDArray[np.float64], margin: float = 0.0,
+              trust: float = np.inf) -> NDArray[np.float64]:
+    """``(g, 2)``: the changes of beta along self-motion tangents ``(g, 4)`` at joints ``q (g, 4)`` that
+    keep every joint inside its limits tightened by ``margin`` [rad] (linearised), no joint moving
+    more than ``trust`` [rad]; ``lower <= 0 <= upper`` (the NumPy twin of the generated C's)."""
+    lo = np.minimum(np.maximum(model.lower + margin - q, -trust), 0.0)  # lo <= g dbeta <= hi
+    hi = np.maximum(np.minimum(model.upper - margin - q, trust), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = lo / tangent, hi / tangent
+    pos, neg = tangent > 0, tangent < 0
+    lower = np.where(pos, a, np.where(neg, b, -np.inf)).max(axis=-1)
+    upper = np.where(pos, b, np.where(neg, a, np.inf)).min(axis=-1)
+    return np.stack([lower, upper], axis=-1)
 
 
 class _Base:
@@ -145,6 +172,8 @@ class _Scratch:
         self.cond = np.empty(capacity)
         self.tangent = np.empty((capacity, 4))
         self.sin = np.empty(capacity)
+        self.room = np.empty((2, capacity))  # lower row, then upper row
+        self.room_ptr = _ptr(self.room)
         self.q_in_ptr, self.cond_ptr = _ptr(self.q_in), _ptr(self.cond)
         self.tangent_ptr, self.sin_ptr = _ptr(self.tangent), _ptr(self.sin)
         self.legs_ptr, self.p_ptr, self.beta_ptr = _ptr(self.legs), _ptr(self.p), _ptr(self.beta)
@@ -171,7 +200,10 @@ class CKinematics(_Base):
             "spidersym_robot_kinematics": [_D, _D, _D],
             "spidersym_contact_ik_legs": [ctypes.c_int, _I, _D, _D, _D, _D, _D, _D, _I],
             "spidersym_stance_tangents": [ctypes.c_int, _I, _D, _D, _D, _D, _D],
-            "spidersym_stance_legs": [ctypes.c_int, _I, _D, _D, _D, _D, _D, ctypes.c_double, _D, _I, _D, _D, _D],
+            "spidersym_pitch_batch": [ctypes.c_int, L, _D, _D, _D, _D, _I],
+            "spidersym_stance_legs": [
+                ctypes.c_int, _I, _D, _D, _D, _D, _D, ctypes.c_double, ctypes.c_double, ctypes.c_double, _D, _I, _D, _D, _D, _D, _D
+            ],
         }
         for name, args in sig.items():
             fn = getattr(lib, name)
@@ -213,6 +245,25 @@ class CKinematics(_Base):
         valid = np.empty(lead + (4,), dtype=np.intc)
         self._check(_run(self._lib.spidersym_leg_ik_batch, n, [(p, 3), (ph, 1), (q, 16), (valid, 4)], k), "leg_ik")
         return q, valid.astype(bool)
+
+    def pitch(
+        self, leg: Leg, p_body: ArrayLike, beta: ArrayLike, normal_body: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Metatarsus pitch for approach angle ``beta`` [rad] at foot targets ``p_body (..., 3)``, substrate
+        normal ``normal_body (..., 3)`` (body frame), batched: ``phi (...)`` [rad], ``valid (...)``
+        (see :func:`spidersym.kinematics.pitch_for_approach`)."""
+        k = self.model.leg_index(leg)
+        p = self._q(p_body, "p_body", 3)
+        n = self._q(normal_body, "normal_body", 3)
+        b = np.asarray(scalar(beta, "beta", batch=True), dtype=np.float64)
+        lead = np.broadcast_shapes(p.shape[:-1], n.shape[:-1], b.shape)
+        p = np.ascontiguousarray(np.broadcast_to(p, lead + (3,)))
+        n = np.ascontiguousarray(np.broadcast_to(n, lead + (3,)))
+        b = np.ascontiguousarray(np.broadcast_to(b, lead))
+        phi = np.empty(lead)
+        valid = np.empty(lead, dtype=np.intc)
+        self._check(_run(self._lib.spidersym_pitch_batch, b.size, [(p, 3), (b, 1), (n, 3), (phi, 1), (valid, 1)], k), "pitch")
+        return phi, valid.astype(bool)
 
     def contact_ik(
         self, leg: Leg, T_world_body: ArrayLike, p_world: ArrayLike, beta: ArrayLike, normal: ArrayLike
@@ -297,13 +348,15 @@ class CKinematics(_Base):
         self._check(rc, "stance_tangents")
         return s.q[:g].copy(), s.beta[:g].copy(), s.cond[:g].copy()
 
-    def stance_legs(
-        self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf
-    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Contact IK (branch 0) of stance legs of one body pose with their self-motion there:
-        ``q (g, 4)``, ``ok (g,)`` (reached, inside the limits and, with ``q_ref (g, 4)``, within
-        ``max_jump`` [rad] of it in every joint, wrapped), ``tangent (g, 4)``, ``sin_beta (g,)``,
-        ``conditioning (g,)`` (see :meth:`stance_tangents`); ``normal`` in the world frame.
+    def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf,
+                    margin: float = 0.0, trust: float = np.inf) -> StanceLegs:
+        """Contact IK (branch 0) of stance legs of one body pose with their self-motion there, as a
+        :class:`StanceLegs`: ``q (g, 4)``; ``ok (g,)`` (reached, inside the limits and, with
+        ``q_ref (g, 4)``, within ``max_jump`` [rad] of it in every joint, wrapped); ``tangent (g, 4)``,
+        ``sin_beta (g,)``, ``conditioning (g,)`` (see :meth:`stance_tangents`); ``room (g, 2)``: the
+        changes of beta along the tangent that keep every joint inside its limits tightened by
+        ``margin``, linearised, no joint moving more than ``trust`` [rad] (``room[:, 0] <= 0 <= room[:, 1]``,
+        infinite where nothing bounds them). ``normal`` in the world frame.
 
         Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,), (g, 4).
         """
@@ -321,11 +374,12 @@ class CKinematics(_Base):
             s.q_in[:g] = q_ref
             ref = s.q_in_ptr
         rc = self._lib.spidersym_stance_legs(
-            g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, ref, float(max_jump), s.q_ptr, s.valid_ptr,
-            s.tangent_ptr, s.sin_ptr, s.cond_ptr,
+            g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, ref, float(max_jump), float(margin), float(trust),
+            s.q_ptr, s.valid_ptr, s.tangent_ptr, s.sin_ptr, s.cond_ptr, s.room_ptr, s.room_ptr + 8 * s.capacity,
         )
         self._check(rc, "stance_legs")
-        return s.q[:g].copy(), s.valid[:g] != 0, s.tangent[:g].copy(), s.sin[:g].copy(), s.cond[:g].copy()
+        return StanceLegs(s.q[:g].copy(), s.valid[:g] != 0, s.tangent[:g].copy(), s.sin[:g].copy(), s.cond[:g].copy(),
+                          s.room[:, :g].T.copy())
 
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Every foot position in the body frame, ``(..., 8, 3)``, for ``Q`` of shape ``(..., 8, 4)``."""
@@ -353,6 +407,13 @@ class NumpyKinematics(_Base):
     def leg_ik(self, leg: Leg, p_body: ArrayLike, phi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """See :meth:`CKinematics.leg_ik`."""
         return self.model.leg_ik_branches(leg, p_body, phi)
+
+    def pitch(self, leg: Leg, p_body: ArrayLike, beta: ArrayLike, normal_body: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """See :meth:`CKinematics.pitch`."""
+        from . import numeric
+
+        out = numeric.pitch_fn()(self.model.mount_angles[self.model.leg_index(leg)], p_body, beta, normal_body, self.model.lengths)
+        return out["phi"][..., 0], out["valid"][..., 0] > 0.5
 
     def contact_ik(
         self, leg: Leg, T_world_body: ArrayLike, p_world: ArrayLike, beta: ArrayLike, normal: ArrayLike
@@ -385,7 +446,8 @@ class NumpyKinematics(_Base):
         out = numeric.stance_tangent_fn()(self.model.mount_angles_array[np.asarray(legs)], q, self.model.lengths, normal_body)
         return out["tangent"], out["sin_beta"][..., 0], out["conditioning"][..., 0]
 
-    def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf):
+    def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf,
+                    margin: float = 0.0, trust: float = np.inf) -> StanceLegs:
         """See :meth:`CKinematics.stance_legs`."""
         T = np.asarray(T_world_body, dtype=np.float64)
         q, ok = self.contact_ik_legs(legs, T, p_world, beta, normal)
@@ -393,7 +455,7 @@ class NumpyKinematics(_Base):
         if q_ref is not None:
             ok = ok & (np.abs((q - q_ref + np.pi) % (2 * np.pi) - np.pi) < max_jump).all(axis=-1)
         tangent, sin_beta, conditioning = self.stance_tangents(legs, q, np.asarray(normal) @ T[:3, :3])
-        return q, ok, tangent, sin_beta, conditioning
+        return StanceLegs(q, ok, tangent, sin_beta, conditioning, beta_room(self.model, q, tangent, margin, trust))
 
     def contact_ik_legs(self, legs, T_world_body, p_world, beta, normal) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """See :meth:`CKinematics.contact_ik_legs`."""

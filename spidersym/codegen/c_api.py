@@ -116,14 +116,23 @@ int {P}spidersym_stance_tangent(int leg, const double q[4], const double normal_
 int {P}spidersym_stance_tangents(int n, const int *legs, const double *q, const double normal_body[3], double *tangent,
                               double *sin_beta, double *conditioning);
 
+/* The metatarsus pitch phi [rad] (facing leg plane) that gives approach angle beta [rad] with the foot at
+ * p (body frame) on a substrate of outward unit normal normal_body (BODY frame); the phi to pass to
+ * spidersym_leg_ik. Returns OK, or EUNREACHABLE where no pitch in that plane gives beta (phi then 0). */
+int {P}spidersym_pitch(int leg, const double p[3], double beta, const double normal_body[3], double *phi);
+
 /* Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK (branch 0) of
  * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; ok[i] = 1 where the foot is reached, every joint is
  * inside its limits and, when q_ref is not NULL, within max_jump [rad] of q_ref[4 * i ..] (angles wrapped);
  * tangent[4 * i ..], sin_beta[i], conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent)
- * for the substrate of outward unit normal `normal` (WORLD frame). */
+ * for the substrate of outward unit normal `normal` (WORLD frame); [dbeta_lo[i], dbeta_hi[i]]: the changes
+ * of beta along that tangent that keep every joint inside its limits tightened by `margin` (linearised),
+ * each joint moving at most `trust` [rad]; always lo <= 0 <= hi (a joint already past a tightened limit
+ * may stay where it is), +-HUGE_VAL where nothing bounds them. */
 int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double *q, int *ok, double *tangent, double *sin_beta, double *conditioning);
+                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
+                          double *conditioning, double *dbeta_lo, double *dbeta_hi);
 
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int {P}spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);
@@ -133,6 +142,8 @@ int {P}spidersym_contact_ik_batch(int leg, long n, const double *T_world_body, c
                                const double *beta, const double *normal, double *q, double *spherical,
                                int *valid);
 int {P}spidersym_robot_fk_batch(long n, const double *Q, double *feet);
+int {P}spidersym_pitch_batch(int leg, long n, const double *p, const double *beta, const double *normal_body, double *phi,
+                          int *valid);
 
 #ifdef __cplusplus
 }}
@@ -309,18 +320,34 @@ int {P}spidersym_stance_tangents(int n, const int *legs, const double *q, const 
   return {U}SPIDERSYM_OK;
 }}
 
+int {P}spidersym_pitch(int leg, const double p[3], double beta, const double normal_body[3], double *phi) {{
+  double v;
+  WORK;
+  if (leg < 0 || leg >= 8) return {U}SPIDERSYM_EBADLEG;
+  if (!p || !normal_body || !phi) return {U}SPIDERSYM_EBADARG;
+  arg[0] = &mount_angle[leg];
+  arg[1] = p;
+  arg[2] = &beta;
+  arg[3] = normal_body;
+  res[0] = phi;
+  res[1] = &v;
+  if ({P}pitch(arg, res, iw, w, 0)) return {U}SPIDERSYM_EINTERNAL;
+  return v > 0.5 ? {U}SPIDERSYM_OK : {U}SPIDERSYM_EUNREACHABLE;
+}}
+
 int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double *q, int *ok, double *tangent, double *sin_beta, double *conditioning) {{
+                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
+                          double *conditioning, double *dbeta_lo, double *dbeta_hi) {{
   static const double lower[4] = {{{U}SPIDERSYM_THETA1_MIN, {U}SPIDERSYM_THETA2_MIN, {U}SPIDERSYM_THETA3_MIN,
                                   {U}SPIDERSYM_THETA4_MIN}};
   static const double upper[4] = {{{U}SPIDERSYM_THETA1_MAX, {U}SPIDERSYM_THETA2_MAX, {U}SPIDERSYM_THETA3_MAX,
                                   {U}SPIDERSYM_THETA4_MAX}};
   const double *R = T_world_body;
-  double nb[3], sph[3], *qi;
+  double nb[3], sph[3], *qi, *gi, lo, hi, room_lo, room_hi;
   int i, j, rc;
   if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !sin_beta ||
-      !conditioning)
+      !conditioning || !dbeta_lo || !dbeta_hi)
     return {U}SPIDERSYM_EBADARG;
   for (j = 0; j < 3; ++j) nb[j] = R[j] * normal[0] + R[4 + j] * normal[1] + R[8 + j] * normal[2]; /* R^T n */
   for (i = 0; i < n; ++i) {{
@@ -332,8 +359,24 @@ int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[1
       if (!(qi[j] >= lower[j] && qi[j] <= upper[j])) ok[i] = 0;
       if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], 2.0 * 3.14159265358979323846)) < max_jump)) ok[i] = 0;
     }}
-    rc = {P}spidersym_stance_tangent(legs[i], qi, nb, tangent + 4 * i, sin_beta + i, conditioning + i);
+    gi = tangent + 4 * i;
+    rc = {P}spidersym_stance_tangent(legs[i], qi, nb, gi, sin_beta + i, conditioning + i);
     if (rc < 0) return rc;
+    room_lo = -HUGE_VAL;
+    room_hi = HUGE_VAL;
+    for (j = 0; j < 4; ++j) {{
+      lo = fmin(fmax(lower[j] + margin - qi[j], -trust), 0.0); /* lo <= g_j dbeta <= hi */
+      hi = fmax(fmin(upper[j] - margin - qi[j], trust), 0.0);
+      if (gi[j] > 0.0) {{
+        room_lo = fmax(room_lo, lo / gi[j]);
+        room_hi = fmin(room_hi, hi / gi[j]);
+      }} else if (gi[j] < 0.0) {{
+        room_lo = fmax(room_lo, hi / gi[j]);
+        room_hi = fmin(room_hi, lo / gi[j]);
+      }}
+    }}
+    dbeta_lo[i] = room_lo;
+    dbeta_hi[i] = room_hi;
   }}
   return {U}SPIDERSYM_OK;
 }}
@@ -386,6 +429,19 @@ int {P}spidersym_robot_fk_batch(long n, const double *Q, double *feet) {{
   if (n < 0) return {U}SPIDERSYM_EBADARG;
   for (k = 0; k < n; ++k)
     if ((rc = {P}spidersym_robot_fk(Q + 32 * k, feet + 24 * k)) != {U}SPIDERSYM_OK) return rc;
+  return {U}SPIDERSYM_OK;
+}}
+
+int {P}spidersym_pitch_batch(int leg, long n, const double *p, const double *beta, const double *normal_body, double *phi,
+                          int *valid) {{
+  long k;
+  int rc;
+  if (n < 0) return {U}SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k) {{
+    rc = {P}spidersym_pitch(leg, p + 3 * k, beta[k], normal_body + 3 * k, phi + k);
+    if (rc < 0) return rc;
+    valid[k] = rc == {U}SPIDERSYM_OK;
+  }}
   return {U}SPIDERSYM_OK;
 }}
 """

@@ -13,6 +13,8 @@ Names, inputs and outputs (CasADi is column-major):
 - ``stance_tangent(theta0[1], q[4], normal[3]) -> tangent[4], sin_beta[1], conditioning[1]``: the
   self-motion of a stance leg (foot and body fixed) per unit change of its approach angle, for the
   substrate normal in the body frame (see :func:`spidersym.symbolic.stance_tangent_program`).
+- ``pitch(theta0[1], p[3], beta[1], normal[3]) -> phi[1], valid[1]``: the metatarsus pitch giving
+  approach angle ``beta`` at foot target ``p``, normal in the body frame (:func:`spidersym.symbolic.pitch_program`).
 
 The model's lengths (and, for ``robot_fk``, the mount angles) are constants of the functions.
 """
@@ -28,7 +30,7 @@ from ..model import SpiderModel
 __all__ = ["FUNCTION_NAMES", "build_functions"]
 
 #: The emitted functions, in file order.
-FUNCTION_NAMES = ("leg_fk", "leg_jacobian", "leg_ik", "contact_ik", "robot_fk", "stance_tangent")
+FUNCTION_NAMES = ("leg_fk", "leg_jacobian", "leg_ik", "contact_ik", "robot_fk", "stance_tangent", "pitch")
 
 
 def build_functions(model: SpiderModel, prefix: str = "") -> dict[str, ca.Function]:
@@ -71,4 +73,14 @@ def build_functions(model: SpiderModel, prefix: str = "") -> dict[str, ca.Functi
         [OutputSpec("tangent", "tangent"), OutputSpec("sin_beta", "sin_beta"), OutputSpec("conditioning", "conditioning")],
         lengths,
     )
-    return {"leg_fk": fk, "leg_jacobian": jac, "leg_ik": ik, "contact_ik": contact, "robot_fk": robot, "stance_tangent": tangent}
+    pitch = program_to_function(
+        symbolic.pitch_program(),
+        prefix + "pitch",
+        [theta0, InputSpec("p", 3, 1, "p"), InputSpec("beta", 1, 1, "beta"), InputSpec("normal", 3, 1, "normal")],
+        [OutputSpec("phi", "phi"), OutputSpec("valid", "valid")],
+        lengths,
+    )
+    return {
+        "leg_fk": fk, "leg_jacobian": jac, "leg_ik": ik, "contact_ik": contact, "robot_fk": robot,
+        "stance_tangent": tangent, "pitch": pitch,
+    }

@@ -259,26 +259,32 @@ class GaitPlan:
     def _landing_betas(self, keys: list[tuple[int, int]]) -> None:
         """:meth:`landing_beta` of every ``(leg, b)`` of ``keys`` at once (cached): every candidate
         angle of every foothold through one batched pitch and free-flight IK."""
-        from .. import numeric
+        from ..optimize.problem import engine
 
         keys = [k for k in dict.fromkeys(keys) if k not in self._landing_beta]
         if not keys:
             return
+        kin = engine(self.model)
         offsets = np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
         m = len(offsets)
         n_body = self.R.T @ self.plane.n
+        ok = np.zeros((len(keys), m), dtype=bool)
+        p_body = np.array([self.R.T @ (self.foothold(leg, b) - self.body(min(b * self.half, self.duration))[:3, 3]) for leg, b in keys])
         legs = np.array([leg for leg, _ in keys])
-        p_body = np.array([
-            self.R.T @ (self.foothold(leg, b) - self.body(min(b * self.half, self.duration))[:3, 3]) for leg, b in keys
-        ])
-        theta0 = np.repeat(self.model.mount_angles_array[legs], m)
-        p = np.repeat(p_body, m, axis=0)
-        beta = np.tile(self.params.support_beta + offsets, len(keys))
-        pitch = numeric.pitch_fn()(theta0, p, beta, n_body, self.model.lengths)
-        ik = numeric.leg_ik_fn()(theta0, p, pitch["phi"][:, 0], self.model.lengths)
-        q = np.swapaxes(ik["q"], -1, -2)  # (N, branch, joint)
-        inside = ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1).any(axis=-1)
-        ok = ((pitch["valid"][:, 0] > 0.5) & (ik["valid"][:, 0] > 0.5) & inside).reshape(len(keys), m)
+        for leg in np.unique(legs).tolist():
+            rows = np.flatnonzero(legs == leg)
+            # the first candidate (the usual one) of every foothold of this leg, then the others where it fails
+            for cand in (slice(0, 1), slice(1, m)):
+                todo = rows[~ok[rows].any(axis=1)]
+                if len(todo) == 0:
+                    break
+                c = len(offsets[cand])
+                P = np.repeat(p_body[todo], c, axis=0)
+                beta = np.tile(self.params.support_beta + offsets[cand], len(todo))
+                phi, reached = kin.pitch(leg, P, beta, n_body)
+                q, valid = kin.leg_ik(leg, P, phi)  # (., branch, joint)
+                inside = ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1).any(axis=-1)
+                ok[todo, cand] = (reached & valid[:, 0] & inside).reshape(len(todo), c)
         for i, (leg, b) in enumerate(keys):
             if not ok[i].any():
                 raise GaitError(
@@ -358,7 +364,7 @@ class GaitPlan:
         point = np.array(self.plane.point)
         centre = body[:, :3, 3] - np.outer((body[:, :3, 3] - point) @ n, n)
         for leg in range(8):
-            supporting = np.isin(h % 2, [g for g in (0, 1) if leg in self.groups[g]]) | (t >= self.duration)
+            supporting = (h % 2 == (0 if leg in self.groups[0] else 1)) | (t >= self.duration)
             code = np.where(local < params.transition, Phase.DETACH.code,
                             np.where(s_swing >= 1.0 - params.attach_fraction, Phase.ATTACH.code, Phase.RETURN.code))
             phase[:, leg] = np.where(supporting, Phase.SUPPORT.code, code)
@@ -382,7 +388,8 @@ class GaitPlan:
             lift = np.sin(np.pi * sc)
             pull = np.sin(np.pi * sc) * (1.0 - sc) * 2.0
             swing[moving, leg] = p + np.outer(lift * params.lift, n) - u * (params.retract * pull)[:, None]
-            land = np.array([self.landing_beta(leg, int(b)) for b in hm + 1])
+            boundaries, where = np.unique(hm + 1, return_inverse=True)
+            land = np.array([self.landing_beta(leg, int(b)) for b in boundaries])[where]
             ramp = _smooth_array(np.minimum(1.0, sc / (1.0 - params.attach_fraction / 2)))
             swing_beta[moving, leg] = params.detach_beta + (land - params.detach_beta) * ramp
         detach_ramp = _smooth_array(local / (0.75 * params.transition)) if params.transition > 0 else np.ones(T)

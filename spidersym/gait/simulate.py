@@ -81,18 +81,18 @@ def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
 
 def _solve_swing(model: SpiderModel, kin, legs: list[int], T: NDArray, targets: NDArray, betas: NDArray,
                  plane: Plane, prev: NDArray) -> list[NDArray | None]:
-    """Joints of the swinging ``legs`` for world foot targets at approach angles ``betas``: the pitch of
-    every leg in one call, then the IK branch inside the limits closest to the previous joints."""
+    """Joints of the swinging ``legs`` for world foot targets at approach angles ``betas``: the IK branch
+    inside the limits closest to the previous joints."""
     R, t = T[:3, :3], T[:3, 3]
     p_body = (targets - t) @ R
     n_body = R.T @ plane.n
-    pitch = numeric.pitch_fn()(model.mount_angles_array[legs], p_body, betas, n_body, model.lengths)
     out: list[NDArray | None] = []
     for i, leg in enumerate(legs):
-        if pitch["valid"][i, 0] < 0.5:
+        phi, reached = kin.pitch(leg, p_body[i], betas[i], n_body)
+        if not reached:
             out.append(None)
             continue
-        q, valid = kin.leg_ik(leg, p_body[i], float(pitch["phi"][i, 0]))
+        q, valid = kin.leg_ik(leg, p_body[i], phi)
         ok = valid & model.within_limits(q)
         if not ok.any():
             out.append(None)
@@ -169,12 +169,23 @@ def simulate(
     prev_beta = np.full(N_LEGS, np.nan)  # approach angles of the legs in contact at the previous tick
     detach_start: dict[int, tuple[int, float]] = {}
     last_beta: dict[int, float] = {}
+    codes_list = phase.tolist()
+    landing_list = samples.landing.tolist()
+    half_list = samples.half_step.tolist()
+    ramp_list = samples.detach_ramp.tolist()
+    # each leg's swing runs (return + attach), resolved along their nearest IK branches as they start
+    run_end = {}
+    for k in range(N_LEGS):
+        for a, b in true_runs(phase[:, k] >= Phase.RETURN.code):
+            run_end[(a, k)] = b
+    resolved: dict[int, tuple[int, NDArray[np.float64]]] = {}  # leg -> (first tick, (n, 4) joints)
+    dirty: set[int] = set()  # legs whose current run left the planned body pose: solved tick by tick
     for i, t in enumerate(times):
-        h = int(samples.half_step[i])
-        codes = phase[i]
-        support = np.flatnonzero(codes == Phase.SUPPORT.code).tolist()
+        h = half_list[i]
+        codes = codes_list[i]
+        support = [k for k in range(N_LEGS) if codes[k] == 0]
         # one tracker per set of footholds: the problem is validated once, every tick warm-starts it
-        key = tuple((k, int(samples.landing[i, k])) for k in support)
+        key = tuple((k, landing_list[i][k]) for k in support)
         if key != tracker_key:
             contacts = {k: samples.contact[i, k] for k in support}
             tracker = BodyPoseTracker(model, contacts, substrate=plane, q0=prev_q, T0=prev_T, workspace=workspace)
@@ -184,7 +195,7 @@ def simulate(
         T = res.T_world_body
         Q = res.q.copy()
         beta_now = res.approach.copy()
-        detaching = np.flatnonzero(codes == Phase.DETACH.code).tolist()
+        detaching = [k for k in range(N_LEGS) if codes[k] == 1]
         if detaching:
             for k in detaching:
                 if k not in detach_start or detach_start[k][0] != h:
@@ -193,7 +204,7 @@ def simulate(
                     detach_start[k] = (h, float(start_beta))
             # the planned ramp, never below the angle already reached; where the joints would leave their
             # limits (the body keeps moving), the metatarsus turns further, as detaching does anyway
-            ramp = float(samples.detach_ramp[i])
+            ramp = ramp_list[i]
             betas = np.array([
                 max(detach_start[k][1] + (params.detach_beta - detach_start[k][1]) * ramp, last_beta.get(k, -np.inf))
                 for k in detaching
@@ -219,25 +230,32 @@ def simulate(
                 )
             Q[detaching] = qd
             beta_now[detaching] = betas
-        swinging = np.flatnonzero(codes >= Phase.RETURN.code).tolist()
+        swinging = [k for k in range(N_LEGS) if codes[k] >= 2]
         if swinging:
             previous = prev_q if prev_q is not None else Q
-            if np.array_equal(T, samples.body[i]):  # the body where planned: the precomputed solutions
-                cand, ok = swing_q[i, swinging], swing_ok[i, swinging]  # (s, 4 branches, 4), (s, 4)
-                dist = np.abs((cand - previous[swinging][:, None] + np.pi) % (2 * np.pi) - np.pi).max(axis=-1)
-                dist[~ok] = np.inf
-                best = dist.argmin(axis=1)
-                found = ok[np.arange(len(swinging)), best]
-                chosen = [cand[j, best[j]] if found[j] else None for j in range(len(swinging))]
-            else:
-                chosen = _solve_swing(model, kin, swinging, T, samples.swing[i, swinging], samples.swing_beta[i, swinging], plane, previous)
-            for k, qk in zip(swinging, chosen):
-                if qk is None:
+            planned = np.array_equal(T, samples.body[i])  # the body where planned: the precomputed solutions
+            for k in swinging:
+                if (i, k) in run_end:  # a run starts: follow its nearest branches from the lift-off joints
+                    b = run_end[(i, k)]
+                    resolved[k] = (i, _follow_branches(swing_q[i : b + 1, k], swing_ok[i : b + 1, k], previous[k]))
+                    dirty.discard(k)
+                if not planned:
+                    dirty.add(k)
+            late = [k for k in swinging if k in dirty]
+            chosen = dict(zip(late, _solve_swing(
+                model, kin, late, T, samples.swing[i, late], samples.swing_beta[i, late], plane, previous
+            ))) if late else {}
+            for k in swinging:
+                if k not in dirty:
+                    first, path = resolved[k]
+                    qk = path[i - first]
+                    chosen[k] = None if np.isnan(qk[0]) else qk
+                if chosen[k] is None:
                     raise GaitError(
                         f"t = {t:.3f} s: the swing path of {model.leg_names[k]} leaves the reach or the joint limits; "
                         f"try a smaller stride (now {params.stride} m) or lift (now {params.lift} m)"
                     )
-                Q[k] = qk
+                Q[k] = chosen[k]
         out_T[i] = T
         out_q[i] = Q
         prev_T, prev_q = T, Q
@@ -259,6 +277,38 @@ def _inside(model: SpiderModel, q: NDArray[np.float64]) -> NDArray[np.bool_]:
     return ((q >= model.lower) & (q <= model.upper)).all(axis=-1)
 
 
+def _follow_branches(cand: NDArray[np.float64], ok: NDArray[np.bool_], start: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The joints of a swing run along its nearest IK branches: at each tick the valid branch closest
+    (largest joint difference, wrapped) to the previous tick's choice, the first tick's closest to
+    ``start``. ``cand (n, 4, 4)`` (tick, branch, joint), ``ok (n, 4)`` -> ``(n, 4)``, NaN from the first
+    tick without a valid branch on."""
+    n = len(cand)
+    out = np.full((n, 4), np.nan)
+
+    def wrapped(d):
+        return np.abs((d + np.pi) % (2 * np.pi) - np.pi).max(axis=-1)
+
+    first = wrapped(cand[0] - start).tolist()  # (4,)
+    steps = wrapped(cand[1:, :, None, :] - cand[:-1, None, :, :]).tolist()  # (n - 1, 4, 4): [t][i][j], i at t + 1
+    valid = ok.tolist()
+    choice = []
+    dist = first
+    for t in range(n):
+        if t:
+            j = choice[-1]
+            dist = [row[j] for row in steps[t - 1]]
+        best = -1
+        for b in range(4):
+            if valid[t][b] and (best < 0 or dist[b] < dist[best]):
+                best = b
+        if best < 0:
+            break
+        choice.append(best)
+    m = len(choice)
+    out[:m] = cand[np.arange(m), choice]
+    return out
+
+
 def _swing_candidates(model: SpiderModel, kin, samples, plane: Plane) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Every IK branch of every swinging leg at every tick, for the planned body poses:
     ``q (T, 8, 4, 4)`` (tick, leg, branch, joint) and ``ok (T, 8, 4)`` (reached and inside the limits)."""
@@ -271,13 +321,13 @@ def _swing_candidates(model: SpiderModel, kin, samples, plane: Plane) -> tuple[N
     R = samples.body[ti, :3, :3]
     p_body = np.einsum("nji,nj->ni", R, samples.swing[ti, legs] - samples.body[ti, :3, 3])
     n_body = np.einsum("nji,j->ni", R, plane.n)
-    pitch = numeric.pitch_fn()(model.mount_angles_array[legs], p_body, samples.swing_beta[ti, legs], n_body, model.lengths)
-    reached = pitch["valid"][:, 0] > 0.5
+    betas = samples.swing_beta[ti, legs]
     for leg in np.unique(legs).tolist():
         sel = np.flatnonzero(legs == leg)
-        qs, valid = kin.leg_ik(leg, p_body[sel], pitch["phi"][sel, 0])
+        phi, reached = kin.pitch(leg, p_body[sel], betas[sel], n_body[sel])
+        qs, valid = kin.leg_ik(leg, p_body[sel], phi)
         q[ti[sel], leg] = qs
-        ok[ti[sel], leg] = valid & _inside(model, qs) & reached[sel, None]
+        ok[ti[sel], leg] = valid & _inside(model, qs) & reached[:, None]
     return q, ok
 
 

@@ -13,6 +13,9 @@ beta), and each swing leg goes to its posture on its own. What remains is a QP i
                 lower + margin <= q_k + g_k delta_k <= upper - margin  (the joint limits, linearised)
                 |g_k delta_k| <= trust                                  (the trust region)
 
+Each leg's rows bound its own delta_k, so they intersect into one interval per leg: a box QP
+(:func:`reduced_qp`).
+
 The objective is exact in beta (the variable is the approach angle itself), so it needs no proximal
 term (the full QP's step regularisation vanishes at its fixed point anyway). The solution is made
 exact as in the full SQP: every stance leg is put on its point by the contact IK at
@@ -32,9 +35,9 @@ from functools import cache
 import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
-from scipy import sparse
 
 from ..errors import SolverError
+from ..fast import beta_room
 from .problem import BodyPoseProblem, engine
 from .workspace import QPWorkspace
 
@@ -42,6 +45,14 @@ __all__ = ["self_motion_tangents", "reduced_qp", "solve_held"]
 
 #: A tangent whose beta rate is below this fraction of its joints' norm counts as singular.
 SINGULAR = 1e-9
+
+
+def _tangents(kin, problem: BodyPoseProblem, Qs, margin: float, trust: float):
+    """``(beta, tangent, room)`` of the stance legs at ``Qs``, or ``None`` (singular)."""
+    out = self_motion_tangents(kin, problem.stance, Qs, problem.substrate.n @ problem.T_target[:3, :3])
+    if out is None:
+        return None
+    return out[0], out[1], beta_room(problem.model, Qs, out[1], margin, trust)
 
 
 def self_motion_tangents(
@@ -66,80 +77,68 @@ def self_motion_tangents(
 
 def reduced_qp(
     problem: BodyPoseProblem,
-    Qs: NDArray[np.float64],
     beta: NDArray[np.float64],
     tangent: NDArray[np.float64],
-    trust: float,
+    room: NDArray[np.float64],
     *,
-    margin: float = 1e-7,
     window_eps: float = 1e-12,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The QP in the stance approach-angle increments, in OSQP's form ``l <= C delta <= u``.
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The QP in the stance approach-angle increments: ``min 1/2 d^T diag(p) d + c^T d``, ``lb <= d <= ub``.
+
+    Every constraint of leg k is on its one variable ``delta_k``: the window row is an interval of it
+    and so is each joint's limit row ``lo_j <= g_kj delta_k <= hi_j`` (divided by ``g_kj``). Their
+    intersection, the same feasible set as the rows, makes the QP box-constrained; ``room`` holds the
+    joint rows' part (:func:`spidersym.fast.beta_room`, or the generated C's).
 
     Args:
         problem: the validated problem.
-        Qs: (g, 4) stance joints [rad]; beta: (g,) their approach angles [rad]; tangent: (g, 4)
-            their self-motion tangents [rad/rad].
-        trust: largest joint change of the step [rad].
-        margin: joint limits are tightened by this [rad].
+        beta: (g,) stance approach angles [rad]; tangent: (g, 4) their self-motion tangents [rad/rad].
+        room: (g, 2) the changes of beta that keep the joints inside their (tightened) limits and the
+            trust region, linearised.
         window_eps: the window is tightened by this [rad].
 
     Returns:
-        ``P_diag (g,)``, ``c (g,)``, ``C_cols (g, 5)`` (column k of ``C``: the 1 of the window row,
-        then ``g_k`` on the leg's four limit rows), ``l``, ``u`` (5 g,) with rows ordered
-        window (g), then limits (4 per leg).
+        ``p (g,)``, ``c (g,)``, ``lb (g,)``, ``ub (g,)`` (finite; ``lb <= 0 <= ub``: an iterate a hair
+        outside a tightened bound must not make the QP infeasible).
     """
     w = problem.weights
-    model = problem.model
-    g = len(beta)
     if w.approach > 0:  # beta is the variable itself: the objective is exact, no proximal term needed
-        P_diag = np.full(g, 2.0 * w.approach)
+        p = _full(len(beta), 2.0 * w.approach)
     else:  # only the step regularisation is left
-        P_diag = np.maximum(2.0 * w.step * np.einsum("ij,ij->i", tangent, tangent), 1e-9)
+        p = np.maximum(2.0 * w.step * np.einsum("ij,ij->i", tangent, tangent), 1e-9)
     c = 2.0 * w.approach * (beta - problem.beta_opt)
     lo_b, hi_b = problem.beta_window
-    l = np.empty(5 * g)
-    u = np.empty(5 * g)
-    # window rows; limit rows, tightened by the margin and cut to the trust region. An iterate a hair
-    # outside a tightened bound must not make the QP infeasible: every bound keeps 0 inside.
-    np.minimum(lo_b + window_eps - beta, 0.0, out=l[:g])
-    np.maximum(hi_b - window_eps - beta, 0.0, out=u[:g])
-    lo = l[g:].reshape(g, 4)
-    hi = u[g:].reshape(g, 4)
-    np.subtract(model.lower + margin, Qs, out=lo)
-    np.maximum(lo, -trust, out=lo)
-    np.minimum(lo, 0.0, out=lo)
-    np.subtract(model.upper - margin, Qs, out=hi)
-    np.minimum(hi, trust, out=hi)
-    np.maximum(hi, 0.0, out=hi)
-    C_cols = np.empty((g, 5))
-    C_cols[:, 0] = 1.0
-    C_cols[:, 1:] = tangent
-    return P_diag, c, C_cols, l, u
+    lb = np.maximum(np.minimum(lo_b + window_eps - beta, 0.0), room[:, 0])
+    ub = np.minimum(np.maximum(hi_b - window_eps - beta, 0.0), room[:, 1])
+    return p, c, lb, ub
 
 
 @cache
-def _pattern(g: int) -> tuple[NDArray[np.intc], NDArray[np.intc], tuple[int, int]]:
-    """CSC pattern of ``C`` (5 g, g): column k has the window row k and the limit rows g + 4 k … g + 4 k + 3."""
-    rows = np.concatenate([np.arange(g)[:, None], g + 4 * np.arange(g)[:, None] + np.arange(4)], axis=1)
-    return rows.reshape(-1).astype(np.intc), np.arange(0, 5 * g + 1, 5, dtype=np.intc), (5 * g, g)
+def _full(g: int, value: float) -> NDArray[np.float64]:
+    out = np.full(g, value)
+    out.setflags(write=False)
+    return out
 
 
-def _csc(g: int, C_cols: NDArray[np.float64]) -> sparse.csc_matrix:
-    indices, indptr, shape = _pattern(g)
-    return sparse.csc_matrix((C_cols.reshape(-1), indices, indptr), shape=shape)
+@cache
+def _identity(g: int) -> tuple[NDArray[np.intc], NDArray[np.intc], tuple[int, int]]:
+    """CSC pattern of the g x g identity (the box rows of OSQP's ``l <= A x <= u``)."""
+    return np.arange(g, dtype=np.intc), np.arange(g + 1, dtype=np.intc), (g, g)
 
 
-def _solve_qp(P_diag, c, C_cols, l, u, solver: str, opts: dict, workspace: QPWorkspace | None) -> NDArray[np.float64] | None:
+@cache
+def _ones(g: int) -> NDArray[np.float64]:
+    out = np.ones(g)
+    out.setflags(write=False)
+    return out
+
+
+def _solve_qp(p, c, lb, ub, solver: str, opts: dict, workspace: QPWorkspace | None) -> NDArray[np.float64] | None:
     g = len(c)
     if workspace is not None:
-        return workspace.fixed(("held", g)).solve(P_diag, c, C_cols.ravel(), l, u, _pattern(g))
-    C = _csc(g, C_cols).toarray()
-    # l <= C d <= u as G d <= h (solvers differ in how they take two-sided rows)
-    G = np.vstack([C, -C])
-    h = np.concatenate([u, -l])
-    qp = qpsolvers.Problem(np.diag(P_diag), c, G if solver not in qpsolvers.sparse_solvers else sparse.csc_matrix(G), h)
-    if solver == "osqp":  # (see QPWorkspace.solve_fixed: no polishing of a separable QP)
+        return workspace.fixed(("held", g)).solve(p, c, _ones(g), lb, ub, _identity(g))
+    qp = qpsolvers.Problem(np.diag(p), c, lb=lb, ub=ub)
+    if solver == "osqp":  # (see QPWorkspace.FixedQP: no polishing of a separable QP)
         opts = {**opts, "polish": False}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -162,7 +161,8 @@ def solve_held(
     converged_step: float = 1e-6,
     window_eps: float = 1e-12,
     trust: float = 0.3,
-    start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    start: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+    margin: float = 1e-7,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int] | None:
     """SQP on the reduced QP, the body at the target; ``Q`` must hold every hard constraint there.
 
@@ -172,7 +172,9 @@ def solve_held(
         branches: each stance leg's contact-IK branch.
         project: ``project(problem, T, betas, branches) -> (Qs, ok)``, the exact contact IK.
         solver, opts, workspace: the QP backend (see :func:`spidersym.optimize.solve_body_pose`).
-        start: the stance legs' ``(beta (g,), tangent (g, 4))`` at ``Q``, where already known.
+        start: the stance legs' ``(beta (g,), tangent (g, 4), room (g, 2))`` at ``Q`` (see
+            :func:`reduced_qp`; ``room`` with this ``margin`` and ``trust``), where already known.
+        margin: joint limits are tightened by this in the QP [rad].
 
     Returns:
         ``(Q, beta, iterations)``: the joints (swing legs at their posture, clipped into the limits), the
@@ -189,15 +191,15 @@ def solve_held(
     kin = engine(model)
     on_branch0 = not any(branches)
     Qs = Q[stance, :]
-    state = start if start is not None else self_motion_tangents(kin, stance, Qs, problem.substrate.n @ T[:3, :3])
+    state = start if start is not None else _tangents(kin, problem, Qs, margin, trust)
     iterations = 0
     for iterations in range(1, max_iter + 1):
         if state is None:
             return None
-        beta, tangent = state
-        P_diag, c, C_cols, l, u = reduced_qp(problem, Qs, beta, tangent, trust, window_eps=window_eps)
+        beta, tangent, room = state
+        p, c, lb, ub = reduced_qp(problem, beta, tangent, room, window_eps=window_eps)
         try:
-            delta = _solve_qp(P_diag, c, C_cols, l, u, solver, opts or {}, workspace)
+            delta = _solve_qp(p, c, lb, ub, solver, opts or {}, workspace)
         except Exception as exc:  # backend errors become ours
             raise SolverError(f"QP solver {solver} failed on the held-pose QP: {exc}") from exc
         if delta is None:
@@ -209,8 +211,9 @@ def solve_held(
         for _ in range(8):
             new_beta = np.minimum(np.maximum(beta + delta, lo_b + window_eps), hi_b - window_eps)
             if on_branch0:  # the exact joints and their self-motion, in one call of the generated C
-                Qn, ok_legs, tangent_n, sin_n, cond_n = kin.stance_legs(stance, T, problem.contacts, new_beta, problem.substrate.n)
-                ok = bool(ok_legs.all())
+                legs = kin.stance_legs(stance, T, problem.contacts, new_beta, problem.substrate.n, None, np.inf, margin, trust)
+                Qn = legs.q
+                ok = bool(legs.ok.all())
             else:
                 Qn, ok = project(problem, T, new_beta, branches)
             if ok:
@@ -230,9 +233,10 @@ def solve_held(
         if step < converged_step or error < converged_step:
             break
         if on_branch0:
-            state = (beta, tangent_n) if (cond_n > SINGULAR).all() and math.isfinite(tangent_n.sum()) else None
+            good = (legs.conditioning > SINGULAR).all() and math.isfinite(legs.tangent.sum())
+            state = (beta, legs.tangent, legs.room) if good else None
         else:
-            state = self_motion_tangents(kin, stance, Qs, problem.substrate.n @ T[:3, :3])
+            state = _tangents(kin, problem, Qs, margin, trust)
     # (a refused step leaves the current iterate, with the approach angles of its own kinematics)
     Q[stance, :] = Qs
     return Q, beta, iterations

@@ -208,8 +208,13 @@ def _all_branches(problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArr
     return np.array(qs), np.array(oks)
 
 
+#: Joint limits are tightened by this in the QPs [rad]; the largest joint change of one step [rad].
+QP_MARGIN = 1e-7
+TRUST_JOINTS = 0.3
+
 #: Approach-angle changes [rad] tried, smallest first, for a warm-started leg that leaves its limits at the target.
 _NUDGES = np.radians([0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.5, -0.5, 1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 10.0, -10.0])
+_NUDGE_STAGES = (_NUDGES[:4], _NUDGES[4:])
 
 
 def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np.float64]):
@@ -218,33 +223,42 @@ def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np
     Branch 0, close to ``Q`` (within :data:`WARM_JOINT_STEP`: a nearby target moves the joints a little,
     a branch change moves them by far more). A leg that would leave its limits there (a leg at a limit
     as the body moves on) takes the nearest approach angle of :data:`_NUDGES` inside the window that
-    keeps it inside. Returns ``(Qs (g, 4), beta (g,), tangent (g, 4))`` (the stance joints, their
-    approach angles and self-motion tangents), or ``None`` where some leg has no such solution or a
-    singular self-motion.
+    keeps it inside. Returns ``(Qs (g, 4), beta (g,), tangent (g, 4), room (g, 2))`` (the stance joints,
+    their approach angles, self-motion tangents and the room of the held-pose QP, see
+    :func:`~spidersym.optimize.redundancy.reduced_qp`), or ``None`` where some leg has no such
+    solution or a singular self-motion.
     """
     model = problem.model
     kin = engine(model)
     stance = problem.stance
     n = problem.substrate.n
     Q0 = Q[stance, :]
-    Qs, ok, tangent, sin_beta, cond = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP)
-    if not ok.all():
+    legs = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS)
+    Qs, ok, tangent, sin_beta, cond, room = legs
+    lo, hi = problem.beta_window
+    for nudges in _NUDGE_STAGES:  # the small changes first (they are the usual ones)
+        if ok.all():
+            break
         bad = np.flatnonzero(~ok)
-        m = len(_NUDGES)
-        lo, hi = problem.beta_window
-        trial = np.minimum(np.maximum(beta[bad, None] + _NUDGES, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
-        qt, okt, tt, st, ct = kin.stance_legs(
+        m = len(nudges)
+        trial = np.minimum(np.maximum(beta[bad, None] + nudges, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
+        alt = kin.stance_legs(
             np.repeat(np.asarray(stance)[bad], m), problem.T_target, np.repeat(problem.contacts[bad], m, axis=0), trial, n,
-            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP,
+            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS,
         )
-        okt = okt.reshape(len(bad), m)
-        if not okt.any(axis=1).all():
-            return None
-        pick = np.arange(len(bad)) * m + np.argmax(okt, axis=1)  # the smallest change of approach angle that works
-        Qs[bad], tangent[bad], sin_beta[bad], cond[bad] = qt[pick], tt[pick], st[pick], ct[pick]
+        okt = alt.ok.reshape(len(bad), m)
+        found = okt.any(axis=1)
+        pick = (np.arange(len(bad)) * m + np.argmax(okt, axis=1))[found]  # the smallest change of approach angle that works
+        fixed = bad[found]
+        Qs[fixed], tangent[fixed], sin_beta[fixed], cond[fixed], room[fixed] = (
+            alt.q[pick], alt.tangent[pick], alt.sin_beta[pick], alt.conditioning[pick], alt.room[pick]
+        )
+        ok[fixed] = True
+    if not ok.all():
+        return None
     if not (cond > SINGULAR).all() or not math.isfinite(tangent.sum()):
         return None
-    return Qs, np.arcsin(np.minimum(np.maximum(sin_beta, -1.0), 1.0)), tangent
+    return Qs, np.arcsin(np.minimum(np.maximum(sin_beta, -1.0), 1.0)), tangent, room
 
 
 def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
@@ -512,7 +526,7 @@ def solve_body_pose(
     if reduced and T is problem.T_target and not problem.swing_targets:
         # the start is the target itself: only the stance legs' redundant DOF remain (the reduced QP)
         out = solve_held(held, Q, branches, _project, solver=solver, opts=opts, max_iter=max_iter, workspace=workspace,
-                         converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS)
+                         converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, margin=QP_MARGIN, trust=TRUST_JOINTS)
         if out is not None:
             Q, beta, iterations = out
             return _result(problem, Status.OPTIMAL, T, Q, beta, iterations, start, stance_only=True)

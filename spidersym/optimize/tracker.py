@@ -11,9 +11,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..model import N_LEGS, SpiderModel
 from ..plane import Plane
 from ..pose import as_transform
-from .problem import BodyPoseProblem, Weights
+from .problem import BodyPoseProblem, Weights, engine
 from .redundancy import solve_held
-from .solve import CONVERGED_STEP, WINDOW_EPS, BodyPoseResult, Status, _project, _result, at_target, solve_body_pose
+from .solve import CONVERGED_STEP, QP_MARGIN, TRUST_JOINTS, WINDOW_EPS, BodyPoseResult, Status, _inside, _project, _result, at_target, solve_body_pose
 from .workspace import QPWorkspace
 
 __all__ = ["BodyPoseTracker"]
@@ -69,6 +69,14 @@ class BodyPoseTracker:
         self._Q = self._problem.q0
         self._beta: NDArray[np.float64] | None = None  # stance approach angles of the last solution
         self._branches = [0] * len(self._problem.stance)
+        if self._Q is not None and self._T is not None and _inside(model, self._Q):
+            # tracked from the first call: the stance legs at q0's approach angles (into the window), as
+            # the warm start of solve_body_pose
+            Tb, _ = engine(model).robot_kinematics(self._Q)
+            a = Tb[list(self._problem.stance), :3, 0] @ self._T[:3, :3].T
+            lo, hi = self._problem.beta_window
+            beta = np.arcsin(np.clip(-(a @ self._problem.substrate.n), -1.0, 1.0))
+            self._beta = np.clip(beta, lo + WINDOW_EPS, hi - WINDOW_EPS)
         self.solver = solver
         self._options = dict(solver_options or {})
         self._opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000} if solver == "osqp" else {}
@@ -92,12 +100,13 @@ class BodyPoseTracker:
         if self._beta is not None:
             found = at_target(problem, self._Q, self._beta)
             if found is not None:
-                Qs, beta, tangent = found
+                Qs, beta, tangent, room = found
                 Q = self._Q.copy()
                 Q[problem.stance, :] = Qs
                 out = solve_held(
                     problem, Q, self._branches, _project, solver=self.solver, opts=self._opts, max_iter=self.max_iter,
-                    workspace=self.workspace, converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, start=(beta, tangent),
+                    workspace=self.workspace, converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, start=(beta, tangent, room),
+                    margin=QP_MARGIN, trust=TRUST_JOINTS,
                 )
                 if out is not None:
                     Q, beta, iterations = out
@@ -117,7 +126,7 @@ class BodyPoseTracker:
             self._beta = result.approach[list(problem.stance)] if feasible and _branch0(problem, result) else None
         self._problem = problem
         if result.status is not Status.INFEASIBLE:
-            self._T, self._Q = result.T_world_body, result.q
+            self._T, self._Q = result.T_world_body, result.q.copy()
         return result
 
 

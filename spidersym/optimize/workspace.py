@@ -131,7 +131,7 @@ class FixedQP:
         self.max_iter = max_iter
         self._owner = owner
         self._osqp: _Direct | None = None
-        self._p = self._x = self._y = None
+        self._p = self._A = self._x = self._y = None
 
     def solve(self, p, q, A_data, l, u, pattern: tuple) -> np.ndarray | None:
         """``x``, or ``None`` where OSQP finds no solution; ``pattern = (indices, indptr, shape)`` of ``A``
@@ -149,14 +149,18 @@ class FixedQP:
                 warm_starting=True, check_termination=5,
             )
             self._osqp = _Direct(solver)
-            self._p = np.array(p)
+            self._p, self._A = _frozen(p), _frozen(A_data)
             if self._owner is not None:
                 self._owner.setups += 1
         else:
-            same_p = np.array_equal(p, self._p)
-            self._osqp.update(None if same_p else p, A_data, q, l, u)
-            if not same_p:
-                self._p = np.array(p)
+            # the matrices only where they changed (a matrix update refactors the KKT system); the same
+            # read-only array as before is unchanged without a look
+            new_p = not (p is self._p or np.array_equal(p, self._p))
+            new_A = not (A_data is self._A or np.array_equal(A_data, self._A))
+            if new_p or new_A:
+                self._osqp.update_matrices(p if new_p else None, A_data if new_A else None)
+                self._p, self._A = _frozen(p), _frozen(A_data)
+            self._osqp.update_vectors(q, l, u)
             if self._x is not None:
                 self._osqp.warm_start(self._x, self._y)
         x, y, solved = self._osqp.solve()
@@ -167,6 +171,15 @@ class FixedQP:
             return None
         self._x, self._y = x, y
         return x
+
+
+def _frozen(a) -> np.ndarray:
+    """``a`` itself when it is a read-only array (it cannot change), else a read-only copy."""
+    if isinstance(a, np.ndarray) and not a.flags.writeable:
+        return a
+    out = np.array(a, dtype=np.float64)
+    out.setflags(write=False)
+    return out
 
 
 class _Direct:
@@ -183,15 +196,19 @@ class _Direct:
 
         self._ok = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
 
-    def update(self, Px, Ax, q, l, u) -> None:
-        """New values (``Px`` ``None``: P unchanged)."""
+    def update_vectors(self, q, l, u) -> None:
+        """New ``q``, ``l``, ``u``."""
         if self.ext is not None:
             self.ext.update_data_vec(q=q, l=l, u=u)
-            self.ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
-        elif Px is None:
-            self.solver.update(Ax=Ax, q=q, l=l, u=u)
         else:
-            self.solver.update(Px=Px, Ax=Ax, q=q, l=l, u=u)
+            self.solver.update(q=q, l=l, u=u)
+
+    def update_matrices(self, Px, Ax) -> None:
+        """New values of ``P`` and/or ``A`` (``None``: unchanged)."""
+        if self.ext is not None:
+            self.ext.update_data_mat(P_x=Px, P_i=None, A_x=Ax, A_i=None)
+        else:
+            self.solver.update(**{k: v for k, v in (("Px", Px), ("Ax", Ax)) if v is not None})
 
     def warm_start(self, x, y) -> None:
         if self.ext is not None:
