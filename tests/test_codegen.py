@@ -58,6 +58,11 @@ def test_manifest_signatures(files):
     ]
     assert shapes(sig["contact_ik"], "outputs") == [("q", (4, 1)), ("spherical", (3, 1)), ("valid", (1, 1))]
     assert shapes(sig["robot_fk"], "inputs") == [("Q", (4, 8))] and shapes(sig["robot_fk"], "outputs") == [("feet", (3, 8))]
+    assert shapes(sig["stance_tangent"], "inputs") == [("theta0", (1, 1)), ("q", (4, 1)), ("normal", (3, 1))]
+    assert shapes(sig["stance_tangent"], "outputs") == [("tangent", (4, 1)), ("sin_beta", (1, 1)), ("conditioning", (1, 1))]
+    assert shapes(sig["pitch"], "inputs") == [("theta0", (1, 1)), ("p", (3, 1)), ("beta", (1, 1)), ("normal", (3, 1))]
+    assert shapes(sig["pitch"], "outputs") == [("phi", (1, 1)), ("valid", (1, 1))]
+    assert {"spidersym_stance_legs", "spidersym_stance_tangents", "spidersym_pitch_batch"} <= set(manifest["c_api"]["functions"])
     assert manifest["model"] == SpiderModel.default().to_dict()
     assert manifest["casadi"] == ca.__version__
 

@@ -79,6 +79,32 @@ int main(void) {
   rc = spidersym_contact_ik(5, Tw, pw, 0.5, n, qc, sph);
   CHECK(rc == SPIDERSYM_EUNREACHABLE, "contact_ik out of reach: EUNREACHABLE");
 
+  /* The self-motion of the stance leg at the nominal posture: contact IK at beta +- h against the tangent;
+   * the tracking call gives the same joints and tangent; pitch on the floor is -beta. */
+  {
+    double qp4[4], qm4[4], tangent[4], sb, cond, nb[3] = {0.0, 0.0, 1.0}, phi;
+    double qt[4], tt[4], st, ct, lo, hi, h = 1e-6;
+    double pb[3] = {T[3], T[7], T[11]}; /* the nominal foot, body frame */
+    int legs[1] = {5}, ok;
+    pw[0] -= 1.0; /* back on the nominal foot */
+    spidersym_contact_ik(5, Tw, pw, 30.0 * PI / 180.0 + h, n, qp4, sph);
+    spidersym_contact_ik(5, Tw, pw, 30.0 * PI / 180.0 - h, n, qm4, sph);
+    rc = spidersym_stance_tangent(5, q, nb, tangent, &sb, &cond);
+    CHECK(rc == SPIDERSYM_OK && fabs(sb - 0.5) < 1e-9 && cond > 0.0, "stance_tangent: sin(beta) = 0.5 at the nominal posture");
+    err = 0;
+    for (j = 0; j < 4; ++j) err += fabs((qp4[j] - qm4[j]) / (2 * h) - tangent[j]);
+    CHECK(err < 1e-6, "stance_tangent matches finite differences of contact_ik");
+    {
+      double b30 = 30.0 * PI / 180.0;
+      rc = spidersym_stance_legs(1, legs, Tw, pw, &b30, n, 0, 0.0, 1e-7, 0.3, qt, &ok, tt, &st, &ct, &lo, &hi);
+    }
+    err = 0;
+    for (j = 0; j < 4; ++j) err += fabs(qt[j] - q[j]) + fabs(tt[j] - tangent[j]);
+    CHECK(rc == SPIDERSYM_OK && ok == 1 && err < 1e-7 && lo <= 0.0 && hi >= 0.0, "stance_legs: joints, tangent and room");
+    rc = spidersym_pitch(5, pb, 0.4, nb, &phi);
+    CHECK(rc == SPIDERSYM_OK && fabs(phi + 0.4) < 1e-12, "pitch on the floor is -beta");
+  }
+
   /* robot_fk equals leg_fk for each leg; the batch forms equal the single calls. */
   for (k = 0; k < 8; ++k)
     for (j = 0; j < 4; ++j) Q[4 * k + j] = q[j] + 0.01 * k;
