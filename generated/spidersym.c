@@ -175,16 +175,17 @@ int spidersym_pitch(int leg, const double p[3], double beta, const double normal
 
 int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
-                          double *conditioning, double *dbeta_lo, double *dbeta_hi) {
+                          double margin, double trust, double min_conditioning, double *q, int *ok,
+                          double *tangent, double *approach, double *conditioning, double *dbeta_lo,
+                          double *dbeta_hi) {
   static const double lower[4] = {SPIDERSYM_THETA1_MIN, SPIDERSYM_THETA2_MIN, SPIDERSYM_THETA3_MIN,
                                   SPIDERSYM_THETA4_MIN};
   static const double upper[4] = {SPIDERSYM_THETA1_MAX, SPIDERSYM_THETA2_MAX, SPIDERSYM_THETA3_MAX,
                                   SPIDERSYM_THETA4_MAX};
   const double *R = T_world_body;
-  double nb[3], sph[3], *qi, *gi, lo, hi, room_lo, room_hi;
-  int i, j, rc;
-  if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !sin_beta ||
+  double nb[3], sph[3], *qi, *gi, lo, hi, room_lo, room_hi, sb;
+  int i, j, rc, count = 0;
+  if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !approach ||
       !conditioning || !dbeta_lo || !dbeta_hi)
     return SPIDERSYM_EBADARG;
   for (j = 0; j < 3; ++j) nb[j] = R[j] * normal[0] + R[4 + j] * normal[1] + R[8 + j] * normal[2]; /* R^T n */
@@ -198,8 +199,13 @@ int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16],
       if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], 2.0 * 3.14159265358979323846)) < max_jump)) ok[i] = 0;
     }
     gi = tangent + 4 * i;
-    rc = spidersym_stance_tangent(legs[i], qi, nb, gi, sin_beta + i, conditioning + i);
+    rc = spidersym_stance_tangent(legs[i], qi, nb, gi, &sb, conditioning + i);
     if (rc < 0) return rc;
+    approach[i] = asin(fmin(fmax(sb, -1.0), 1.0));
+    if (!(conditioning[i] > min_conditioning)) ok[i] = 0;
+    for (j = 0; j < 4; ++j)
+      if (!isfinite(gi[j])) ok[i] = 0;
+    count += ok[i];
     room_lo = -HUGE_VAL;
     room_hi = HUGE_VAL;
     for (j = 0; j < 4; ++j) {
@@ -216,7 +222,7 @@ int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16],
     dbeta_lo[i] = room_lo;
     dbeta_hi[i] = room_hi;
   }
-  return SPIDERSYM_OK;
+  return count;
 }
 
 int spidersym_leg_fk_batch(int leg, long n, const double *q, double *T) {

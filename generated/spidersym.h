@@ -102,17 +102,20 @@ int spidersym_stance_tangents(int n, const int *legs, const double *q, const dou
 int spidersym_pitch(int leg, const double p[3], double beta, const double normal_body[3], double *phi);
 
 /* Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK (branch 0) of
- * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; ok[i] = 1 where the foot is reached, every joint is
- * inside its limits and, when q_ref is not NULL, within max_jump [rad] of q_ref[4 * i ..] (angles wrapped);
- * tangent[4 * i ..], sin_beta[i], conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent)
- * for the substrate of outward unit normal `normal` (WORLD frame); [dbeta_lo[i], dbeta_hi[i]]: the changes
- * of beta along that tangent that keep every joint inside its limits tightened by `margin` (linearised),
- * each joint moving at most `trust` [rad]; always lo <= 0 <= hi (a joint already past a tightened limit
- * may stay where it is), +-HUGE_VAL where nothing bounds them. */
+ * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; tangent[4 * i ..], approach[i] (the approach angle of
+ * q [rad]), conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent) for the substrate of
+ * outward unit normal `normal` (WORLD frame); [dbeta_lo[i], dbeta_hi[i]]: the changes of beta along that
+ * tangent that keep every joint inside its limits tightened by `margin` (linearised), each joint moving at
+ * most `trust` [rad]; always lo <= 0 <= hi (a joint already past a tightened limit may stay where it is),
+ * +-HUGE_VAL where nothing bounds them. ok[i] = 1 where the foot is reached, every joint is inside its
+ * limits, the conditioning exceeds min_conditioning and, when q_ref is not NULL, every joint is within
+ * max_jump [rad] of q_ref[4 * i ..] (angles wrapped). Returns the number of legs with ok = 1, or a
+ * negative error code. */
 int spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
-                          double *conditioning, double *dbeta_lo, double *dbeta_hi);
+                          double margin, double trust, double min_conditioning, double *q, int *ok,
+                          double *tangent, double *approach, double *conditioning, double *dbeta_lo,
+                          double *dbeta_hi);
 
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);

@@ -94,9 +94,10 @@ class StanceLegs(NamedTuple):
     q: NDArray[np.float64]
     ok: NDArray[np.bool_]
     tangent: NDArray[np.float64]
-    sin_beta: NDArray[np.float64]
+    beta: NDArray[np.float64]
     conditioning: NDArray[np.float64]
     room: NDArray[np.float64]
+    count: int
 
 
 def beta_room(model: SpiderModel, q: NDArray[np.float64], tangent: NDArray[np.float64], margin: float = 0.0,
@@ -202,7 +203,8 @@ class CKinematics(_Base):
             "spidersym_stance_tangents": [ctypes.c_int, _I, _D, _D, _D, _D, _D],
             "spidersym_pitch_batch": [ctypes.c_int, L, _D, _D, _D, _D, _I],
             "spidersym_stance_legs": [
-                ctypes.c_int, _I, _D, _D, _D, _D, _D, ctypes.c_double, ctypes.c_double, ctypes.c_double, _D, _I, _D, _D, _D, _D, _D
+                ctypes.c_int, _I, _D, _D, _D, _D, _D, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                _D, _I, _D, _D, _D, _D, _D,
             ],
         }
         for name, args in sig.items():
@@ -349,14 +351,15 @@ class CKinematics(_Base):
         return s.q[:g].copy(), s.beta[:g].copy(), s.cond[:g].copy()
 
     def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf,
-                    margin: float = 0.0, trust: float = np.inf) -> StanceLegs:
+                    margin: float = 0.0, trust: float = np.inf, min_conditioning: float = 0.0) -> StanceLegs:
         """Contact IK (branch 0) of stance legs of one body pose with their self-motion there, as a
-        :class:`StanceLegs`: ``q (g, 4)``; ``ok (g,)`` (reached, inside the limits and, with
-        ``q_ref (g, 4)``, within ``max_jump`` [rad] of it in every joint, wrapped); ``tangent (g, 4)``,
-        ``sin_beta (g,)``, ``conditioning (g,)`` (see :meth:`stance_tangents`); ``room (g, 2)``: the
-        changes of beta along the tangent that keep every joint inside its limits tightened by
-        ``margin``, linearised, no joint moving more than ``trust`` [rad] (``room[:, 0] <= 0 <= room[:, 1]``,
-        infinite where nothing bounds them). ``normal`` in the world frame.
+        :class:`StanceLegs`: ``q (g, 4)``; ``tangent (g, 4)``, ``beta (g,)`` (the approach angles of
+        ``q``), ``conditioning (g,)`` (see :meth:`stance_tangents`); ``room (g, 2)``: the changes of beta
+        along the tangent that keep every joint inside its limits tightened by ``margin``, linearised,
+        no joint moving more than ``trust`` [rad] (``room[:, 0] <= 0 <= room[:, 1]``, infinite where
+        nothing bounds them); ``ok (g,)``: reached, inside the limits, conditioning above
+        ``min_conditioning`` and, with ``q_ref (g, 4)``, within ``max_jump`` [rad] of it in every joint
+        (wrapped); ``count``: how many are ok. ``normal`` in the world frame.
 
         Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,), (g, 4).
         """
@@ -375,11 +378,12 @@ class CKinematics(_Base):
             ref = s.q_in_ptr
         rc = self._lib.spidersym_stance_legs(
             g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, ref, float(max_jump), float(margin), float(trust),
-            s.q_ptr, s.valid_ptr, s.tangent_ptr, s.sin_ptr, s.cond_ptr, s.room_ptr, s.room_ptr + 8 * s.capacity,
+            float(min_conditioning), s.q_ptr, s.valid_ptr, s.tangent_ptr, s.sin_ptr, s.cond_ptr, s.room_ptr,
+            s.room_ptr + 8 * s.capacity,
         )
         self._check(rc, "stance_legs")
         return StanceLegs(s.q[:g].copy(), s.valid[:g] != 0, s.tangent[:g].copy(), s.sin[:g].copy(), s.cond[:g].copy(),
-                          s.room[:, :g].T.copy())
+                          s.room[:, :g].T.copy(), rc)
 
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Every foot position in the body frame, ``(..., 8, 3)``, for ``Q`` of shape ``(..., 8, 4)``."""
@@ -447,7 +451,7 @@ class NumpyKinematics(_Base):
         return out["tangent"], out["sin_beta"][..., 0], out["conditioning"][..., 0]
 
     def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf,
-                    margin: float = 0.0, trust: float = np.inf) -> StanceLegs:
+                    margin: float = 0.0, trust: float = np.inf, min_conditioning: float = 0.0) -> StanceLegs:
         """See :meth:`CKinematics.stance_legs`."""
         T = np.asarray(T_world_body, dtype=np.float64)
         q, ok = self.contact_ik_legs(legs, T, p_world, beta, normal)
@@ -455,7 +459,9 @@ class NumpyKinematics(_Base):
         if q_ref is not None:
             ok = ok & (np.abs((q - q_ref + np.pi) % (2 * np.pi) - np.pi) < max_jump).all(axis=-1)
         tangent, sin_beta, conditioning = self.stance_tangents(legs, q, np.asarray(normal) @ T[:3, :3])
-        return StanceLegs(q, ok, tangent, sin_beta, conditioning, beta_room(self.model, q, tangent, margin, trust))
+        ok = ok & (conditioning > min_conditioning) & np.isfinite(tangent).all(axis=-1)
+        beta_q = np.arcsin(np.clip(sin_beta, -1.0, 1.0))
+        return StanceLegs(q, ok, tangent, beta_q, conditioning, beta_room(self.model, q, tangent, margin, trust), int(ok.sum()))
 
     def contact_ik_legs(self, legs, T_world_body, p_world, beta, normal) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """See :meth:`CKinematics.contact_ik_legs`."""

@@ -90,7 +90,7 @@ def test_only_libm_and_no_allocation(tmp_path):
     for f in ("leg_fk", "leg_jacobian", "leg_ik", "contact_ik", "robot_fk", "spidersym_leg_fk", "spidersym_contact_ik_batch"):
         assert f in exported
     undefined = subprocess.run(["nm", "-D", "--undefined-only", str(out)], capture_output=True, text=True, check=True).stdout
-    libm = {"sin", "cos", "sincos", "atan2", "acos", "sqrt", "ceil", "fabs", "fmin", "fmax", "floor", "remainder"}
+    libm = {"sin", "cos", "sincos", "atan2", "acos", "asin", "sqrt", "ceil", "fabs", "fmin", "fmax", "floor", "remainder"}
     names = {line.split()[-1].split("@")[0] for line in undefined.splitlines() if line.strip()}
     assert names - libm - {"__cxa_finalize", "_ITM_registerTMCloneTable", "_ITM_deregisterTMCloneTable", "__gmon_start__"} == set()
 

@@ -122,17 +122,20 @@ int {P}spidersym_stance_tangents(int n, const int *legs, const double *q, const 
 int {P}spidersym_pitch(int leg, const double p[3], double beta, const double normal_body[3], double *phi);
 
 /* Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK (branch 0) of
- * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; ok[i] = 1 where the foot is reached, every joint is
- * inside its limits and, when q_ref is not NULL, within max_jump [rad] of q_ref[4 * i ..] (angles wrapped);
- * tangent[4 * i ..], sin_beta[i], conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent)
- * for the substrate of outward unit normal `normal` (WORLD frame); [dbeta_lo[i], dbeta_hi[i]]: the changes
- * of beta along that tangent that keep every joint inside its limits tightened by `margin` (linearised),
- * each joint moving at most `trust` [rad]; always lo <= 0 <= hi (a joint already past a tightened limit
- * may stay where it is), +-HUGE_VAL where nothing bounds them. */
+ * legs[i] at p_world[3 * i ..], beta[i] -> q[4 * i ..]; tangent[4 * i ..], approach[i] (the approach angle of
+ * q [rad]), conditioning[i]: the leg's self-motion at q (spidersym_stance_tangent) for the substrate of
+ * outward unit normal `normal` (WORLD frame); [dbeta_lo[i], dbeta_hi[i]]: the changes of beta along that
+ * tangent that keep every joint inside its limits tightened by `margin` (linearised), each joint moving at
+ * most `trust` [rad]; always lo <= 0 <= hi (a joint already past a tightened limit may stay where it is),
+ * +-HUGE_VAL where nothing bounds them. ok[i] = 1 where the foot is reached, every joint is inside its
+ * limits, the conditioning exceeds min_conditioning and, when q_ref is not NULL, every joint is within
+ * max_jump [rad] of q_ref[4 * i ..] (angles wrapped). Returns the number of legs with ok = 1, or a
+ * negative error code. */
 int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
-                          double *conditioning, double *dbeta_lo, double *dbeta_hi);
+                          double margin, double trust, double min_conditioning, double *q, int *ok,
+                          double *tangent, double *approach, double *conditioning, double *dbeta_lo,
+                          double *dbeta_hi);
 
 /* Batched forms, n items laid out one after the other (same per-item layout as above). */
 int {P}spidersym_leg_fk_batch(int leg, long n, const double *q, double *T);
@@ -337,16 +340,17 @@ int {P}spidersym_pitch(int leg, const double p[3], double beta, const double nor
 
 int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[16], const double *p_world,
                           const double *beta, const double normal[3], const double *q_ref, double max_jump,
-                          double margin, double trust, double *q, int *ok, double *tangent, double *sin_beta,
-                          double *conditioning, double *dbeta_lo, double *dbeta_hi) {{
+                          double margin, double trust, double min_conditioning, double *q, int *ok,
+                          double *tangent, double *approach, double *conditioning, double *dbeta_lo,
+                          double *dbeta_hi) {{
   static const double lower[4] = {{{U}SPIDERSYM_THETA1_MIN, {U}SPIDERSYM_THETA2_MIN, {U}SPIDERSYM_THETA3_MIN,
                                   {U}SPIDERSYM_THETA4_MIN}};
   static const double upper[4] = {{{U}SPIDERSYM_THETA1_MAX, {U}SPIDERSYM_THETA2_MAX, {U}SPIDERSYM_THETA3_MAX,
                                   {U}SPIDERSYM_THETA4_MAX}};
   const double *R = T_world_body;
-  double nb[3], sph[3], *qi, *gi, lo, hi, room_lo, room_hi;
-  int i, j, rc;
-  if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !sin_beta ||
+  double nb[3], sph[3], *qi, *gi, lo, hi, room_lo, room_hi, sb;
+  int i, j, rc, count = 0;
+  if (n < 0 || !legs || !T_world_body || !p_world || !beta || !normal || !q || !ok || !tangent || !approach ||
       !conditioning || !dbeta_lo || !dbeta_hi)
     return {U}SPIDERSYM_EBADARG;
   for (j = 0; j < 3; ++j) nb[j] = R[j] * normal[0] + R[4 + j] * normal[1] + R[8 + j] * normal[2]; /* R^T n */
@@ -360,8 +364,13 @@ int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[1
       if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], 2.0 * 3.14159265358979323846)) < max_jump)) ok[i] = 0;
     }}
     gi = tangent + 4 * i;
-    rc = {P}spidersym_stance_tangent(legs[i], qi, nb, gi, sin_beta + i, conditioning + i);
+    rc = {P}spidersym_stance_tangent(legs[i], qi, nb, gi, &sb, conditioning + i);
     if (rc < 0) return rc;
+    approach[i] = asin(fmin(fmax(sb, -1.0), 1.0));
+    if (!(conditioning[i] > min_conditioning)) ok[i] = 0;
+    for (j = 0; j < 4; ++j)
+      if (!isfinite(gi[j])) ok[i] = 0;
+    count += ok[i];
     room_lo = -HUGE_VAL;
     room_hi = HUGE_VAL;
     for (j = 0; j < 4; ++j) {{
@@ -378,7 +387,7 @@ int {P}spidersym_stance_legs(int n, const int *legs, const double T_world_body[1
     dbeta_lo[i] = room_lo;
     dbeta_hi[i] = room_hi;
   }}
-  return {U}SPIDERSYM_OK;
+  return count;
 }}
 
 int {P}spidersym_leg_fk_batch(int leg, long n, const double *q, double *T) {{

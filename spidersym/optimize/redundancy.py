@@ -150,7 +150,7 @@ def _solve_qp(p, c, lb, ub, solver: str, opts: dict, workspace: QPWorkspace | No
 
 def solve_held(
     problem: BodyPoseProblem,
-    Q: NDArray[np.float64],
+    Qs: NDArray[np.float64],
     branches: list[int],
     project,
     *,
@@ -164,11 +164,11 @@ def solve_held(
     start: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
     margin: float = 1e-7,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int] | None:
-    """SQP on the reduced QP, the body at the target; ``Q`` must hold every hard constraint there.
+    """SQP on the reduced QP, the body at the target; ``Qs`` must hold every hard constraint there.
 
     Args:
         problem: the validated problem (without swing targets).
-        Q: (8, 4) joints, exactly feasible at ``problem.T_target``.
+        Qs: (g, 4) stance joints, exactly feasible at ``problem.T_target``.
         branches: each stance leg's contact-IK branch.
         project: ``project(problem, T, betas, branches) -> (Qs, ok)``, the exact contact IK.
         solver, opts, workspace: the QP backend (see :func:`spidersym.optimize.solve_body_pose`).
@@ -181,16 +181,11 @@ def solve_held(
         stance approach angles [rad] and the QP count; ``None`` where the reduced problem does not apply
         (a singular self-motion) or a QP had no solution (the caller runs the full SQP).
     """
-    model = problem.model
     T = problem.T_target
     stance = problem.stance
-    Q = Q.copy()
-    if problem.swing:
-        Q[problem.swing, :] = problem.swing_rest[problem.swing, :]
     lo_b, hi_b = problem.beta_window
-    kin = engine(model)
+    kin = engine(problem.model)
     on_branch0 = not any(branches)
-    Qs = Q[stance, :]
     state = start if start is not None else _tangents(kin, problem, Qs, margin, trust)
     iterations = 0
     for iterations in range(1, max_iter + 1):
@@ -213,7 +208,7 @@ def solve_held(
             if on_branch0:  # the exact joints and their self-motion, in one call of the generated C
                 legs = kin.stance_legs(stance, T, problem.contacts, new_beta, problem.substrate.n, None, np.inf, margin, trust)
                 Qn = legs.q
-                ok = bool(legs.ok.all())
+                ok = bool(legs.ok.all())  # (reached and inside the limits; conditioning checked below)
             else:
                 Qn, ok = project(problem, T, new_beta, branches)
             if ok:
@@ -238,5 +233,6 @@ def solve_held(
         else:
             state = _tangents(kin, problem, Qs, margin, trust)
     # (a refused step leaves the current iterate, with the approach angles of its own kinematics)
+    Q = problem.swing_rest.copy()  # the swing legs at their posture
     Q[stance, :] = Qs
     return Q, beta, iterations

@@ -233,32 +233,28 @@ def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np
     stance = problem.stance
     n = problem.substrate.n
     Q0 = Q[stance, :]
-    legs = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS)
-    Qs, ok, tangent, sin_beta, cond, room = legs
+    legs = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS, SINGULAR)
+    if legs.count == len(stance):  # (the usual case)
+        return legs.q, legs.beta, legs.tangent, legs.room
+    Qs, ok, tangent, beta_q, _, room, _ = legs
     lo, hi = problem.beta_window
     for nudges in _NUDGE_STAGES:  # the small changes first (they are the usual ones)
-        if ok.all():
-            break
         bad = np.flatnonzero(~ok)
         m = len(nudges)
         trial = np.minimum(np.maximum(beta[bad, None] + nudges, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
         alt = kin.stance_legs(
             np.repeat(np.asarray(stance)[bad], m), problem.T_target, np.repeat(problem.contacts[bad], m, axis=0), trial, n,
-            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS,
+            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS, SINGULAR,
         )
         okt = alt.ok.reshape(len(bad), m)
         found = okt.any(axis=1)
         pick = (np.arange(len(bad)) * m + np.argmax(okt, axis=1))[found]  # the smallest change of approach angle that works
         fixed = bad[found]
-        Qs[fixed], tangent[fixed], sin_beta[fixed], cond[fixed], room[fixed] = (
-            alt.q[pick], alt.tangent[pick], alt.sin_beta[pick], alt.conditioning[pick], alt.room[pick]
-        )
+        Qs[fixed], tangent[fixed], beta_q[fixed], room[fixed] = alt.q[pick], alt.tangent[pick], alt.beta[pick], alt.room[pick]
         ok[fixed] = True
-    if not ok.all():
-        return None
-    if not (cond > SINGULAR).all() or not math.isfinite(tangent.sum()):
-        return None
-    return Qs, np.arcsin(np.minimum(np.maximum(sin_beta, -1.0), 1.0)), tangent, room
+        if ok.all():
+            return Qs, beta_q, tangent, room
+    return None
 
 
 def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
@@ -525,7 +521,7 @@ def solve_body_pose(
     held = replace(problem, hard=np.ones(6, dtype=bool))
     if reduced and T is problem.T_target and not problem.swing_targets:
         # the start is the target itself: only the stance legs' redundant DOF remain (the reduced QP)
-        out = solve_held(held, Q, branches, _project, solver=solver, opts=opts, max_iter=max_iter, workspace=workspace,
+        out = solve_held(held, Q[problem.stance, :], branches, _project, solver=solver, opts=opts, max_iter=max_iter, workspace=workspace,
                          converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, margin=QP_MARGIN, trust=TRUST_JOINTS)
         if out is not None:
             Q, beta, iterations = out

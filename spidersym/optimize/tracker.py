@@ -101,10 +101,8 @@ class BodyPoseTracker:
             found = at_target(problem, self._Q, self._beta)
             if found is not None:
                 Qs, beta, tangent, room = found
-                Q = self._Q.copy()
-                Q[problem.stance, :] = Qs
                 out = solve_held(
-                    problem, Q, self._branches, _project, solver=self.solver, opts=self._opts, max_iter=self.max_iter,
+                    problem, Qs, self._branches, _project, solver=self.solver, opts=self._opts, max_iter=self.max_iter,
                     workspace=self.workspace, converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, start=(beta, tangent, room),
                     margin=QP_MARGIN, trust=TRUST_JOINTS,
                 )

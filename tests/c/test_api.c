@@ -96,11 +96,12 @@ int main(void) {
     CHECK(err < 1e-6, "stance_tangent matches finite differences of contact_ik");
     {
       double b30 = 30.0 * PI / 180.0;
-      rc = spidersym_stance_legs(1, legs, Tw, pw, &b30, n, 0, 0.0, 1e-7, 0.3, qt, &ok, tt, &st, &ct, &lo, &hi);
+      rc = spidersym_stance_legs(1, legs, Tw, pw, &b30, n, 0, 0.0, 1e-7, 0.3, 1e-9, qt, &ok, tt, &st, &ct, &lo, &hi);
     }
     err = 0;
     for (j = 0; j < 4; ++j) err += fabs(qt[j] - q[j]) + fabs(tt[j] - tangent[j]);
-    CHECK(rc == SPIDERSYM_OK && ok == 1 && err < 1e-7 && lo <= 0.0 && hi >= 0.0, "stance_legs: joints, tangent and room");
+    CHECK(rc == 1 && ok == 1 && err < 1e-7 && fabs(st - 30.0 * PI / 180.0) < 1e-9 && lo <= 0.0 && hi >= 0.0,
+          "stance_legs: joints, tangent, approach angle and room");
     rc = spidersym_pitch(5, pb, 0.4, nb, &phi);
     CHECK(rc == SPIDERSYM_OK && fabs(phi + 0.4) < 1e-12, "pitch on the floor is -beta");
   }
