@@ -13,7 +13,7 @@ import qpsolvers
 from scipy.optimize import minimize
 
 from spidersym import Plane, SpiderModel
-from spidersym.optimize import QPWorkspace, solve_body_pose
+from spidersym.optimize import BodyPoseTracker, QPWorkspace, solve_body_pose
 from spidersym.pose import difference, make_transform, retract
 
 MODEL = SpiderModel.default()
@@ -29,16 +29,26 @@ def targets(n: int, rng: np.random.Generator) -> list[np.ndarray]:
     return [retract(T0, x) for x in xi]
 
 
+def _options(solver: str) -> tuple[str, QPWorkspace | None, bool]:
+    """(qpsolvers backend, workspace, reduced) of a benchmark row."""
+    workspace = QPWorkspace() if solver in ("osqp+workspace", "tracker") else None
+    return ("osqp" if solver in ("osqp+workspace", "osqp full QP", "tracker") else solver), workspace, solver != "osqp full QP"
+
+
 def warm_ticks(solver: str, contacts, steps: int = 100) -> tuple[float, float]:
     """A body sliding 0.1 mm per tick: the per-tick case of a gait. Returns (median, p90) [ms]."""
-    ws = QPWorkspace() if solver == "osqp+workspace" else None
-    solver = "osqp" if ws is not None else solver
-    r = solve_body_pose(MODEL, T0, contacts, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0, solver=solver, workspace=ws)
+    backend, ws, reduced = _options(solver)
+    r = solve_body_pose(MODEL, T0, contacts, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0, solver=backend, workspace=ws)
+    tracker = BodyPoseTracker(MODEL, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, workspace=ws) if solver == "tracker" else None
     times = []
     for i in range(steps):
         target = retract(T0, [1e-4 * i, 0.0, 0.0, 0.0, 0.0, 2e-4 * i])
         t = time.perf_counter()
-        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=solver, workspace=ws)
+        if tracker is not None:
+            r = tracker.solve(target)
+        else:
+            r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=backend,
+                                workspace=ws, reduced=reduced)
         times.append(time.perf_counter() - t)
         assert r.status.value == "optimal"
     return float(np.median(times) * 1e3), float(np.percentile(times, 90) * 1e3)
@@ -47,9 +57,9 @@ def warm_ticks(solver: str, contacts, steps: int = 100) -> tuple[float, float]:
 def cold(solver: str, contacts, tgts) -> tuple[float, int]:
     times, ok = [], 0
     for target in tgts:
-        ws = QPWorkspace() if solver == "osqp+workspace" else None  # a new one: nothing kept from before
+        backend, ws, reduced = _options(solver)  # a new workspace: nothing kept from before
         t = time.perf_counter()
-        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, solver="osqp" if ws else solver, workspace=ws)
+        r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, solver=backend, workspace=ws, reduced=reduced)
         times.append(time.perf_counter() - t)
         ok += r.status.value == "optimal"
     return float(np.median(times) * 1e3), ok
@@ -100,7 +110,7 @@ def slsqp(contacts, target, start_T, start_Q):
 def main() -> int:
     rng = np.random.default_rng(2008)
     tgts = targets(20, rng)
-    solvers = [s for s in ("osqp", "daqp") if s in qpsolvers.available_solvers] + ["osqp+workspace"]
+    solvers = [s for s in ("osqp", "daqp") if s in qpsolvers.available_solvers] + ["osqp full QP", "osqp+workspace", "tracker"]
     print("body-pose solver, default model on a 30 deg incline (times in ms)")
     print(f"{'solver':14s} {'stance':8s} {'warm median':>12s} {'warm p90':>9s} {'cold median':>12s} {'cold optimal':>13s}")
     for solver in solvers:

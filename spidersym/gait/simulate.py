@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -190,7 +191,7 @@ def simulate(
             contacts = {k: samples.contact[i, k] for k in support}
             tracker = BodyPoseTracker(model, contacts, substrate=plane, q0=prev_q, T0=prev_T, workspace=workspace)
             tracker_key = key
-        res = tracker.solve(samples.body[i])
+        res = tracker._solve(samples.body[i].copy(), time.perf_counter())  # (planned poses are rigid by construction)
         statuses.append(res.status.value)
         T = res.T_world_body
         Q = res.q.copy()

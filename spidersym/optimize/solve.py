@@ -215,14 +215,17 @@ TRUST_JOINTS = 0.3
 #: Approach-angle changes [rad] tried, smallest first, for a warm-started leg that leaves its limits at the target.
 _NUDGES = np.radians([0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.5, -0.5, 1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 10.0, -10.0])
 _NUDGE_STAGES = (_NUDGES[:4], _NUDGES[4:])
+_FALLBACK_STAGES = (np.zeros(1), *_NUDGE_STAGES)
 
 
-def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np.float64]):
-    """The stance legs at the target pose, each keeping its approach angle ``beta (g,)``.
+def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np.float64],
+              fallback: NDArray[np.float64] | None = None):
+    """The stance legs at the target pose, each at its approach angle ``beta (g,)``.
 
     Branch 0, close to ``Q`` (within :data:`WARM_JOINT_STEP`: a nearby target moves the joints a little,
     a branch change moves them by far more). A leg that would leave its limits there (a leg at a limit
-    as the body moves on) takes the nearest approach angle of :data:`_NUDGES` inside the window that
+    as the body moves on) takes its ``fallback`` angle (g,) instead, where given, or else the nearest
+    approach angle of :data:`_NUDGES` from it (from ``beta`` without a fallback) inside the window that
     keeps it inside. Returns ``(Qs (g, 4), beta (g,), tangent (g, 4), room (g, 2))`` (the stance joints,
     their approach angles, self-motion tangents and the room of the held-pose QP, see
     :func:`~spidersym.optimize.redundancy.reduced_qp`), or ``None`` where some leg has no such
@@ -238,10 +241,11 @@ def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np
         return legs.q, legs.beta, legs.tangent, legs.room
     Qs, ok, tangent, beta_q, _, room, _ = legs
     lo, hi = problem.beta_window
-    for nudges in _NUDGE_STAGES:  # the small changes first (they are the usual ones)
+    base = beta if fallback is None else fallback
+    for nudges in _NUDGE_STAGES if fallback is None else _FALLBACK_STAGES:  # the small changes first (the usual ones)
         bad = np.flatnonzero(~ok)
         m = len(nudges)
-        trial = np.minimum(np.maximum(beta[bad, None] + nudges, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
+        trial = np.minimum(np.maximum(base[bad, None] + nudges, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
         alt = kin.stance_legs(
             np.repeat(np.asarray(stance)[bad], m), problem.T_target, np.repeat(problem.contacts[bad], m, axis=0), trial, n,
             np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS, SINGULAR,

@@ -68,6 +68,7 @@ class BodyPoseTracker:
         self._T = None if T0 is None else start
         self._Q = self._problem.q0
         self._beta: NDArray[np.float64] | None = None  # stance approach angles of the last solution
+        self._beta_before: NDArray[np.float64] | None = None  # and of the one before
         self._branches = [0] * len(self._problem.stance)
         if self._Q is not None and self._T is not None and _inside(model, self._Q):
             # tracked from the first call: the stance legs at q0's approach angles (into the window), as
@@ -94,11 +95,21 @@ class BodyPoseTracker:
     def solve(self, target: ArrayLike) -> BodyPoseResult:
         """The solution for ``target`` (4x4 ``T_world_body`` or ZYZ 6-vector [m, rad])."""
         start = time.perf_counter()
-        T = as_transform(target, "target")
+        return self._solve(as_transform(target, "target"), start)
+
+    def _solve(self, T: NDArray[np.float64], start: float) -> BodyPoseResult:
+        """:meth:`solve` for a target already validated (a 4x4 rigid transform the caller owns no longer)."""
         problem = self._problem.retarget(T)
         result = None
         if self._beta is not None:
-            found = at_target(problem, self._Q, self._beta)
+            # the start: each stance leg's approach angle extrapolated from the last two solutions (a leg
+            # moving along a joint limit keeps moving), the last one where that leaves the limits
+            if self._beta_before is None:
+                found = at_target(problem, self._Q, self._beta)
+            else:
+                lo, hi = problem.beta_window
+                guess = np.minimum(np.maximum(2.0 * self._beta - self._beta_before, lo + WINDOW_EPS), hi - WINDOW_EPS)
+                found = at_target(problem, self._Q, guess, fallback=self._beta)
             if found is not None:
                 Qs, beta, tangent, room = found
                 out = solve_held(
@@ -110,7 +121,7 @@ class BodyPoseTracker:
                     Q, beta, iterations = out
                     result = _result(problem, Status.OPTIMAL, T, Q, beta, iterations, start, stance_only=True)
                     self.counts["tracked"] += 1
-                    self._beta = beta
+                    self._beta_before, self._beta = self._beta, beta
         if result is None:
             p = self._problem
             result = solve_body_pose(
@@ -122,6 +133,7 @@ class BodyPoseTracker:
             # tracked from here on only where every stance leg is on branch 0 (the reduced path's)
             feasible = result.status is not Status.INFEASIBLE
             self._beta = result.approach[list(problem.stance)] if feasible and _branch0(problem, result) else None
+            self._beta_before = None
         self._problem = problem
         if result.status is not Status.INFEASIBLE:
             self._T, self._Q = result.T_world_body, result.q.copy()
