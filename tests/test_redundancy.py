@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import TOL_C, requires_cc
 
 from spidersym import Plane, SpiderModel, ValidationError
 from spidersym.fast import NumpyKinematics, beta_room
@@ -9,8 +10,6 @@ from spidersym.optimize import BodyPoseTracker, QPWorkspace, Status, solve_body_
 from spidersym.optimize.problem import BodyPoseProblem, engine
 from spidersym.optimize.redundancy import reduced_qp, self_motion_tangents
 from spidersym.pose import difference, make_transform, retract
-
-from conftest import TOL_C, requires_cc
 
 MODEL = SpiderModel.default()
 

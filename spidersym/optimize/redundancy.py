@@ -63,7 +63,8 @@ def self_motion_tangents(
 
     Args:
         kin: the kinematics engine (:func:`~spidersym.optimize.problem.engine`).
-        legs: the stance legs; Qs: their joints [rad].
+        legs: the stance legs.
+        Qs: their joints [rad].
         n_body: the substrate's normal in the body frame.
 
     Returns ``None`` where a leg's self-motion does not change its approach angle (a singular
@@ -92,7 +93,8 @@ def reduced_qp(
 
     Args:
         problem: the validated problem.
-        beta: (g,) stance approach angles [rad]; tangent: (g, 4) their self-motion tangents [rad/rad].
+        beta: (g,) stance approach angles [rad].
+        tangent: (g, 4) their self-motion tangents [rad/rad].
         room: (g, 2) the changes of beta that keep the joints inside their (tightened) limits and the
             trust region, linearised.
         window_eps: the window is tightened by this [rad].
@@ -171,7 +173,13 @@ def solve_held(
         Qs: (g, 4) stance joints, exactly feasible at ``problem.T_target``.
         branches: each stance leg's contact-IK branch.
         project: ``project(problem, T, betas, branches) -> (Qs, ok)``, the exact contact IK.
-        solver, opts, workspace: the QP backend (see :func:`spidersym.optimize.solve_body_pose`).
+        solver: the QP backend (see :func:`spidersym.optimize.solve_body_pose`).
+        opts: its options.
+        max_iter: QPs at most.
+        workspace: a :class:`~spidersym.optimize.QPWorkspace` (OSQP kept set up), or ``None``.
+        converged_step: a step (joints, rad) below this, or a linearisation error below it, ends the iterations.
+        window_eps: the window is tightened by this [rad].
+        trust: the largest joint change of one step [rad].
         start: the stance legs' ``(beta (g,), tangent (g, 4), room (g, 2))`` at ``Q`` (see
             :func:`reduced_qp`; ``room`` with this ``margin`` and ``trust``), where already known.
         margin: joint limits are tightened by this in the QP [rad].
@@ -188,7 +196,8 @@ def solve_held(
     on_branch0 = not any(branches)
     state = start if start is not None else _tangents(kin, problem, Qs, margin, trust)
     iterations = 0
-    for iterations in range(1, max_iter + 1):
+    while iterations < max_iter:
+        iterations += 1
         if state is None:
             return None
         beta, tangent, room = state

@@ -17,8 +17,8 @@ import time
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cache, cached_property
 from enum import Enum
+from functools import cache, cached_property
 
 import numpy as np
 import qpsolvers
@@ -30,7 +30,7 @@ from ..kinematics.ik import Branch
 from ..model import N_LEGS, SpiderModel
 from ..plane import Plane
 from ..pose import as_transform, difference, make_transform, retract, transform_to_pose
-from .problem import COMPONENTS, BodyPoseProblem, Linearization, Weights, engine, linearize
+from .problem import COMPONENTS, BodyPoseProblem, Weights, engine, linearize
 from .qp import TrustRegion, build_qp
 from .redundancy import SINGULAR, solve_held
 from .workspace import QPWorkspace
@@ -108,7 +108,7 @@ class BodyPoseResult:
 
     @cached_property
     def active(self) -> list[str]:
-        """Names of the active constraints (within 1e-6): ``"L1.theta3 upper"``, ``"R2.beta lower"``, ``"hard x"``…"""
+        """Names of the active constraints (within 1e-6), e.g. ``"L1.theta3 upper"``, ``"R2.beta lower"``, ``"hard x"``."""
         problem = self.problem
         model = problem.model
         Q = self.q

@@ -8,12 +8,24 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..model import N_LEGS, SpiderModel
+from ..model import SpiderModel
 from ..plane import Plane
 from ..pose import as_transform
 from .problem import BodyPoseProblem, Weights, engine
 from .redundancy import solve_held
-from .solve import CONVERGED_STEP, QP_MARGIN, TRUST_JOINTS, WINDOW_EPS, BodyPoseResult, Status, _inside, _project, _result, at_target, solve_body_pose
+from .solve import (
+    CONVERGED_STEP,
+    QP_MARGIN,
+    TRUST_JOINTS,
+    WINDOW_EPS,
+    BodyPoseResult,
+    Status,
+    _inside,
+    _project,
+    _result,
+    at_target,
+    solve_body_pose,
+)
 from .workspace import QPWorkspace
 
 __all__ = ["BodyPoseTracker"]

@@ -117,8 +117,10 @@ class QPWorkspace:
 
 
 class FixedQP:
-    """One OSQP problem kept set up: ``min 1/2 x^T diag(p) x + q^T x`` s.t. ``l <= A x <= u`` (finite
-    bounds), ``A`` of a fixed CSC pattern. (The held-pose QP of :mod:`spidersym.optimize.redundancy`.)
+    """One OSQP problem kept set up, ``A`` of a fixed CSC pattern.
+
+    The problem: ``min 1/2 x^T diag(p) x + q^T x`` s.t. ``lower <= A x <= upper`` (finite bounds); the
+    held-pose QP of :mod:`spidersym.optimize.redundancy`.
 
     Set up on the first :meth:`solve`, updated in place after (the matrices only where they changed),
     warm-started from the previous solution. Updates and solves go to OSQP's compiled solver object
@@ -133,7 +135,7 @@ class FixedQP:
         self._osqp: _Direct | None = None
         self._p = self._A = self._x = self._y = None
 
-    def solve(self, p, q, A_data, l, u, pattern: tuple) -> np.ndarray | None:
+    def solve(self, p, q, A_data, lower, upper, pattern: tuple) -> np.ndarray | None:
         """``x``, or ``None`` where OSQP finds no solution; ``pattern = (indices, indptr, shape)`` of ``A``
         (used at set-up), ``A_data`` its values in that order."""
         if self._osqp is None:
@@ -144,7 +146,7 @@ class FixedQP:
             # no polishing: a separable QP is solved to eps by ADMM itself (and OSQP would print that
             # polishing is not needed); termination checked often: these QPs take a few iterations
             solver.setup(
-                sparse.diags(p, format="csc"), q, sparse.csc_matrix((A_data, indices, indptr), shape=shape), l, u,
+                sparse.diags(p, format="csc"), q, sparse.csc_matrix((A_data, indices, indptr), shape=shape), lower, upper,
                 verbose=False, eps_abs=self.eps, eps_rel=self.eps, polishing=False, max_iter=self.max_iter,
                 warm_starting=True, check_termination=5,
             )
@@ -160,7 +162,7 @@ class FixedQP:
             if new_p or new_A:
                 self._osqp.update_matrices(p if new_p else None, A_data if new_A else None)
                 self._p, self._A = _frozen(p), _frozen(A_data)
-            self._osqp.update_vectors(q, l, u)
+            self._osqp.update_vectors(q, lower, upper)
             if self._x is not None:
                 self._osqp.warm_start(self._x, self._y)
         x, y, solved = self._osqp.solve()
@@ -196,12 +198,12 @@ class _Direct:
 
         self._ok = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
 
-    def update_vectors(self, q, l, u) -> None:
+    def update_vectors(self, q, lower, upper) -> None:
         """New ``q``, ``l``, ``u``."""
         if self.ext is not None:
-            self.ext.update_data_vec(q=q, l=l, u=u)
+            self.ext.update_data_vec(q=q, l=lower, u=upper)
         else:
-            self.solver.update(q=q, l=l, u=u)
+            self.solver.update(q=q, l=lower, u=upper)
 
     def update_matrices(self, Px, Ax) -> None:
         """New values of ``P`` and/or ``A`` (``None``: unchanged)."""
