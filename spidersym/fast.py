@@ -160,6 +160,18 @@ class _Scratch:
         self.T_in_ptr, self.n_ptr = _ptr(self.T_in), _ptr(self.n)
         self.grow(capacity)
 
+    def load(self, legs, T_world_body, p_world, beta, normal) -> int:
+        """Copy the inputs of one stance-legs call in (growing the buffers where needed); the leg count."""
+        g = len(legs)
+        if g > self.capacity:
+            self.grow(g)
+        self.legs[:g] = legs
+        self.T_in[...] = T_world_body
+        self.p[:g] = p_world
+        self.beta[:g] = beta
+        self.n[...] = normal
+        return g
+
     def grow(self, capacity: int) -> None:
         """Room for ``capacity`` legs in one contact-IK call."""
         self.capacity = capacity
@@ -172,11 +184,11 @@ class _Scratch:
         self.q_in = np.empty((capacity, 4))
         self.cond = np.empty(capacity)
         self.tangent = np.empty((capacity, 4))
-        self.sin = np.empty(capacity)
+        self.approach = np.empty(capacity)
         self.room = np.empty((2, capacity))  # lower row, then upper row
         self.room_ptr = _ptr(self.room)
         self.q_in_ptr, self.cond_ptr = _ptr(self.q_in), _ptr(self.cond)
-        self.tangent_ptr, self.sin_ptr = _ptr(self.tangent), _ptr(self.sin)
+        self.tangent_ptr, self.approach_ptr = _ptr(self.tangent), _ptr(self.approach)
         self.legs_ptr, self.p_ptr, self.beta_ptr = _ptr(self.legs), _ptr(self.p), _ptr(self.beta)
         self.q_ptr, self.sph_ptr, self.valid_ptr = _ptr(self.q), _ptr(self.sph), _ptr(self.valid)
 
@@ -317,15 +329,8 @@ class CKinematics(_Base):
 
         Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,).
         """
-        g = len(legs)
         s = self._scratch()
-        if g > s.capacity:
-            s.grow(g)
-        s.legs[:g] = legs
-        s.T_in[...] = T_world_body
-        s.p[:g] = p_world
-        s.beta[:g] = beta
-        s.n[...] = normal
+        g = s.load(legs, T_world_body, p_world, beta, normal)
         rc = self._lib.spidersym_contact_ik_legs(g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, s.q_ptr, s.sph_ptr, s.valid_ptr)
         self._check(rc, "contact_ik_legs")
         return s.q[:g].copy(), s.valid[:g] != 0
@@ -363,26 +368,19 @@ class CKinematics(_Base):
 
         Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (4, 4), (g, 3), (g,), (3,), (g, 4).
         """
-        g = len(legs)
         s = self._scratch()
-        if g > s.capacity:
-            s.grow(g)
-        s.legs[:g] = legs
-        s.T_in[...] = T_world_body
-        s.p[:g] = p_world
-        s.beta[:g] = beta
-        s.n[...] = normal
+        g = s.load(legs, T_world_body, p_world, beta, normal)
         ref = 0
         if q_ref is not None:
             s.q_in[:g] = q_ref
             ref = s.q_in_ptr
         rc = self._lib.spidersym_stance_legs(
             g, s.legs_ptr, s.T_in_ptr, s.p_ptr, s.beta_ptr, s.n_ptr, ref, float(max_jump), float(margin), float(trust),
-            float(min_conditioning), s.q_ptr, s.valid_ptr, s.tangent_ptr, s.sin_ptr, s.cond_ptr, s.room_ptr,
+            float(min_conditioning), s.q_ptr, s.valid_ptr, s.tangent_ptr, s.approach_ptr, s.cond_ptr, s.room_ptr,
             s.room_ptr + 8 * s.capacity,
         )
         self._check(rc, "stance_legs")
-        return StanceLegs(s.q[:g].copy(), s.valid[:g] != 0, s.tangent[:g].copy(), s.sin[:g].copy(), s.cond[:g].copy(),
+        return StanceLegs(s.q[:g].copy(), s.valid[:g] != 0, s.tangent[:g].copy(), s.approach[:g].copy(), s.cond[:g].copy(),
                           s.room[:, :g].T.copy(), rc)
 
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
