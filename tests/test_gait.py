@@ -182,3 +182,80 @@ def test_a_larger_model_walks_with_scaled_footholds():
     assert traj.plan.stance_radius == pytest.approx(1.5 * 0.05 + 0.923 * 1.5 * (0.183830 - 0.05), rel=1e-4)
     assert big.within_limits(traj.q).all() and s["max_foot_slip_m"] <= 1e-9
     assert s["liftoff_approach_deg_min"] > 70 and s["advance_per_cycle_m"][0] > 0.029
+
+
+def test_swing_runs_follow_the_nearest_branch_tick_by_tick(walk):
+    """The swing joints, resolved per run from batched IK, equal the per-tick rule (the valid branch
+    inside the limits closest to the previous tick's joints) recomputed one tick at a time."""
+    import importlib
+
+    sim = importlib.import_module("spidersym.gait.simulate")
+    from spidersym.optimize.problem import engine
+
+    kin = engine(MODEL)
+    checked = 0
+    for i in range(1, len(walk.t)):
+        swinging = [k for k in range(8) if walk.phase[i, k] >= Phase.RETURN.code]
+        if not swinging:
+            continue
+        targets, betas = zip(*(walk.plan.swing(k, walk.t[i]) for k in swinging))
+        again = sim._solve_swing(MODEL, kin, swinging, walk.T_world_body[i], np.array(targets), np.array(betas),
+                                 walk.plane, walk.q[i - 1])
+        for k, q in zip(swinging, again):
+            np.testing.assert_allclose(walk.q[i, k], q, atol=1e-12)
+            checked += 1
+    assert checked > 100
+
+
+@pytest.mark.parametrize("half_steps, fraction, direction, slope", [(2, 1.0, 0.0, 0.5), (6, 0.4, 1.1, 3.0)])
+def test_plan_sampled_at_once_equals_the_plan_time_by_time(half_steps, fraction, direction, slope):
+    from spidersym import Plane
+    from spidersym.gait.plan import GaitPlan
+
+    def plan():
+        return GaitPlan(MODEL, Plane.incline(slope), direction, half_steps, GaitParams(), last_stride_fraction=fraction)
+
+    one, at_once = plan(), plan()
+    times = np.concatenate([np.linspace(0, one.duration, 301), np.arange(0, one.duration + 1e-9, 0.01)])
+    s = at_once.sample(times)
+    for i, t in enumerate(times):
+        np.testing.assert_allclose(s.body[i], one.body(t), atol=1e-15)
+        for k in range(8):
+            phase = one.phase(t, k)
+            assert s.phase[i, k] == phase.code
+            assert s.landing[i, k] == one.landing(k, t)
+            if phase in (Phase.SUPPORT, Phase.DETACH):
+                np.testing.assert_allclose(s.contact[i, k], one.contact_point(k, t), atol=1e-15)
+                assert np.isnan(s.swing[i, k]).all()
+            else:
+                p, beta = one.swing(k, t)
+                np.testing.assert_allclose(s.swing[i, k], p, atol=1e-15)
+                assert s.swing_beta[i, k] == pytest.approx(beta, abs=1e-15)
+        if (s.phase[i] == Phase.DETACH.code).any():
+            assert one.detach_beta(t, 0.4) == pytest.approx(0.4 + (one.params.detach_beta - 0.4) * s.detach_ramp[i], abs=1e-15)
+
+
+@pytest.mark.parametrize("slope, stride", [(0.0, 0.03), (1.57, 0.045), (3.14, 0.02)])
+def test_landing_angle_is_the_first_window_angle_the_leg_reaches(slope, stride):
+    """The batched landing angles against the public free-flight IK, candidate by candidate."""
+    from spidersym import Plane, SpiderSymError
+    from spidersym.gait.plan import GaitPlan
+    from spidersym.kinematics.ik import leg_ik
+
+    plan = GaitPlan(MODEL, Plane.incline(slope), 0.7, 6, GaitParams(stride=stride))
+    offsets = np.radians([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9])
+    for leg in range(8):
+        for b in range(1, 7):
+            T = plan.body(min(b * plan.half, plan.duration))
+            p_body = T[:3, :3].T @ (plan.foothold(leg, b) - T[:3, 3])
+            n_body = T[:3, :3].T @ plan.plane.n
+            expected = None
+            for beta in plan.params.support_beta + offsets:
+                try:
+                    if len(leg_ik(MODEL, leg, p_body, beta=float(beta), normal_body=n_body, within_limits=True)):
+                        expected = float(beta)
+                        break
+                except SpiderSymError:
+                    continue
+            assert expected is not None
+            assert plan.landing_beta(leg, b) == pytest.approx(expected, abs=1e-15)
