@@ -1,10 +1,11 @@
 """A persistent OSQP workspace for repeated solves of same-shaped QPs (the per-tick case of a gait).
 
-``qpsolvers`` sets OSQP up anew for every QP (~3 ms here). A :class:`QPWorkspace` keeps one OSQP
-object per problem shape and updates its numbers in place, warm-started from the previous solution
-(~0.2 ms). It takes the very ``qpsolvers.Problem`` that :func:`~spidersym.optimize.build_qp` builds,
-written in OSQP's form ``l <= [A; G; I] x <= u`` with every entry kept in the sparsity pattern, so
-that the pattern never changes between updates.
+``qpsolvers`` sets OSQP up anew for every QP (~1 ms here). A :class:`QPWorkspace` keeps OSQP set up
+and updates its numbers in place, warm-started from the previous solution: for the full QP
+(:meth:`QPWorkspace.solve`) it takes the very ``qpsolvers.Problem`` that
+:func:`~spidersym.optimize.build_qp` builds, written in OSQP's form ``l <= [A; G; I] x <= u`` with every
+entry kept in the sparsity pattern, so that the pattern never changes between updates; for the
+held-pose QP it keeps one :class:`FixedQP` per stance size (:meth:`QPWorkspace.fixed`).
 """
 
 from __future__ import annotations
