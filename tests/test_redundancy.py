@@ -178,3 +178,21 @@ def test_stance_kernels_match_numpy(sigma, rng):
         phi_n, ok_n = nk.pitch(int(legs[0]), p_body, beta[0], n_body)
         np.testing.assert_array_equal(ok_c, ok_n)
         np.testing.assert_allclose(phi_c[ok_c], phi_n[ok_n], atol=TOL_C)
+
+
+def test_zero_approach_weight_keeps_the_start():
+    """Without the approach objective only the step regularisation is left: the held QP stays put."""
+    from spidersym.optimize import Weights
+
+    plane, T0, feet = stance(np.radians(30))
+    contacts = {k: feet[k] for k in range(8)}
+    first = solve_body_pose(MODEL, T0, contacts, substrate=plane, beta_opt=np.radians(27))
+    np.testing.assert_allclose(first.approach, np.radians(27), atol=1e-6)
+    target = retract(T0, [0.002, 0.0, 0.0, 0.0, 0.0, 0.01])
+    warm = {"q0": first.q, "T0": first.T_world_body}
+    r = solve_body_pose(MODEL, target, contacts, substrate=plane, weights=Weights(approach=0.0), **warm)
+    assert r.status is Status.OPTIMAL and r.iterations == 1
+    assert r.residuals["foot"] < 1e-9 and r.residuals["joint_limits"] == 0.0
+    np.testing.assert_allclose(r.approach, first.approach, atol=1e-9)  # the start's, not pulled to 30 deg
+    pulled = solve_body_pose(MODEL, target, contacts, substrate=plane, **warm)
+    np.testing.assert_allclose(pulled.approach, np.radians(30), atol=1e-6)
