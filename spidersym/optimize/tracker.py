@@ -35,14 +35,16 @@ class BodyPoseTracker:
     """Solves a sequence of nearby body-pose targets with one set of stance contacts (a gait's support phase).
 
     The problem (contacts, substrate, window, weights, swing posture) is validated once. Every
-    :meth:`solve` validates only its target and starts from the previous solution: each stance leg is
-    put on its point at the new target keeping its approach angle (nudged where a joint limit is in
-    the way; on its branch, within :data:`~spidersym.optimize.solve.WARM_JOINT_STEP` of its joints), then
-    the QP in the stance legs' redundant DOF (:mod:`~spidersym.optimize.redundancy`) optimises them, the
-    body held at the target. Where that start does not exist (the first call, a target too far, a leg
-    off branch 0), the call is a full
-    :func:`~spidersym.optimize.solve_body_pose`, warm-started from the previous solution. Results are
-    those of :func:`~spidersym.optimize.solve_body_pose` (same statuses, same optimum).
+    :meth:`solve` validates only its target and starts from the previous solution (the first from
+    ``q0``/``T0``): each stance leg is put on its point at the new target at its approach angle
+    extrapolated from its last two solutions (the last one, then small nudges of it, where a joint limit
+    is in the way; on branch 0, within :data:`~spidersym.optimize.solve.WARM_JOINT_STEP` of its joints),
+    then the QP in the stance legs' redundant DOF (:mod:`~spidersym.optimize.redundancy`) optimises them,
+    the body held at the target. Where that start does not exist (no ``q0``/``T0``, a target out of
+    reach, a leg off branch 0), the call is a full :func:`~spidersym.optimize.solve_body_pose`,
+    warm-started from the previous solution. Results are those of
+    :func:`~spidersym.optimize.solve_body_pose` (same statuses, the same optimum to its tolerance).
+    ``counts`` says how the calls went.
 
     Args:
         model: the robot model.
