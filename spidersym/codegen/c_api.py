@@ -118,7 +118,7 @@ int {P}spidersym_stance_tangents(int n, const int *legs, const double *q, const 
 
 /* The metatarsus pitch phi [rad] (facing leg plane) that gives approach angle beta [rad] with the foot at
  * p (body frame) on a substrate of outward unit normal normal_body (BODY frame); the phi to pass to
- * spidersym_leg_ik. Returns OK, or EUNREACHABLE where no pitch in that plane gives beta (phi then 0). */
+ * spidersym_leg_ik. Returns OK, or EUNREACHABLE where no pitch in that plane gives beta (phi then meaningless). */
 int {P}spidersym_pitch(int leg, const double p[3], double beta, const double normal_body[3], double *phi);
 
 /* Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK (branch 0) of
