@@ -30,6 +30,7 @@ from ._validate import scalar, vector
 from .codegen.generate import generate_sources, write_sources
 from .errors import CodegenError, ValidationError
 from .model import Leg, SpiderModel
+from .pose import angle_difference
 
 __all__ = ["CKinematics", "NumpyKinematics", "StanceLegs", "beta_room", "fast_kinematics", "find_compiler", "cache_dir", "SpiderSymWarning"]
 
@@ -453,9 +454,9 @@ class NumpyKinematics(_Base):
         """See :meth:`CKinematics.stance_legs`."""
         T = np.asarray(T_world_body, dtype=np.float64)
         q, ok = self.contact_ik_legs(legs, T, p_world, beta, normal)
-        ok = ok & ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1)
+        ok = ok & self.model.within_limits(q, checked=False)
         if q_ref is not None:
-            ok = ok & (np.abs((q - q_ref + np.pi) % (2 * np.pi) - np.pi) < max_jump).all(axis=-1)
+            ok = ok & (np.abs(angle_difference(q, q_ref)) < max_jump).all(axis=-1)
         tangent, sin_beta, conditioning = self.stance_tangents(legs, q, np.asarray(normal) @ T[:3, :3])
         ok = ok & (conditioning > min_conditioning) & np.isfinite(tangent).all(axis=-1)
         beta_q = np.arcsin(np.clip(sin_beta, -1.0, 1.0))

@@ -219,10 +219,16 @@ class SpiderModel:
         """Name of a leg given by index or name."""
         return self.leg_names[self.leg_index(leg)]
 
-    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
-        """Whether joint vectors ``(..., 4)`` lie inside the limits (widened by ``tol`` rad)."""
-        arr = self._joints(q)
-        return np.all((arr >= self.lower - tol) & (arr <= self.upper + tol), axis=-1)
+    def within_limits(self, q: ArrayLike, tol: float = 0.0, *, checked: bool = True) -> NDArray[np.bool_]:
+        """Whether joint vectors ``(..., 4)`` lie inside the limits (widened by ``tol`` rad).
+
+        ``checked=False`` skips the input checks (for solvers' inner loops: ``q`` must be a finite float
+        array of shape ``(..., 4)``).
+        """
+        arr = self._joints(q) if checked else q
+        if tol:
+            return ((arr >= self.lower - tol) & (arr <= self.upper + tol)).all(axis=-1)
+        return ((arr >= self.lower) & (arr <= self.upper)).all(axis=-1)
 
     def limit_margin(self, q: ArrayLike) -> NDArray[np.float64]:
         """Signed distance of each joint to its nearest limit [rad], ``(..., 4)``; negative outside."""

@@ -37,7 +37,13 @@ __all__ = [
     "so3_log",
     "retract",
     "difference",
+    "angle_difference",
 ]
+
+
+def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """``a - b`` wrapped to [-pi, pi) [rad], elementwise (joint angles compared across the wrap)."""
+    return (np.asarray(a) - b + np.pi) % (2 * np.pi) - np.pi
 
 
 def rot_x(a: float) -> NDArray[np.float64]:

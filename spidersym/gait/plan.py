@@ -283,7 +283,7 @@ class GaitPlan:
                 beta = np.tile(self.params.support_beta + offsets[cand], len(todo))
                 phi, reached = kin.pitch(leg, P, beta, n_body)
                 q, valid = kin.leg_ik(leg, P, phi)  # (., branch, joint)
-                inside = ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1).any(axis=-1)
+                inside = self.model.within_limits(q, checked=False).any(axis=-1)
                 ok[todo, cand] = (reached & valid[:, 0] & inside).reshape(len(todo), c)
         for i, (leg, b) in enumerate(keys):
             if not ok[i].any():

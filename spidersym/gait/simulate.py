@@ -27,6 +27,7 @@ from ..model import N_LEGS, SpiderModel
 from ..optimize import BodyPoseTracker, QPWorkspace
 from ..optimize.problem import engine
 from ..plane import Plane
+from ..pose import angle_difference
 from .adhesion import SAFETY_FACTOR, AdhesionModel
 from .plan import GaitError, GaitParams, GaitPlan, Phase
 
@@ -98,7 +99,7 @@ def _solve_swing(model: SpiderModel, kin, legs: list[int], T: NDArray, targets: 
         if not ok.any():
             out.append(None)
             continue
-        dist = np.max(np.abs((q - prev[leg] + np.pi) % (2 * np.pi) - np.pi), axis=-1)
+        dist = np.abs(angle_difference(q, prev[leg])).max(axis=-1)
         dist[~ok] = np.inf
         out.append(q[int(np.argmin(dist))])
     return out
@@ -212,13 +213,13 @@ def simulate(
             ])
             pts = samples.contact[i, detaching]
             qd, valid = kin.contact_ik_legs(detaching, T, pts, betas, plane.n)
-            ok = valid & _inside(model, qd)
+            ok = valid & model.within_limits(qd, checked=False)
             for extra in np.radians([0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0]):
                 if ok.all():
                     break
                 trial = np.where(ok, betas, np.minimum(betas + extra, params.detach_beta + np.radians(5.0)))
                 qt, vt = kin.contact_ik_legs(detaching, T, pts, trial, plane.n)
-                okt = vt & _inside(model, qt)
+                okt = vt & model.within_limits(qt, checked=False)
                 take = ~ok & okt
                 betas, qd, ok = np.where(take, trial, betas), np.where(take[:, None], qt, qd), ok | okt
             for k, b in zip(detaching, betas.tolist()):
@@ -274,10 +275,6 @@ def simulate(
     return Trajectory(times, out_T, pose, out_q, contact, feet, approach, phase.copy(), margin, statuses, plane, model, adhesion, plan)
 
 
-def _inside(model: SpiderModel, q: NDArray[np.float64]) -> NDArray[np.bool_]:
-    return ((q >= model.lower) & (q <= model.upper)).all(axis=-1)
-
-
 def _follow_branches(cand: NDArray[np.float64], ok: NDArray[np.bool_], start: NDArray[np.float64]) -> NDArray[np.float64]:
     """The joints of a swing run along its nearest IK branches: at each tick the valid branch closest
     (largest joint difference, wrapped) to the previous tick's choice, the first tick's closest to
@@ -286,11 +283,11 @@ def _follow_branches(cand: NDArray[np.float64], ok: NDArray[np.bool_], start: ND
     n = len(cand)
     out = np.full((n, 4), np.nan)
 
-    def wrapped(d):
-        return np.abs((d + np.pi) % (2 * np.pi) - np.pi).max(axis=-1)
+    def gap(a, b):
+        return np.abs(angle_difference(a, b)).max(axis=-1)
 
-    first = wrapped(cand[0] - start).tolist()  # (4,)
-    steps = wrapped(cand[1:, :, None, :] - cand[:-1, None, :, :]).tolist()  # (n - 1, 4, 4): [t][i][j], i at t + 1
+    first = gap(cand[0], start).tolist()  # (4,)
+    steps = gap(cand[1:, :, None, :], cand[:-1, None, :, :]).tolist()  # (n - 1, 4, 4): [t][i][j], i at t + 1
     valid = ok.tolist()
     choice = []
     dist = first
@@ -328,7 +325,7 @@ def _swing_candidates(model: SpiderModel, kin, samples, plane: Plane) -> tuple[N
         phi, reached = kin.pitch(leg, p_body[sel], betas[sel], n_body[sel])
         qs, valid = kin.leg_ik(leg, p_body[sel], phi)
         q[ti[sel], leg] = qs
-        ok[ti[sel], leg] = valid & _inside(model, qs) & reached[:, None]
+        ok[ti[sel], leg] = valid & model.within_limits(qs, checked=False) & reached[:, None]
     return q, ok
 
 

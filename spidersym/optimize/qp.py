@@ -24,10 +24,14 @@ from ..model import N_LEGS
 from ..pose import difference
 from .problem import BodyPoseProblem, Linearization
 
-__all__ = ["N_VARS", "TrustRegion", "build_qp"]
+__all__ = ["N_VARS", "LIMIT_MARGIN", "TRUST", "TrustRegion", "build_qp"]
 
 #: Number of QP variables: 6 body + 8 x 4 joints.
 N_VARS = 6 + 4 * N_LEGS
+
+
+#: Joint limits are tightened by this in every QP [rad], so that rounding keeps the exact joints inside.
+LIMIT_MARGIN = 1e-7
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,10 @@ class TrustRegion:
     def scaled(self, factor: float) -> TrustRegion:
         """The region scaled by ``factor``."""
         return TrustRegion(self.translation * factor, self.rotation * factor, self.joints * factor)
+
+
+#: The trust region every SQP starts from.
+TRUST = TrustRegion()
 
 
 _EYE = np.eye(N_VARS)
@@ -80,7 +88,7 @@ def build_qp(
     lin: Linearization,
     trust: TrustRegion,
     *,
-    margin: float = 1e-7,
+    margin: float = LIMIT_MARGIN,
     sparse_matrices: bool = True,
 ) -> qpsolvers.Problem:
     """The QP at iterate ``(T, Q)`` with linearisation ``lin``.

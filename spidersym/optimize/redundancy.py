@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from ..errors import SolverError
 from ..fast import beta_room
 from .problem import BodyPoseProblem, engine
+from .qp import LIMIT_MARGIN, TRUST
 from .workspace import QPWorkspace
 
 __all__ = ["self_motion_tangents", "reduced_qp", "solve_held"]
@@ -162,9 +163,9 @@ def solve_held(
     workspace: QPWorkspace | None = None,
     converged_step: float = 1e-6,
     window_eps: float = 1e-12,
-    trust: float = 0.3,
+    trust: float = TRUST.joints,
     start: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
-    margin: float = 1e-7,
+    margin: float = LIMIT_MARGIN,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], int] | None:
     """SQP on the reduced QP, the body at the target; ``Qs`` must hold every hard constraint there.
 

@@ -29,9 +29,9 @@ from ..errors import SolverError
 from ..kinematics.ik import Branch
 from ..model import N_LEGS, SpiderModel
 from ..plane import Plane
-from ..pose import as_transform, difference, make_transform, retract, transform_to_pose
+from ..pose import angle_difference, as_transform, difference, make_transform, retract, transform_to_pose
 from .problem import COMPONENTS, BodyPoseProblem, Weights, engine, linearize
-from .qp import TrustRegion, build_qp
+from .qp import LIMIT_MARGIN, TRUST, build_qp
 from .redundancy import SINGULAR, solve_held
 from .workspace import QPWorkspace
 
@@ -155,7 +155,7 @@ def _project(
     model = problem.model
     if not any(branches):  # every leg on branch 0 (the usual case): one call of the generated C
         q, valid = engine(model).contact_ik_legs(problem.stance, T, problem.contacts, betas, problem.substrate.n)
-        return q, bool(valid.all()) and _inside(model, q)
+        return q, bool(valid.all()) and bool(model.within_limits(q, checked=False).all())
     g = len(problem.stance)
     out = np.empty((g, 4))
     ok = True
@@ -172,17 +172,12 @@ def _project(
             q, valid = res["q"], res["valid"][..., 0] > 0.5
         out[idx] = q
         ok = ok and bool(np.all(valid))
-    return out, ok and _inside(model, out)
+    return out, ok and bool(model.within_limits(out, checked=False).all())
 
 
 @cache
 def _names(model: SpiderModel, legs: tuple[int, ...]) -> tuple[str, ...]:
     return tuple(model.leg_names[k] for k in legs)
-
-
-def _inside(model: SpiderModel, q: NDArray[np.float64]) -> bool:
-    """Whether every joint of ``q (..., 4)`` lies inside the limits (unchecked input)."""
-    return bool(((q >= model.lower) & (q <= model.upper)).all())
 
 
 #: Approach angles are set this far inside the window [rad], so that rounding keeps them inside.
@@ -208,10 +203,6 @@ def _all_branches(problem: BodyPoseProblem, T: NDArray[np.float64], betas: NDArr
     return np.array(qs), np.array(oks)
 
 
-#: Joint limits are tightened by this in the QPs [rad]; the largest joint change of one step [rad].
-QP_MARGIN = 1e-7
-TRUST_JOINTS = 0.3
-
 #: Approach-angle changes [rad] tried, smallest first, for a warm-started leg that leaves its limits at the target.
 _NUDGES = np.radians([0.05, -0.05, 0.1, -0.1, 0.2, -0.2, 0.5, -0.5, 1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0, 10.0, -10.0])
 _NUDGE_STAGES = (_NUDGES[:4], _NUDGES[4:])
@@ -236,7 +227,7 @@ def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np
     stance = problem.stance
     n = problem.substrate.n
     Q0 = Q[stance, :]
-    legs = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS, SINGULAR)
+    legs = kin.stance_legs(stance, problem.T_target, problem.contacts, beta, n, Q0, WARM_JOINT_STEP, LIMIT_MARGIN, TRUST.joints, SINGULAR)
     if legs.count == len(stance):  # (the usual case)
         return legs.q, legs.beta, legs.tangent, legs.room
     Qs, ok, tangent, beta_q, _, room, _ = legs
@@ -245,10 +236,10 @@ def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np
     for nudges in _NUDGE_STAGES if fallback is None else _FALLBACK_STAGES:  # the small changes first (the usual ones)
         bad = np.flatnonzero(~ok)
         m = len(nudges)
-        trial = np.minimum(np.maximum(base[bad, None] + nudges, lo + WINDOW_EPS), hi - WINDOW_EPS).reshape(-1)  # (f m,)
+        trial = into_window(problem, base[bad, None] + nudges).reshape(-1)  # (f m,)
         alt = kin.stance_legs(
             np.repeat(np.asarray(stance)[bad], m), problem.T_target, np.repeat(problem.contacts[bad], m, axis=0), trial, n,
-            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP, QP_MARGIN, TRUST_JOINTS, SINGULAR,
+            np.repeat(Q0[bad], m, axis=0), WARM_JOINT_STEP, LIMIT_MARGIN, TRUST.joints, SINGULAR,
         )
         okt = alt.ok.reshape(len(bad), m)
         found = okt.any(axis=1)
@@ -259,6 +250,29 @@ def at_target(problem: BodyPoseProblem, Q: NDArray[np.float64], beta: NDArray[np
         if ok.all():
             return Qs, beta_q, tangent, room
     return None
+
+
+def solver_opts(solver: str, options: Mapping | None) -> dict:
+    """The QP backend's options: OSQP to 1e-9 with polishing by default, then ``options``."""
+    opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000, "polish": True} if solver == "osqp" else {}
+    opts.update(options or {})
+    return opts
+
+
+def stance_feet(problem: BodyPoseProblem, T: NDArray[np.float64], Q: NDArray[np.float64]):
+    """World feet ``(g, 3)`` [m] and approach angles ``(g,)`` [rad] of the stance legs of joints ``Q (8, 4)``
+    at body pose ``T``."""
+    Tb, _ = engine(problem.model).robot_kinematics(Q)
+    stance = list(problem.stance)
+    R, p = T[:3, :3], T[:3, 3]
+    a = Tb[stance, :3, 0] @ R.T
+    return Tb[stance, :3, 3] @ R.T + p, np.arcsin(np.clip(-(a @ problem.substrate.n), -1.0, 1.0))
+
+
+def into_window(problem: BodyPoseProblem, beta: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Approach angles clipped into the window, :data:`WINDOW_EPS` inside it."""
+    lo, hi = problem.beta_window
+    return np.minimum(np.maximum(beta, lo + WINDOW_EPS), hi - WINDOW_EPS)
 
 
 def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
@@ -274,25 +288,22 @@ def _warm_start(problem: BodyPoseProblem, T0: ArrayLike | None):
     T = as_transform(T0, "T0")
     Q = problem.q0
     stance = list(problem.stance)
-    if not _inside(model, Q):
+    if not model.within_limits(Q, checked=False).all():
         return None
-    Tb, _ = engine(model).robot_kinematics(Q)
-    a = Tb[stance, :3, 0] @ T[:3, :3].T
+    feet, beta = stance_feet(problem, T, Q)
     lo, hi = problem.beta_window
-    beta = np.arcsin(np.clip(-(a @ problem.substrate.n), -1.0, 1.0))
     branches = [0] * len(stance)
     # the target itself, each stance leg at q0's approach angle (into the window: a leg touching down
     # comes with the approach angle of its swing's end)
-    found = at_target(problem, Q, np.clip(beta, lo + WINDOW_EPS, hi - WINDOW_EPS))
+    found = at_target(problem, Q, into_window(problem, beta))
     if found is not None:
         Q_target = Q.copy()
         Q_target[stance] = found[0]
         return problem.T_target, Q_target, branches
-    feet = Tb[stance, :3, 3] @ T[:3, :3].T + T[:3, 3]
     if (np.abs(feet - problem.contacts) > 1e-9 / math.sqrt(3.0)).any() or (beta < lo).any() or (beta > hi).any():
         return None
     q, valid = engine(model).contact_ik_legs(stance, T, problem.contacts, beta, problem.substrate.n)
-    same = valid & (np.abs((q - Q[stance] + np.pi) % (2 * np.pi) - np.pi) < 1e-6).all(axis=1)
+    same = valid & (np.abs(angle_difference(q, Q[stance])) < 1e-6).all(axis=1)
     if not same.all():
         return None
     return T, Q.copy(), branches
@@ -337,7 +348,7 @@ def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
         if ok0.any(axis=0).all():
             first = [int(np.flatnonzero(ok0[:, i])[0]) for i in range(g)]
             Qs = np.array([q0s[first[i], i] for i in range(g)])
-            near = problem.q0 is None or np.all(np.abs((Qs - problem.q0[list(problem.stance)] + np.pi) % (2 * np.pi) - np.pi) < 0.5)
+            near = problem.q0 is None or np.all(np.abs(angle_difference(Qs, problem.q0[list(problem.stance)])) < WARM_JOINT_STEP)
             if near:
                 return T, _assemble(problem, Qs), [0] * g
         qs, oks = _all_branches(problem, T, grid)  # (4, m, g, 4), (4, m, g)
@@ -349,7 +360,7 @@ def feasible_start(problem: BodyPoseProblem, T0: ArrayLike | None = None):
             m_idx = int(np.flatnonzero(oks[:, :, i].any(axis=0))[0])  # the beta closest to the optimum
             ok_b = oks[:, m_idx, i]
             if problem.q0 is not None:
-                dist = np.max(np.abs((qs[:, m_idx, i] - problem.q0[problem.stance[i]] + np.pi) % (2 * np.pi) - np.pi), axis=-1)
+                dist = np.abs(angle_difference(qs[:, m_idx, i], problem.q0[problem.stance[i]])).max(axis=-1)
                 dist[~ok_b] = np.inf
                 br = int(np.argmin(dist))
             else:
@@ -392,7 +403,7 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
     """
     model = problem.model
     n = problem.substrate.n
-    trust = TrustRegion()
+    trust = TRUST
     stance = list(problem.stance)
     lo_b, hi_b = problem.beta_window
     lin = linearize(model, T, Q, n)
@@ -434,7 +445,7 @@ def _sqp(problem: BodyPoseProblem, T, Q, branches, solver, opts, max_iter, targe
             trust = trust.scaled(0.5)
         if not accepted:
             break
-        if trust.translation < TrustRegion().translation:
+        if trust.translation < TRUST.translation:
             trust = trust.scaled(2.0)
         Q_new = np.clip(Q + dq, model.lower, model.upper)
         Q_new[stance] = Qs
@@ -515,8 +526,7 @@ def solve_body_pose(
         Q = np.array(problem.swing_posture)
         return _result(problem, Status.INFEASIBLE, T, Q, linearize(model, T, Q, n).beta, 0, start)
     T, Q, branches = init
-    opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000, "polish": True} if solver == "osqp" else {}
-    opts.update(solver_options or {})
+    opts = solver_opts(solver, solver_options)
     # 1. the target first: the soft terms that compete with it (approach optimum, swing targets) are
     #    scaled down; 2. if it is met, it is held (every component hard) while those terms are optimised.
     #    Near the target (the warm-started, per-tick case) both happen at once: the target as hard
@@ -526,7 +536,7 @@ def solve_body_pose(
     if reduced and T is problem.T_target and not problem.swing_targets:
         # the start is the target itself: only the stance legs' redundant DOF remain (the reduced QP)
         out = solve_held(held, Q[problem.stance, :], branches, _project, solver=solver, opts=opts, max_iter=max_iter, workspace=workspace,
-                         converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, margin=QP_MARGIN, trust=TRUST_JOINTS)
+                         converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, margin=LIMIT_MARGIN, trust=TRUST.joints)
         if out is not None:
             Q, beta, iterations = out
             return _result(problem, Status.OPTIMAL, T, Q, beta, iterations, start, stance_only=True)

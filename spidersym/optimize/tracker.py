@@ -10,21 +10,22 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..model import SpiderModel
 from ..plane import Plane
-from ..pose import as_transform
-from .problem import BodyPoseProblem, Weights, engine
+from ..pose import angle_difference, as_transform
+from .problem import BodyPoseProblem, Weights
+from .qp import LIMIT_MARGIN, TRUST
 from .redundancy import solve_held
 from .solve import (
     CONVERGED_STEP,
-    QP_MARGIN,
-    TRUST_JOINTS,
     WINDOW_EPS,
     BodyPoseResult,
     Status,
-    _inside,
     _project,
     _result,
     at_target,
+    into_window,
     solve_body_pose,
+    solver_opts,
+    stance_feet,
 )
 from .workspace import QPWorkspace
 
@@ -83,19 +84,13 @@ class BodyPoseTracker:
         self._Q = self._problem.q0
         self._beta: NDArray[np.float64] | None = None  # stance approach angles of the last solution
         self._beta_before: NDArray[np.float64] | None = None  # and of the one before
-        self._branches = [0] * len(self._problem.stance)
-        if self._Q is not None and self._T is not None and _inside(model, self._Q):
+        if self._Q is not None and self._T is not None and model.within_limits(self._Q, checked=False).all():
             # tracked from the first call: the stance legs at q0's approach angles (into the window), as
             # the warm start of solve_body_pose
-            Tb, _ = engine(model).robot_kinematics(self._Q)
-            a = Tb[list(self._problem.stance), :3, 0] @ self._T[:3, :3].T
-            lo, hi = self._problem.beta_window
-            beta = np.arcsin(np.clip(-(a @ self._problem.substrate.n), -1.0, 1.0))
-            self._beta = np.clip(beta, lo + WINDOW_EPS, hi - WINDOW_EPS)
+            self._beta = into_window(self._problem, stance_feet(self._problem, self._T, self._Q)[1])
         self.solver = solver
         self._options = dict(solver_options or {})
-        self._opts = {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 10000} if solver == "osqp" else {}
-        self._opts.update(self._options)
+        self._opts = solver_opts(solver, self._options)
         self.max_iter = max_iter
         self.workspace = workspace if workspace is not None else QPWorkspace()
         #: How the calls went: ``"tracked"`` (from the previous solution) or ``"full"`` solves.
@@ -121,15 +116,14 @@ class BodyPoseTracker:
             if self._beta_before is None:
                 found = at_target(problem, self._Q, self._beta)
             else:
-                lo, hi = problem.beta_window
-                guess = np.minimum(np.maximum(2.0 * self._beta - self._beta_before, lo + WINDOW_EPS), hi - WINDOW_EPS)
+                guess = into_window(problem, 2.0 * self._beta - self._beta_before)
                 found = at_target(problem, self._Q, guess, fallback=self._beta)
             if found is not None:
                 Qs, beta, tangent, room = found
                 out = solve_held(
-                    problem, Qs, self._branches, _project, solver=self.solver, opts=self._opts, max_iter=self.max_iter,
+                    problem, Qs, [0] * len(problem.stance), _project, solver=self.solver, opts=self._opts, max_iter=self.max_iter,
                     workspace=self.workspace, converged_step=CONVERGED_STEP, window_eps=WINDOW_EPS, start=(beta, tangent, room),
-                    margin=QP_MARGIN, trust=TRUST_JOINTS,
+                    margin=LIMIT_MARGIN, trust=TRUST.joints,
                 )
                 if out is not None:
                     Q, beta, iterations = out
@@ -158,4 +152,4 @@ def _branch0(problem: BodyPoseProblem, result: BodyPoseResult) -> bool:
     """Whether the contact IK on branch 0 gives the result's stance joints back."""
     stance = list(problem.stance)
     Qs, ok = _project(problem, result.T_world_body, result.approach[stance], [0] * len(stance))
-    return bool(ok and np.abs((Qs - result.q[stance] + np.pi) % (2 * np.pi) - np.pi).max() < 1e-6)
+    return bool(ok and np.abs(angle_difference(Qs, result.q[stance])).max() < 1e-6)

@@ -38,20 +38,16 @@ class QPWorkspace:
     def __init__(self, eps: float = 1e-9, max_iter: int = 10000):
         self.eps = eps
         self.max_iter = max_iter
-        self._solver = None
+        self._osqp: _OSQP | None = None
         self._key: tuple | None = None
         self._P_idx = self._A_idx = None
         self._P_mask = self._A_mask = None
-        self._x = None
-        self._y = None
         self.setups = 0
         self.solves = 0
         self._fixed: dict[tuple, FixedQP] = {}
 
     def solve(self, problem: qpsolvers.Problem) -> qpsolvers.Solution:
         """Solve ``problem``; the result is a ``qpsolvers.Solution`` (``found``, ``x``)."""
-        import osqp
-
         P = _dense(problem.P)
         n = P.shape[0]
         blocks, lows, highs = [], [], []
@@ -68,11 +64,13 @@ class QPWorkspace:
         lows.append(problem.lb if problem.lb is not None else np.full(n, -np.inf))
         highs.append(problem.ub if problem.ub is not None else np.full(n, np.inf))
         A_full = np.vstack(blocks)
-        lo, hi = np.concatenate(lows), np.concatenate(highs)
+        # OSQP's infinity: the compiled solver takes the bounds as they are
+        lo = np.maximum(np.concatenate(lows), -OSQP_INFTY)
+        hi = np.minimum(np.concatenate(highs), OSQP_INFTY)
         key = (n, A_full.shape[0], 0 if problem.A is None else problem.A.shape[0])
         P_nz, A_nz = (P != 0) & _upper_mask(n), A_full != 0
         fits = (
-            self._solver is not None
+            self._osqp is not None
             and key == self._key
             and not np.any(P_nz & ~self._P_mask)
             and not np.any(A_nz & ~self._A_mask)
@@ -87,26 +85,17 @@ class QPWorkspace:
             self._A_idx = np.nonzero(A_nz.T)[::-1]
             Pp = sparse.csc_matrix((P[self._P_idx], self._P_idx), shape=P.shape)
             Ap = sparse.csc_matrix((A_full[self._A_idx], self._A_idx), shape=A_full.shape)
-            self._solver = osqp.OSQP()
-            self._solver.setup(
-                Pp, problem.q, Ap, lo, hi, verbose=False, eps_abs=self.eps, eps_rel=self.eps, polishing=True,
-                max_iter=self.max_iter, warm_starting=True,
-            )
+            self._osqp = _OSQP(Pp, problem.q, Ap, lo, hi, eps_abs=self.eps, eps_rel=self.eps, polishing=True, max_iter=self.max_iter)
             self._key = key
-            self._x = self._y = None
             self.setups += 1
         else:
-            self._solver.update(Px=P[self._P_idx], Ax=A_full[self._A_idx], q=problem.q, l=lo, u=hi)
-        if self._x is not None:
-            self._solver.warm_start(x=self._x, y=self._y)
-        result = self._solver.solve(raise_error=False)
+            self._osqp.update_matrices(P[self._P_idx], A_full[self._A_idx])
+            self._osqp.update_vectors(problem.q, lo, hi)
+        x = self._osqp.solve()
         self.solves += 1
         sol = qpsolvers.Solution(problem)
-        status = str(getattr(result.info, "status", ""))
-        sol.found = status in ("solved", "solved inaccurate") and result.x is not None and np.all(np.isfinite(result.x))
-        sol.x = result.x if sol.found else None
-        if sol.found:
-            self._x, self._y = result.x, result.y
+        sol.found = x is not None
+        sol.x = x
         return sol
 
     def fixed(self, key: tuple) -> FixedQP:
@@ -121,37 +110,28 @@ class FixedQP:
     """One OSQP problem kept set up, ``A`` of a fixed CSC pattern.
 
     The problem: ``min 1/2 x^T diag(p) x + q^T x`` s.t. ``lower <= A x <= upper`` (finite bounds); the
-    held-pose QP of :mod:`spidersym.optimize.redundancy`.
-
-    Set up on the first :meth:`solve`, updated in place after (the matrices only where they changed),
-    warm-started from the previous solution. Updates and solves go to OSQP's compiled solver object
-    directly where the wrapper exposes it: for a QP this small the wrapper's per-call work (bound
-    clipping, an info namespace) costs several times the solve.
+    held-pose QP of :mod:`spidersym.optimize.redundancy`. Set up on the first :meth:`solve`, updated in
+    place after (the matrices only where they changed), warm-started from the previous solution.
     """
 
     def __init__(self, eps: float, max_iter: int, owner: QPWorkspace | None = None):
         self.eps = eps
         self.max_iter = max_iter
         self._owner = owner
-        self._osqp: _Direct | None = None
-        self._p = self._A = self._x = self._y = None
+        self._osqp: _OSQP | None = None
+        self._p = self._A = None
 
     def solve(self, p, q, A_data, lower, upper, pattern: tuple) -> np.ndarray | None:
         """``x``, or ``None`` where OSQP finds no solution; ``pattern = (indices, indptr, shape)`` of ``A``
         (used at set-up), ``A_data`` its values in that order."""
         if self._osqp is None:
-            import osqp
-
-            solver = osqp.OSQP()
             indices, indptr, shape = pattern
             # no polishing: a separable QP is solved to eps by ADMM itself (and OSQP would print that
             # polishing is not needed); termination checked often: these QPs take a few iterations
-            solver.setup(
+            self._osqp = _OSQP(
                 sparse.diags(p, format="csc"), q, sparse.csc_matrix((A_data, indices, indptr), shape=shape), lower, upper,
-                verbose=False, eps_abs=self.eps, eps_rel=self.eps, polishing=False, max_iter=self.max_iter,
-                warm_starting=True, check_termination=5,
+                eps_abs=self.eps, eps_rel=self.eps, polishing=False, max_iter=self.max_iter, check_termination=5,
             )
-            self._osqp = _Direct(solver)
             self._p, self._A = _frozen(p), _frozen(A_data)
             if self._owner is not None:
                 self._owner.setups += 1
@@ -164,15 +144,9 @@ class FixedQP:
                 self._osqp.update_matrices(p if new_p else None, A_data if new_A else None)
                 self._p, self._A = _frozen(p), _frozen(A_data)
             self._osqp.update_vectors(q, lower, upper)
-            if self._x is not None:
-                self._osqp.warm_start(self._x, self._y)
-        x, y, solved = self._osqp.solve()
+        x = self._osqp.solve()
         if self._owner is not None:
             self._owner.solves += 1
-        if not solved:
-            self._x = self._y = None
-            return None
-        self._x, self._y = x, y
         return x
 
 
@@ -185,19 +159,29 @@ def _frozen(a) -> np.ndarray:
     return out
 
 
-class _Direct:
-    """An OSQP solver driven through its compiled object (``OSQP._solver``) where present, else
-    through the public wrapper."""
+#: OSQP's infinity (``OSQP.constant("OSQP_INFTY")``): bounds beyond it are no bounds.
+OSQP_INFTY = 1e30
+
+
+class _OSQP:
+    """One OSQP problem kept set up and warm-started from its own last solution.
+
+    Updates and solves go to OSQP's compiled solver object (``OSQP._solver``) where the wrapper exposes
+    it: for a QP this small the wrapper's per-call work (bound clipping, an info namespace) costs several
+    times the solve. Elsewhere they go through the public wrapper.
+    """
 
     _NEEDED = ("update_data_vec", "update_data_mat", "solve", "warm_start", "solution", "info")
 
-    def __init__(self, solver):
-        self.solver = solver
-        ext = getattr(solver, "_solver", None)
-        self.ext = ext if ext is not None and all(hasattr(ext, a) for a in self._NEEDED) else None
+    def __init__(self, P, q, A, lower, upper, **settings):
         import osqp
 
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, q, A, lower, upper, verbose=False, warm_starting=True, **settings)
+        ext = getattr(self.solver, "_solver", None)
+        self.ext = ext if ext is not None and all(hasattr(ext, a) for a in self._NEEDED) else None
         self._ok = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
+        self._x = self._y = None
 
     def update_vectors(self, q, lower, upper) -> None:
         """New ``q``, ``l``, ``u``."""
@@ -213,20 +197,26 @@ class _Direct:
         else:
             self.solver.update(**{k: v for k, v in (("Px", Px), ("Ax", Ax)) if v is not None})
 
-    def warm_start(self, x, y) -> None:
-        if self.ext is not None:
-            self.ext.warm_start(x, y)
-        else:
-            self.solver.warm_start(x=x, y=y)
-
-    def solve(self) -> tuple[np.ndarray, np.ndarray, bool]:
+    def solve(self) -> np.ndarray | None:
+        """The solution ``x`` (finite), or ``None``; the next solve starts from it."""
+        if self._x is not None:
+            if self.ext is not None:
+                self.ext.warm_start(self._x, self._y)
+            else:
+                self.solver.warm_start(x=self._x, y=self._y)
         if self.ext is not None:
             self.ext.solve()
             solved = int(self.ext.info.status_val) in self._ok
-            return np.array(self.ext.solution.x), np.array(self.ext.solution.y), solved
-        result = self.solver.solve(raise_error=False)
-        solved = str(getattr(result.info, "status", "")) in ("solved", "solved inaccurate") and result.x is not None
-        return (np.array(result.x) if solved else None), (np.array(result.y) if solved else None), solved
+            x, y = (np.array(self.ext.solution.x), np.array(self.ext.solution.y)) if solved else (None, None)
+        else:
+            result = self.solver.solve(raise_error=False)
+            solved = str(getattr(result.info, "status", "")) in ("solved", "solved inaccurate") and result.x is not None
+            x, y = (np.array(result.x), np.array(result.y)) if solved else (None, None)
+        if x is None or not np.isfinite(x).all():
+            self._x = self._y = None
+            return None
+        self._x, self._y = x, y
+        return x
 
 
 @cache
