@@ -163,14 +163,19 @@ class _Scratch:
 
     def load(self, legs, T_world_body, p_world, beta, normal) -> int:
         """Copy the inputs of one stance-legs call in (growing the buffers where needed); the leg count."""
-        g = len(legs)
-        if g > self.capacity:
-            self.grow(g)
-        self.legs[:g] = legs
+        g = self.fit(legs)
         self.T_in[...] = T_world_body
         self.p[:g] = p_world
         self.beta[:g] = beta
         self.n[...] = normal
+        return g
+
+    def fit(self, legs) -> int:
+        """Room for ``len(legs)`` legs, the legs copied in; the leg count."""
+        g = len(legs)
+        if g > self.capacity:
+            self.grow(g)
+        self.legs[:g] = legs
         return g
 
     def grow(self, capacity: int) -> None:
@@ -185,7 +190,7 @@ class _Scratch:
         self.q_in = np.empty((capacity, 4))
         self.cond = np.empty(capacity)
         self.tangent = np.empty((capacity, 4))
-        self.approach = np.empty(capacity)
+        self.approach = np.empty(capacity)  # approach angles, or their sines (stance_tangents)
         self.room = np.empty((2, capacity))  # lower row, then upper row
         self.room_ptr = _ptr(self.room)
         self.q_in_ptr, self.cond_ptr = _ptr(self.q_in), _ptr(self.cond)
@@ -345,16 +350,13 @@ class CKinematics(_Base):
 
         Unchecked (for solvers' inner loops): finite arrays of shapes (g,), (g, 4), (3,).
         """
-        g = len(legs)
         s = self._scratch()
-        if g > s.capacity:
-            s.grow(g)
-        s.legs[:g] = legs
+        g = s.fit(legs)
         s.q_in[:g] = q
         s.n[...] = normal_body
-        rc = self._lib.spidersym_stance_tangents(g, s.legs_ptr, s.q_in_ptr, s.n_ptr, s.q_ptr, s.beta_ptr, s.cond_ptr)
+        rc = self._lib.spidersym_stance_tangents(g, s.legs_ptr, s.q_in_ptr, s.n_ptr, s.tangent_ptr, s.approach_ptr, s.cond_ptr)
         self._check(rc, "stance_tangents")
-        return s.q[:g].copy(), s.beta[:g].copy(), s.cond[:g].copy()
+        return s.tangent[:g].copy(), s.approach[:g].copy(), s.cond[:g].copy()
 
     def stance_legs(self, legs, T_world_body, p_world, beta, normal, q_ref=None, max_jump: float = np.inf,
                     margin: float = 0.0, trust: float = np.inf, min_conditioning: float = 0.0) -> StanceLegs:

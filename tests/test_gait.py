@@ -185,24 +185,19 @@ def test_a_larger_model_walks_with_scaled_footholds():
 
 
 def test_swing_runs_follow_the_nearest_branch_tick_by_tick(walk):
-    """The swing joints, resolved per run from batched IK, equal the per-tick rule (the valid branch
-    inside the limits closest to the previous tick's joints) recomputed one tick at a time."""
-    import importlib
-
-    sim = importlib.import_module("spidersym.gait.simulate")
-    from spidersym.optimize.problem import engine
-
-    kin = engine(MODEL)
+    """The swing joints, resolved per run from batched IK, equal the per-tick rule (the IK solution
+    inside the limits closest to the previous tick's joints) computed independently by the public IK."""
     checked = 0
     for i in range(1, len(walk.t)):
-        swinging = [k for k in range(8) if walk.phase[i, k] >= Phase.RETURN.code]
-        if not swinging:
-            continue
-        targets, betas = zip(*(walk.plan.swing(k, walk.t[i]) for k in swinging))
-        again = sim._solve_swing(MODEL, kin, swinging, walk.T_world_body[i], np.array(targets), np.array(betas),
-                                 walk.plane, walk.q[i - 1])
-        for k, q in zip(swinging, again):
-            np.testing.assert_allclose(walk.q[i, k], q, atol=1e-12)
+        T = walk.T_world_body[i]
+        for k in range(8):
+            if walk.phase[i, k] < Phase.RETURN.code:
+                continue
+            target, beta = walk.plan.swing(k, walk.t[i])
+            p_body = T[:3, :3].T @ (target - T[:3, 3])
+            sols = MODEL.leg_ik(k, p_body, beta=beta, normal_body=T[:3, :3].T @ walk.plane.n, within_limits=True)
+            gap = np.abs((sols - walk.q[i - 1, k] + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
+            np.testing.assert_allclose(walk.q[i, k], sols[int(np.argmin(gap))], atol=1e-12)
             checked += 1
     assert checked > 100
 

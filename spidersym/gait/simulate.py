@@ -81,27 +81,27 @@ def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), ends.tolist()))
 
 
+def _branches(model: SpiderModel, kin, leg: int, p_body, betas, n_body) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Every free-flight IK branch of ``leg`` for body-frame foot targets ``p_body (n, 3)`` at approach
+    angles ``betas (n,)`` to substrate normals ``n_body (n, 3)``: ``q (n, 4, 4)`` (item, branch, joint) and
+    ``ok (n, 4)`` (the pitch exists, the target is reached, the joints are inside the limits)."""
+    phi, reached = kin.pitch(leg, p_body, betas, n_body)
+    q, valid = kin.leg_ik(leg, p_body, phi)
+    return q, valid & model.within_limits(q, checked=False) & reached[:, None]
+
+
 def _solve_swing(model: SpiderModel, kin, legs: list[int], T: NDArray, targets: NDArray, betas: NDArray,
                  plane: Plane, prev: NDArray) -> list[NDArray | None]:
-    """Joints of the swinging ``legs`` for world foot targets at approach angles ``betas``: the IK branch
-    inside the limits closest to the previous joints."""
+    """Joints of the swinging ``legs`` for world foot targets at approach angles ``betas`` (one tick, the
+    body at ``T``): the IK branch inside the limits closest to the previous joints, ``None`` where none is."""
     R, t = T[:3, :3], T[:3, 3]
     p_body = (targets - t) @ R
     n_body = R.T @ plane.n
     out: list[NDArray | None] = []
     for i, leg in enumerate(legs):
-        phi, reached = kin.pitch(leg, p_body[i], betas[i], n_body)
-        if not reached:
-            out.append(None)
-            continue
-        q, valid = kin.leg_ik(leg, p_body[i], phi)
-        ok = valid & model.within_limits(q)
-        if not ok.any():
-            out.append(None)
-            continue
-        dist = np.abs(angle_difference(q, prev[leg])).max(axis=-1)
-        dist[~ok] = np.inf
-        out.append(q[int(np.argmin(dist))])
+        q, ok = _branches(model, kin, leg, p_body[i : i + 1], betas[i : i + 1], n_body[None])
+        qk = _follow_branches(q, ok, prev[leg])[0]
+        out.append(None if np.isnan(qk[0]) else qk)
     return out
 
 
@@ -322,10 +322,7 @@ def _swing_candidates(model: SpiderModel, kin, samples, plane: Plane) -> tuple[N
     betas = samples.swing_beta[ti, legs]
     for leg in np.unique(legs).tolist():
         sel = np.flatnonzero(legs == leg)
-        phi, reached = kin.pitch(leg, p_body[sel], betas[sel], n_body[sel])
-        qs, valid = kin.leg_ik(leg, p_body[sel], phi)
-        q[ti[sel], leg] = qs
-        ok[ti[sel], leg] = valid & model.within_limits(qs, checked=False) & reached[:, None]
+        q[ti[sel], leg], ok[ti[sel], leg] = _branches(model, kin, leg, p_body[sel], betas[sel], n_body[sel])
     return q, ok
 
 
