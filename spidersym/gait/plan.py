@@ -100,12 +100,8 @@ class GaitParams:
 STANCE_FRACTION = 0.923
 
 
-def _smooth(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * (3.0 - 2.0 * s)
-
-
-def _smooth_array(s: NDArray[np.float64]) -> NDArray[np.float64]:
+def _smooth(s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Smoothstep of ``s`` clipped to [0, 1]."""
     s = np.clip(s, 0.0, 1.0)
     return s * s * (3.0 - 2.0 * s)
 
@@ -186,13 +182,18 @@ class GaitPlan:
         self._landing_beta: dict[tuple[int, int], float] = {}
 
     # ---------------------------------------------------------------- body path
+    # Every quantity of the plan is computed for arrays of times (``sample`` takes them all at once);
+    # the methods of one time are those at a single time.
     def distance(self, t: float) -> float:
         """Body advance along the direction at time ``t`` [m]."""
-        t = min(max(t, 0.0), self.duration)
+        return float(self._distances(np.array([t], dtype=np.float64))[0])
+
+    def _distances(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
+        tc = np.clip(t, 0.0, self.duration)
         last_start = self.duration - self.params.step_time if self.half_steps >= 2 else 0.0
-        if self.last_fraction == 1.0 or t <= last_start:
-            return self.speed * t
-        return self.speed * last_start + self.speed * self.last_fraction * (t - last_start)
+        if self.last_fraction == 1.0:
+            return self.speed * tc
+        return np.where(tc <= last_start, self.speed * tc, self.speed * last_start + self.speed * self.last_fraction * (tc - last_start))
 
     def body(self, t: float) -> NDArray[np.float64]:
         """Planned ``T_world_body`` at time ``t``."""
@@ -201,7 +202,10 @@ class GaitPlan:
     # ---------------------------------------------------------------- timing
     def half_step(self, t: float) -> int:
         """Index of the half-step at time ``t`` (the last one at the very end)."""
-        return min(int(t // self.half), self.half_steps - 1)
+        return int(self._half_steps(np.array([t], dtype=np.float64))[0])
+
+    def _half_steps(self, t: NDArray[np.float64]) -> NDArray[np.int64]:
+        return np.minimum((t // self.half).astype(np.int64), self.half_steps - 1)
 
     def support_group(self, h: int) -> tuple[int, ...]:
         """Legs supporting during half-step ``h``."""
@@ -213,14 +217,18 @@ class GaitPlan:
 
     def phase(self, t: float, leg: int) -> Phase:
         """Phase of ``leg`` at time ``t``."""
-        h = self.half_step(t)
-        if leg in self.support_group(h) or t >= self.duration:
-            return Phase.SUPPORT
+        return Phase(int(self._phases(leg, np.array([t], dtype=np.float64))[0]))
+
+    def _phases(self, leg: int, t: NDArray[np.float64]) -> NDArray[np.int64]:
+        h = self._half_steps(t)
         local = t - h * self.half
-        if local < self.params.transition:
-            return Phase.DETACH
         s = (local - self.params.transition) / (self.half - self.params.transition)
-        return Phase.ATTACH if s >= 1.0 - self.params.attach_fraction else Phase.RETURN
+        supporting = (h % 2 == (0 if leg in self.groups[0] else 1)) | (t >= self.duration)
+        moving = np.where(
+            local < self.params.transition, Phase.DETACH.code,
+            np.where(s >= 1.0 - self.params.attach_fraction, Phase.ATTACH.code, Phase.RETURN.code),
+        )
+        return np.where(supporting, Phase.SUPPORT.code, moving)
 
     # ---------------------------------------------------------------- footholds and swings
     def foothold(self, leg: int, h: int) -> NDArray[np.float64]:
@@ -241,8 +249,14 @@ class GaitPlan:
 
     def landing(self, leg: int, t: float) -> int:
         """The boundary index b of the leg's last touch-down at or before ``t`` (0: the start)."""
-        landed = [h + 1 for h in range(self.half_steps) if leg in self.moving_group(h) and (h + 1) * self.half <= t + 1e-12]
-        return max(landed, default=0)
+        return int(self._landings(leg, np.array([t], dtype=np.float64))[0])
+
+    def _landings(self, leg: int, t: NDArray[np.float64]) -> NDArray[np.int64]:
+        bounds = np.array([h + 1 for h in range(self.half_steps) if leg in self.moving_group(h)], dtype=np.int64)
+        if len(bounds) == 0:
+            return np.zeros(len(t), dtype=np.int64)
+        count = np.searchsorted(bounds * self.half, t + 1e-12, side="right")  # touch-downs at or before t
+        return np.where(count > 0, bounds[np.maximum(count - 1, 0)], 0)
 
     def contact_point(self, leg: int, t: float) -> NDArray[np.float64]:
         """Where a leg in contact at time ``t`` stands [m]."""
@@ -297,100 +311,70 @@ class GaitPlan:
     def detach_beta(self, t: float, start_beta: float) -> float:
         """Approach angle of a detaching leg at time ``t``, from ``start_beta`` to ``detach_beta``
         (reached at 3/4 of the transition, then held)."""
-        h = self.half_step(t)
+        ramp = float(self._detach_ramps(np.array([t], dtype=np.float64))[0])
+        return start_beta + (self.params.detach_beta - start_beta) * ramp
+
+    def _detach_ramps(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         # the ramp ends at 3/4 of the transition and holds: past 70 deg before lift-off at any tick
-        s = (t - h * self.half) / (0.75 * self.params.transition) if self.params.transition > 0 else 1.0
-        return start_beta + (self.params.detach_beta - start_beta) * _smooth(s)
+        if self.params.transition <= 0:
+            return np.ones(len(t))
+        return _smooth((t - self._half_steps(t) * self.half) / (0.75 * self.params.transition))
 
     def swing(self, leg: int, t: float) -> tuple[NDArray[np.float64], float]:
         """Swing foot target (world) [m] and approach angle [rad] of a leg in RETURN or ATTACH."""
-        h = self.half_step(t)
-        lift_t = h * self.half + self.params.transition
-        s = (t - lift_t) / (self.half - self.params.transition)
-        start = self.foothold(leg, self.landing(leg, lift_t))
-        end = self.foothold(leg, h + 1)
-        T = self.body(t)
-        centre = T[:3, 3] - self.plane.n * float(self.plane.n @ (T[:3, 3] - np.array(self.plane.point)))
-        along = _smooth(s)
-        p = start + (end - start) * along
+        p, beta = self._swings(leg, np.array([t], dtype=np.float64))
+        return p[0], float(beta[0])
+
+    def _swings(self, leg: int, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Swing targets ``(n, 3)`` [m] and approach angles ``(n,)`` [rad] of ``leg`` at times ``t`` of its
+        return or attach: along the ground from foothold to foothold, lifted, pulled towards the body
+        early and extended late."""
+        params = self.params
+        h = self._half_steps(t)
+        s = (t - h * self.half - params.transition) / (self.half - params.transition)
+        footholds = np.array([self.foothold(leg, b) for b in range(self.half_steps + 1)])
+        start = footholds[self._landings(leg, h * self.half + params.transition)]
+        end = footholds[h + 1]
+        n = self.plane.n
+        body = self.origin + self._distances(t)[:, None] * self.direction_world
+        centre = body - np.outer((body - np.array(self.plane.point)) @ n, n)
+        p = start + (end - start) * _smooth(s)[:, None]
         radial = p - centre
-        radial -= (radial @ self.plane.n) * self.plane.n
-        u = radial / max(np.linalg.norm(radial), 1e-12)
-        s = min(max(s, 0.0), 1.0)
-        lift = math.sin(math.pi * s)
-        pull = math.sin(math.pi * s) * (1.0 - s) * 2.0  # retract early, extend to the foothold late
-        p = p + self.plane.n * self.params.lift * lift - u * self.params.retract * pull
-        landing = self.landing_beta(leg, h + 1)
-        beta = self.params.detach_beta + (landing - self.params.detach_beta) * _smooth(min(1.0, s / (1.0 - self.params.attach_fraction / 2)))
-        return p, beta
+        radial -= np.outer(radial @ n, n)
+        u = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-12)[:, None]
+        s = np.clip(s, 0.0, 1.0)
+        lift = np.sin(np.pi * s)
+        pull = lift * (1.0 - s) * 2.0  # retract early, extend to the foothold late
+        p = p + np.outer(lift * params.lift, n) - u * (params.retract * pull)[:, None]
+        boundaries, where = np.unique(h + 1, return_inverse=True)
+        landing = np.array([self.landing_beta(leg, int(b)) for b in boundaries])[where]
+        ramp = _smooth(np.minimum(1.0, s / (1.0 - params.attach_fraction / 2)))
+        return p, params.detach_beta + (landing - params.detach_beta) * ramp
 
     # ---------------------------------------------------------------- the whole plan at once
-    def _landing_array(self, leg: int, t: NDArray[np.float64]) -> NDArray[np.int64]:
-        """:meth:`landing` at every time of ``t``."""
-        bounds = np.array([h + 1 for h in range(self.half_steps) if leg in self.moving_group(h)], dtype=np.int64)
-        if len(bounds) == 0:
-            return np.zeros(len(t), dtype=np.int64)
-        count = np.searchsorted(bounds * self.half, t + 1e-12, side="right")  # touch-downs at or before t
-        return np.where(count > 0, bounds[np.maximum(count - 1, 0)], 0)
-
     def sample(self, times: NDArray[np.float64]) -> PlanSamples:
-        """Everything the simulator needs of the plan at ``times`` [s], computed at once (the same
-        numbers as :meth:`body`, :meth:`phase`, :meth:`contact_point`, :meth:`swing` and
-        :meth:`detach_beta` one time at a time)."""
+        """Everything the simulator needs of the plan at ``times`` [s], computed at once (the numbers of
+        :meth:`body`, :meth:`phase`, :meth:`landing`, :meth:`contact_point`, :meth:`swing` and
+        :meth:`detach_beta`)."""
         t = np.asarray(times, dtype=np.float64)
         T = len(t)
-        params = self.params
-        tc = np.clip(t, 0.0, self.duration)
-        last_start = self.duration - params.step_time if self.half_steps >= 2 else 0.0
-        if self.last_fraction == 1.0:
-            dist = self.speed * tc
-        else:
-            dist = np.where(tc <= last_start, self.speed * tc, self.speed * last_start + self.speed * self.last_fraction * (tc - last_start))
         body = np.zeros((T, 4, 4))
         body[:, :3, :3] = self.R
-        body[:, :3, 3] = self.origin + dist[:, None] * self.direction_world
+        body[:, :3, 3] = self.origin + self._distances(t)[:, None] * self.direction_world
         body[:, 3, 3] = 1.0
-        h = np.minimum((t // self.half).astype(np.int64), self.half_steps - 1)
-        local = t - h * self.half
-        s_swing = (local - params.transition) / (self.half - params.transition)
         phase = np.empty((T, 8), dtype=np.int64)
         landing = np.empty((T, 8), dtype=np.int64)
         contact = np.full((T, 8, 3), np.nan)
         swing = np.full((T, 8, 3), np.nan)
         swing_beta = np.full((T, 8), np.nan)
-        moving_keys = [(leg, int(hh) + 1) for leg in range(8) for hh in np.unique(h) if leg in self.moving_group(int(hh))]
-        self._landing_betas(moving_keys)
-        n = self.plane.n
-        point = np.array(self.plane.point)
-        centre = body[:, :3, 3] - np.outer((body[:, :3, 3] - point) @ n, n)
+        h = self._half_steps(t)
+        self._landing_betas([(leg, int(b) + 1) for leg in range(8) for b in np.unique(h) if leg in self.moving_group(int(b))])
         for leg in range(8):
-            supporting = (h % 2 == (0 if leg in self.groups[0] else 1)) | (t >= self.duration)
-            code = np.where(local < params.transition, Phase.DETACH.code,
-                            np.where(s_swing >= 1.0 - params.attach_fraction, Phase.ATTACH.code, Phase.RETURN.code))
-            phase[:, leg] = np.where(supporting, Phase.SUPPORT.code, code)
-            landing[:, leg] = self._landing_array(leg, t)
-            footholds = np.array([self.foothold(leg, b) for b in range(self.half_steps + 1)])
+            phase[:, leg] = self._phases(leg, t)
+            landing[:, leg] = self._landings(leg, t)
             touching = phase[:, leg] <= Phase.DETACH.code
+            footholds = np.array([self.foothold(leg, b) for b in range(self.half_steps + 1)])
             contact[touching, leg] = footholds[landing[touching, leg]]
-            moving = ~touching
-            if not moving.any():
-                continue
-            hm = h[moving]
-            sm = s_swing[moving]
-            lift_t = hm * self.half + params.transition
-            start = footholds[self._landing_array(leg, lift_t)]
-            end = footholds[hm + 1]
-            p = start + (end - start) * _smooth_array(sm)[:, None]
-            radial = p - centre[moving]
-            radial -= np.outer(radial @ n, n)
-            u = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-12)[:, None]
-            sc = np.clip(sm, 0.0, 1.0)
-            lift = np.sin(np.pi * sc)
-            pull = np.sin(np.pi * sc) * (1.0 - sc) * 2.0
-            swing[moving, leg] = p + np.outer(lift * params.lift, n) - u * (params.retract * pull)[:, None]
-            boundaries, where = np.unique(hm + 1, return_inverse=True)
-            land = np.array([self.landing_beta(leg, int(b)) for b in boundaries])[where]
-            ramp = _smooth_array(np.minimum(1.0, sc / (1.0 - params.attach_fraction / 2)))
-            swing_beta[moving, leg] = params.detach_beta + (land - params.detach_beta) * ramp
-        detach_ramp = _smooth_array(local / (0.75 * params.transition)) if params.transition > 0 else np.ones(T)
-        return PlanSamples(t, body, h, phase, landing, contact, swing, swing_beta, detach_ramp)
+            if not touching.all():
+                swing[~touching, leg], swing_beta[~touching, leg] = self._swings(leg, t[~touching])
+        return PlanSamples(t, body, h, phase, landing, contact, swing, swing_beta, self._detach_ramps(t))

@@ -69,9 +69,9 @@ class BodyPoseResult:
         stance: stance leg names.
         iterations: SQP iterations (QPs solved).
         solve_time: wall time [s].
+        problem: the validated problem.
 
     ``residuals`` and ``active`` are computed on first access.
-        problem: the validated problem.
     """
 
     status: Status
