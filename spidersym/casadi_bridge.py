@@ -34,6 +34,8 @@ _UNARY = {
     sp.sign: ca.sign,
 }
 
+_FOLDS = {sp.Min: ca.fmin, sp.Max: ca.fmax, sp.And: ca.logic_and, sp.Or: ca.logic_or}
+
 
 def sympy_to_casadi(expr: sp.Basic, symbols: Mapping[sp.Symbol, ca.SX], memo: dict | None = None) -> ca.SX:
     """Convert a SymPy expression to a CasADi SX, mapping free symbols through ``symbols``.
@@ -90,12 +92,12 @@ def _convert(e: sp.Basic, conv, symbols: Mapping[sp.Symbol, ca.SX]):
         return ca.power(b, conv(exp))
     if isinstance(e, sp.atan2):
         return ca.atan2(conv(e.args[0]), conv(e.args[1]))
-    if isinstance(e, (sp.Min, sp.Max)):
-        fn = ca.fmin if isinstance(e, sp.Min) else ca.fmax
+    fold = _FOLDS.get(type(e))
+    if fold is not None:  # n-ary: folded from the left over the arguments in a fixed order
         args = sorted(e.args, key=sp.default_sort_key)
         acc = conv(args[0])
         for a in args[1:]:
-            acc = fn(acc, conv(a))
+            acc = fold(acc, conv(a))
         return acc
     if isinstance(e, sp.Piecewise):
         # the last branch is the default: fold from the back
@@ -117,18 +119,6 @@ def _convert(e: sp.Basic, conv, symbols: Mapping[sp.Symbol, ca.SX]):
         return conv(e.lhs) > conv(e.rhs)
     if isinstance(e, sp.GreaterThan):
         return conv(e.lhs) >= conv(e.rhs)
-    if isinstance(e, sp.And):
-        args = sorted(e.args, key=sp.default_sort_key)
-        acc = conv(args[0])
-        for a in args[1:]:
-            acc = ca.logic_and(acc, conv(a))
-        return acc
-    if isinstance(e, sp.Or):
-        args = sorted(e.args, key=sp.default_sort_key)
-        acc = conv(args[0])
-        for a in args[1:]:
-            acc = ca.logic_or(acc, conv(a))
-        return acc
     if isinstance(e, sp.ITE):
         c, a, b = e.args
         return ca.if_else(conv(c), conv(a), conv(b))
