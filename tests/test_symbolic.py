@@ -2,7 +2,8 @@ import numpy as np
 import sympy as sp
 
 from spidersym import symbolic
-from spidersym.dh import CONTACT_TABLE, FREE_FLIGHT_TABLE, LENGTHS, THETA
+from spidersym.dh import CONTACT_TABLE, FREE_FLIGHT_TABLE
+from spidersym.symbolic import LENGTHS, THETA
 
 
 def _R(axis, angle):
@@ -13,11 +14,25 @@ def _R(axis, angle):
 
 
 def test_tables_are_the_papers():
+    # Tables II and III of the paper, cell by cell, as data and as the SymPy rows derived from them
     assert [r.label for r in FREE_FLIGHT_TABLE] == ["B -> 0", "0 -> 1", "1 -> 2", "2 -> 3", "3 -> 4"]
     assert all(r.d == 0 for r in FREE_FLIGHT_TABLE + CONTACT_TABLE)
-    assert [r.alpha for r in FREE_FLIGHT_TABLE] == [0, sp.pi / 2, 0, 0, 0]
-    assert [r.alpha for r in CONTACT_TABLE] == [-sp.pi / 2, sp.pi / 2, 0]
-    assert [r.a for r in FREE_FLIGHT_TABLE] == [LENGTHS[0], 0, LENGTHS[1], LENGTHS[2], LENGTHS[3]]
+    assert [r.alpha for r in FREE_FLIGHT_TABLE] == [0, np.pi / 2, 0, 0, 0]
+    assert [r.alpha for r in CONTACT_TABLE] == [-np.pi / 2, np.pi / 2, 0]
+    assert [r.a for r in FREE_FLIGHT_TABLE] == ["len_hip", 0, "len_f", "len_t", "len_m"]
+    rows = [symbolic.row_symbols(r) for r in FREE_FLIGHT_TABLE + CONTACT_TABLE]
+    assert [r[0] for r in rows] == list(THETA)
+    assert [r[3] for r in rows] == [0, sp.pi / 2, 0, 0, 0, -sp.pi / 2, sp.pi / 2, 0]
+    assert [r[2] for r in rows[:5]] == [LENGTHS[0], 0, LENGTHS[1], LENGTHS[2], LENGTHS[3]]
+
+
+def test_fixed_part_of_a_row_is_its_matrix_without_the_joint():
+    lengths = dict(zip(("len_hip", "len_f", "len_t", "len_m"), (0.05, 0.06, 0.07, 0.08)))
+    subs = dict(zip(LENGTHS, lengths.values()))
+    for row in FREE_FLIGHT_TABLE + CONTACT_TABLE:
+        theta = symbolic.row_symbols(row)[0]
+        M = symbolic.dh_matrix(row).subs({theta: 0, **subs})
+        np.testing.assert_allclose(np.array(M, dtype=float), np.array(row.fixed_part(lengths)), atol=1e-15)
 
 
 def test_spherical_joint_is_zyz():

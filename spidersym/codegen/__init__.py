@@ -1,6 +1,19 @@
-"""Code generation (CasADi -> C) and the compiled fast path."""
+"""Code generation: the NumPy kernels and the C bundles from the symbolic programs (a tool: it imports SymPy and
+CasADi; nothing at run time imports it)."""
 
-from .functions import FUNCTION_NAMES, build_functions
-from .generate import check_sources, generate_sources, model_digest, write_sources
+from .c_sources import c_sources, kernel_functions, model_digest
+from .generate import check_sources, package_files, write_sources
+from .kernels import C_KERNELS, KERNELS
+from .numpy_kernels import numpy_kernels_source
 
-__all__ = ["FUNCTION_NAMES", "build_functions", "check_sources", "generate_sources", "model_digest", "write_sources"]
+__all__ = [
+    "C_KERNELS",
+    "KERNELS",
+    "c_sources",
+    "check_sources",
+    "kernel_functions",
+    "model_digest",
+    "numpy_kernels_source",
+    "package_files",
+    "write_sources",
+]

@@ -1,23 +1,33 @@
-"""Symbolic core (SymPy): DH chains, forward kinematics, Jacobians and the closed-form IK."""
+"""Symbolic core (SymPy): DH chains, forward kinematics, Jacobians and the closed-form IK.
+
+A tool, not a runtime dependency: the programs here are printed once into the NumPy kernels and the
+C sources that the backends run (:mod:`spidersym.codegen`); nothing at run time imports SymPy.
+"""
 
 from .chain import (
+    COS_BETA_FLOOR,
     approach_jacobian,
     approach_vector,
-    chain,
     dh_matrix,
+    dh_product,
     foot_position,
     latex,
+    leg_approach_program,
     leg_fk_program,
     leg_frames,
+    leg_gravity_program,
     leg_jacobian_program,
     leg_points_program,
     leg_transform,
     position_jacobian,
+    spherical_rotation_program,
     spherical_transform,
     stance_tangent_program,
 )
 from .ik import (
+    N_CANDIDATES,
     SYMBOLS,
+    contact_ik_all_program,
     contact_ik_program,
     leg_ik_program,
     pitch_program,
@@ -28,28 +38,41 @@ from .ik import (
     zyz_program,
 )
 from .program import Program, ProgramBuilder
+from .symbols import LEG_JOINTS, LENGTHS, SPHERICAL_JOINTS, THETA, length_values, row_symbols
 
 __all__ = [
+    "COS_BETA_FLOOR",
+    "LEG_JOINTS",
+    "LENGTHS",
+    "N_CANDIDATES",
+    "SPHERICAL_JOINTS",
     "SYMBOLS",
+    "THETA",
     "Program",
     "ProgramBuilder",
     "approach_jacobian",
     "approach_vector",
-    "chain",
+    "contact_ik_all_program",
     "contact_ik_program",
     "dh_matrix",
+    "dh_product",
     "foot_position",
     "latex",
+    "leg_approach_program",
     "leg_fk_program",
+    "leg_frames",
+    "leg_gravity_program",
+    "leg_ik_program",
     "leg_jacobian_program",
     "leg_points_program",
-    "leg_frames",
-    "leg_ik_program",
     "leg_transform",
+    "length_values",
     "pitch_program",
     "plane_frame",
     "plane_frame_program",
     "position_jacobian",
+    "row_symbols",
+    "spherical_rotation_program",
     "spherical_transform",
     "stance_tangent_program",
     "wrap_angle",

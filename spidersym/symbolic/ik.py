@@ -1,7 +1,7 @@
 """Closed-form inverse kinematics as symbolic programs (paper IV-A-2 and IV-B-2).
 
-These programs are the single source of the IK: NumPy evaluates them through
-:mod:`spidersym.numeric`, CasADi (and so the generated C) through :mod:`spidersym.casadi_bridge`.
+These programs are the single source of the IK: they are printed as the NumPy kernels
+(:mod:`spidersym.codegen.numpy_kernels`) and as CasADi functions, so C (:mod:`spidersym.codegen.casadi_bridge`).
 Every square root, division and ``acos`` is guarded so that no input gives NaN or inf: an
 unreachable target yields the nearest stretched (or folded) configuration and ``valid = 0``.
 
@@ -22,9 +22,9 @@ from functools import cache
 
 import sympy as sp
 
-from ..dh import LENGTHS, THETA
 from .chain import leg_frames
 from .program import Program, ProgramBuilder
+from .symbols import LENGTHS, THETA
 
 __all__ = [
     "C3_TOL",
@@ -41,6 +41,8 @@ __all__ = [
     "zyz_from_rotation",
     "zyz_program",
     "contact_ik_program",
+    "contact_ik_all_program",
+    "N_CANDIDATES",
 ]
 
 #: |cos(theta3)| may exceed 1 by this much (rounding) and still count as reachable.
@@ -174,36 +176,48 @@ def leg_ik_program() -> Program:
     return b.build(_leg_ik(b, hip, SYMBOLS.p[2], phi))
 
 
-def _pitch(b: ProgramBuilder, theta0: sp.Expr, hip: tuple, beta: sp.Expr, normal: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
+def _pitch(b: ProgramBuilder, hip: tuple, beta: sp.Expr, normal: sp.Matrix) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """The two pitches in the facing leg plane that give approach angle ``beta``: ``(phi_out, phi_in, valid)``.
+
+    With ``a = cos(phi) x1 + sin(phi) z`` and ``A = x1 . n``, ``B = n_z``: ``-a . n = sin(beta)`` is
+    ``R cos(phi - delta) = -sin(beta)``, ``R = |(A, B)|``, ``delta = atan2(B, A)``, so
+    ``phi = delta +- gamma`` with ``gamma = acos(-sin(beta) / R)``. ``phi_out`` is the one whose
+    metatarsus points further out along x1 (larger ``cos(phi)``: ``cos(delta - gamma) - cos(delta + gamma)
+    = 2 sin(delta) sin(gamma)`` has the sign of B), ``phi_in`` the other; they coincide at ``gamma = 0, pi``.
+    """
     A = b.let("nA", hip[4] * normal[0] + hip[5] * normal[1])
     B = b.let("nB", normal[2])
     R = b.let("nR", sp.sqrt(A**2 + B**2))
     delta = b.let("delta", sp.atan2(B, A))
     k = b.let("kbeta", _clip(-sp.sin(beta) / sp.Max(R, 1e-300), -1, 1))
     gamma = b.let("gamma", sp.acos(k))
-    phi = b.let("phi_beta", wrap_near(sp.Piecewise((delta - gamma, B > 0), (delta + gamma, True))))
+    lower = b.let("phi_lo", wrap_near(delta - gamma))
+    upper = b.let("phi_hi", wrap_near(delta + gamma))
+    phi_out = b.let("phi_out", sp.Piecewise((lower, B > 0), (upper, True)))
+    phi_in = b.let("phi_in", sp.Piecewise((upper, B > 0), (lower, True)))
     valid = b.let("betavalid", sp.Piecewise((1, sp.Abs(sp.sin(beta)) <= R + BETA_TOL), (0, True)))
-    return phi, valid
+    return phi_out, phi_in, valid
 
 
 @cache
 def pitch_program() -> Program:
-    """Metatarsus pitch for an approach angle.
+    """Metatarsus pitches for an approach angle.
 
     With ``x1`` the facing leg plane's radial axis the approach vector is
-    ``a = cos(phi) x1 + sin(phi) z`` and ``beta = asin(-a·n)``; of the two pitches that solve it, the
-    one whose metatarsus points further out along ``x1`` is taken (level floor: ``phi = -beta``).
+    ``a = cos(phi) x1 + sin(phi) z`` and ``beta = asin(-a·n)``; two pitches solve it (see
+    :func:`_pitch`): ``phi_out``, whose metatarsus points further out along ``x1`` (level floor:
+    ``phi = -beta``), and ``phi_in``.
 
     Inputs: ``theta0``, ``p`` (3, body frame), ``beta`` [rad], ``normal`` (3, unit, body frame),
-    ``lengths``. Outputs: ``phi`` [rad], ``valid`` (0 where no pitch in this plane gives ``beta``).
+    ``lengths``. Outputs: ``phi`` (2: out, in) [rad], ``valid`` (0 where no pitch in this plane gives ``beta``).
     """
     b = ProgramBuilder(
         "pitch",
         [("theta0", (THETA[0],)), ("p", SYMBOLS.p), ("beta", (SYMBOLS.beta,)), ("normal", SYMBOLS.normal), ("lengths", LENGTHS)],
     )
     hip = _hip_frame(b, THETA[0], sp.Matrix(SYMBOLS.p))
-    phi, valid = _pitch(b, THETA[0], hip, SYMBOLS.beta, sp.Matrix(SYMBOLS.normal))
-    return b.build({"phi": sp.Matrix([phi]), "valid": sp.Matrix([valid])})
+    phi_out, phi_in, valid = _pitch(b, hip, SYMBOLS.beta, sp.Matrix(SYMBOLS.normal))
+    return b.build({"phi": sp.Matrix([phi_out, phi_in]), "valid": sp.Matrix([valid])})
 
 
 def plane_frame(normal: sp.Matrix) -> sp.Matrix:
@@ -261,53 +275,99 @@ def zyz_program() -> Program:
     return Program.from_matrices("zyz", [("R", SYMBOLS.R)], {"angles": zyz_from_rotation(R)})
 
 
-@cache
-def contact_ik_program(branch: int = 0) -> Program:
-    """Contact IK of one stance leg for IK branch ``branch`` (0…3; the C code uses 0).
+#: Contact-IK candidates of one stance leg: 2 pitches (out, in) x 4 branches, index ``4 * pitch + branch``.
+N_CANDIDATES = 8
 
-    Inputs: ``T_world_body`` (16, column-major), ``theta0``, ``p_world`` (3) [m], ``beta`` [rad],
-    ``normal`` (3, unit, world frame), ``lengths``. Outputs: ``q`` (4) [rad], ``spherical``
-    (theta5, theta6, theta7: ZYZ of the contact frame 7 in frame 4) [rad], ``valid`` (1 when the foot
-    reaches ``p_world`` with approach angle ``beta``), ``phi`` (the pitch used) [rad].
-    """
-    b = ProgramBuilder(
-        f"contact_ik_{branch}",
-        [
-            ("T_world_body", SYMBOLS.T_world_body),
-            ("theta0", (THETA[0],)),
-            ("p_world", SYMBOLS.p_world),
-            ("beta", (SYMBOLS.beta,)),
-            ("normal", SYMBOLS.normal),
-            ("lengths", LENGTHS),
-        ],
-    )
+_CONTACT_INPUTS = (
+    ("T_world_body", SYMBOLS.T_world_body),
+    ("theta0", (THETA[0],)),
+    ("p_world", SYMBOLS.p_world),
+    ("beta", (SYMBOLS.beta,)),
+    ("normal", SYMBOLS.normal),
+    ("lengths", LENGTHS),
+)
+
+
+def _contact_setup(b: ProgramBuilder):
+    """The target in the body frame, the facing hip frame, both pitches and ``R_body_7``."""
     T = _col_major(SYMBOLS.T_world_body, 4)
     R = T[:3, :3]
     p_body = b.let_matrix("pb", R.T * (sp.Matrix(SYMBOLS.p_world) - T[:3, 3]))
     n_world = sp.Matrix(SYMBOLS.normal)
     n_body = b.let_matrix("nb", R.T * n_world)
     hip = _hip_frame(b, THETA[0], p_body)
-    phi, beta_ok = _pitch(b, THETA[0], hip, SYMBOLS.beta, n_body)
-    ik = _leg_ik(b, hip, p_body[2], phi)
-    q = ik["q"][:, branch]
-    # R_body_4 depends on cos/sin of theta0 + theta1 and of theta2 + theta3 + theta4 only: the branch's
-    # yaw (folded: the facing one + pi) and its pitch (folded: pi - phi)
-    folded = branch >= 2
-    sign = -1 if folded else 1
+    phi_out, phi_in, beta_ok = _pitch(b, hip, SYMBOLS.beta, n_body)
+    R_world_7 = b.let_matrix("Rw7", plane_frame(n_world))
+    R_body_7 = b.let_matrix("Rb7", R.T * R_world_7)
+    return p_body, hip, (phi_out, phi_in), beta_ok, R_body_7
+
+
+def _spherical(b: ProgramBuilder, hip: tuple, phi: sp.Expr, branch: int, R_body_7: sp.Matrix, tag: str) -> sp.Matrix:
+    """ZYZ angles of frame 7 in frame 4 for a branch. ``R_body_4`` depends on cos/sin of theta0 + theta1 and
+    of theta2 + theta3 + theta4 only: the branch's yaw (folded: the facing one + pi) and its pitch (folded:
+    pi - phi)."""
+    sign = -1 if branch >= 2 else 1
     yaw_sum, pitch_sum = THETA[0] + THETA[1], THETA[2] + THETA[3] + THETA[4]
+    cphi = b.let(f"cphi{tag}", sp.cos(phi))
+    sphi = b.let(f"sphi{tag}", sp.sin(phi))
     R_body_4 = leg_frames()[-1][:3, :3].xreplace(
-        {
-            sp.cos(yaw_sum): sign * hip[4],
-            sp.sin(yaw_sum): sign * hip[5],
-            sp.cos(pitch_sum): sign * sp.cos(phi),
-            sp.sin(pitch_sum): sp.sin(phi),
-        }
+        {sp.cos(yaw_sum): sign * hip[4], sp.sin(yaw_sum): sign * hip[5], sp.cos(pitch_sum): sign * cphi, sp.sin(pitch_sum): sphi}
     )
     if R_body_4.free_symbols & set(THETA[1:5]):  # pragma: no cover - a change in the chain's form
         raise RuntimeError("R_body_4 is not a function of the yaw and the pitch alone")
-    R_body_4 = b.let_matrix("Rb4", R_body_4)
-    R_world_7 = b.let_matrix("Rw7", plane_frame(n_world))
-    R_4_7 = b.let_matrix("R47", R_body_4.T * R.T * R_world_7)
-    spherical = zyz_from_rotation(R_4_7)
+    R_4_7 = b.let_matrix(f"R47{tag}b{branch}", b.let_matrix(f"Rb4{tag}b{branch}", R_body_4).T * R_body_7)
+    return zyz_from_rotation(R_4_7)
+
+
+@cache
+def contact_ik_program(candidate: int = 0) -> Program:
+    """Contact IK of one stance leg for one candidate ``4 * pitch + branch`` (pitch 0 out, 1 in; branch 0…3).
+
+    Inputs: ``T_world_body`` (16, column-major), ``theta0``, ``p_world`` (3) [m], ``beta`` [rad],
+    ``normal`` (3, unit, world frame), ``lengths``. Outputs: ``q`` (4) [rad], ``spherical``
+    (theta5, theta6, theta7: ZYZ of the contact frame 7 in frame 4) [rad], ``valid`` (1 when the foot
+    reaches ``p_world`` with approach angle ``beta``; joint limits not checked), ``phi`` (the pitch used,
+    facing plane) [rad].
+    """
+    if not 0 <= candidate < N_CANDIDATES:
+        raise ValueError(f"candidate must be in 0..{N_CANDIDATES - 1}, got {candidate}")
+    side, branch = divmod(candidate, 4)
+    b = ProgramBuilder(f"contact_ik_{candidate}", _CONTACT_INPUTS)
+    p_body, hip, pitches, beta_ok, R_body_7 = _contact_setup(b)
+    phi = pitches[side]
+    ik = _leg_ik(b, hip, p_body[2], phi)
+    spherical = _spherical(b, hip, phi, branch, R_body_7, "")
     valid = b.let("valid", ik["valid"][branch] * beta_ok)
-    return b.build({"q": sp.Matrix(q), "spherical": spherical, "valid": sp.Matrix([valid]), "phi": sp.Matrix([phi])})
+    return b.build({"q": sp.Matrix(ik["q"][:, branch]), "spherical": spherical, "valid": sp.Matrix([valid]), "phi": sp.Matrix([phi])})
+
+
+@cache
+def contact_ik_all_program() -> Program:
+    """Every contact-IK candidate of one stance leg at once (inputs as :func:`contact_ik_program`).
+
+    Outputs: ``q`` (4x8, column c = candidate c), ``spherical`` (3x8), ``valid`` (8), ``phi`` (2: out, in),
+    ``c3`` (2: the unclipped cos theta3 of each pitch), ``ankle_radius`` (2, hip to P4 [m]), ``beta_valid``
+    (1 where some pitch of the facing plane gives ``beta``).
+    """
+    b = ProgramBuilder("contact_ik_all", _CONTACT_INPUTS)
+    p_body, hip, pitches, beta_ok, R_body_7 = _contact_setup(b)
+    qs, sph, valid, c3, ankle = [], [], [], [], []
+    for side, phi in enumerate(pitches):
+        ik = _leg_ik(b, hip, p_body[2], phi)
+        for branch in range(4):
+            qs.append(ik["q"][:, branch])
+            sph.append(_spherical(b, hip, phi, branch, R_body_7, f"s{side}"))
+            valid.append(ik["valid"][branch] * beta_ok)
+        c3.append(ik["c3"][0])
+        ankle.append(ik["ankle_radius"][0])
+    return b.build(
+        {
+            "q": sp.Matrix.hstack(*qs),
+            "spherical": sp.Matrix.hstack(*sph),
+            "valid": sp.Matrix(valid),
+            "phi": sp.Matrix(list(pitches)),
+            "c3": sp.Matrix(c3),
+            "ankle_radius": sp.Matrix(ankle),
+            "beta_valid": sp.Matrix([beta_ok]),
+        }
+    )

@@ -2,9 +2,9 @@
 
 The closed-form IK is too large to write as one expression tree (substituting the joint solution
 into the spherical-joint rotation multiplies its size many times over). A :class:`Program` keeps
-it as a sequence of assignments ``t_k = expr(inputs, t_0 … t_{k-1})``, which NumPy
-(:func:`spidersym.numeric.compile_program`) and CasADi (:func:`spidersym.casadi_bridge.to_casadi`)
-evaluate in order, sharing every intermediate.
+it as a sequence of assignments ``t_k = expr(inputs, t_0 … t_{k-1})``, which the generators print in
+order, sharing every intermediate: as NumPy code (:mod:`spidersym.codegen.numpy_kernels`) and as CasADi
+functions, so C (:mod:`spidersym.codegen.casadi_bridge`).
 """
 
 from __future__ import annotations

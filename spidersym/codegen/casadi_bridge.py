@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
-from .errors import CodegenError
-from .symbolic.program import Program
+from ..errors import CodegenError
+from ..symbolic.program import Program
 
 __all__ = ["sympy_to_casadi", "InputSpec", "OutputSpec", "program_to_function"]
 

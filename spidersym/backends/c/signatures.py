@@ -1,0 +1,243 @@
+"""The C API of spidersym, one table: every function's arguments, types and documentation.
+
+The header (``spidersym.h``), the declarations the Python binding compiles against (:func:`cdef`, for
+cffi in :mod:`spidersym.backends.c.binding`) and the ``c_api`` section of ``manifest.json`` are all
+printed from :data:`C_API`; the implementation (``spidersym/codegen/templates/spidersym.c``) includes that
+header, so a mismatch is a compile error, not corrupted memory. In a parametric build every function marked ``params`` takes the model's parameters
+``const spidersym_params *P`` first; a specialised build (``spidersym codegen --specialise``) has the
+model folded in and drops that argument. Arrays are row-major, lengths in metres, angles in radians.
+Single-item functions check their inputs (EINPUT: NaN or infinite values, a transform that is not rigid, a
+normal that is not a unit vector, to 1e-6) and normalise the normals they take.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Arg", "CFunction", "C_API", "PARAMS_FIELDS", "MAX_LEGS", "ERRORS", "function", "cdef"]
+
+#: Legs a parameter block has room for (``SPIDERSYM_MAX_LEGS``).
+MAX_LEGS = 32
+
+#: The fields of ``spidersym_params``, in order: (name, C declaration, documentation).
+PARAMS_FIELDS: tuple[tuple[str, str, str], ...] = (
+    ("n_legs", "int n_legs;", "number of legs, even, 4..SPIDERSYM_MAX_LEGS"),
+    ("lengths", "double lengths[4];", "len_hip, len_f, len_t, len_m [m]"),
+    ("mount_angle", "double mount_angle[SPIDERSYM_MAX_LEGS];", "theta0 of leg k [rad]"),
+    ("lower", "double lower[4];", "lower joint limits of theta1..theta4 [rad]"),
+    ("upper", "double upper[4];", "upper joint limits [rad]"),
+    ("link_mass", "double link_mass[3];", "femur, tibia, metatarsus of one leg [kg]"),
+    ("body_mass", "double body_mass;", "the body plate, centre of mass at the body origin [kg]"),
+)
+
+#: Return codes of the C API (``SPIDERSYM_<name>``) and what they mean.
+ERRORS: tuple[tuple[str, int, str], ...] = (
+    ("OK", 0, "success"),
+    ("EUNREACHABLE", 1, "an IK target out of reach (the nearest configuration is written)"),
+    ("ELIMITS", 2, "a contact IK reaches its target only outside the joint limits"),
+    ("EINFEASIBLE", 3, "no distribution of contact forces balances gravity, at any scale of the pads"),
+    ("EBADLEG", -1, "a leg index out of range"),
+    ("EBADARG", -2, "a bad argument (NULL, a negative count, a bad parameter block)"),
+    ("EINTERNAL", -3, "a kernel failed"),
+    ("EINPUT", -4, "an input that is NaN or infinite, a rotation that is not orthonormal, or a normal that is not a unit vector"),
+)
+
+
+@dataclass(frozen=True)
+class Arg:
+    """One argument: its C type, its name, its fixed array length (``None``: a pointer or a scalar)."""
+
+    ctype: str
+    name: str
+    size: int | None = None
+
+    def declaration(self) -> str:
+        """The argument as it stands in a prototype."""
+        if self.size is not None:
+            base = self.ctype.rstrip(" *")
+            return f"{base} {self.name}[{self.size}]"
+        sep = "" if self.ctype.endswith("*") else " "
+        return f"{self.ctype}{sep}{self.name}"
+
+
+@dataclass(frozen=True)
+class CFunction:
+    """One function of the C API (its C name is ``spidersym_<name>``)."""
+
+    name: str
+    returns: str
+    args: tuple[Arg, ...]
+    doc: str
+    params: bool = True
+
+    def arguments(self, parametric: bool) -> tuple[Arg, ...]:
+        """The arguments of this build (the parameter block first where it has one)."""
+        if self.params and parametric:
+            return (Arg("const spidersym_params *", "P"),) + self.args
+        return self.args
+
+    def prototype(self, parametric: bool, prefix: str = "") -> str:
+        """``int spidersym_leg_fk(...)`` without the final semicolon."""
+        args = ", ".join(a.declaration() for a in self.arguments(parametric)) or "void"
+        args = args.replace("spidersym_params", f"{prefix}spidersym_params")
+        return f"{self.returns} {prefix}spidersym_{self.name}({args})"
+
+
+def _a(ctype: str, name: str, size: int | None = None) -> Arg:
+    return Arg(ctype, name, size)
+
+
+_CD, _D, _CI, _I = "const double *", "double *", "const int *", "int *"
+_LEG, _N = _a("int", "leg"), _a("long", "n")
+
+C_API: tuple[CFunction, ...] = (
+    CFunction("check_params", "int", (), "OK when the parameter block is usable (n_legs even in 4..MAX_LEGS, positive lengths, "
+              "lower < upper, masses >= 0), else EBADARG."),
+    CFunction("default_params", "void", (_a("spidersym_params *", "out"),),
+              "Writes the parameters of the model this file was generated for.", params=False),
+    CFunction("leg_fk", "int", (_LEG, _a(_CD, "q", 4), _a(_D, "T", 16)),
+              "Forward kinematics: T (4x4) = frame 4 (foot tip, x4 = approach vector) in the body frame."),
+    CFunction("leg_jacobian", "int", (_LEG, _a(_CD, "q", 4), _a(_D, "J", 12), _a(_D, "Ja", 12)),
+              "Foot-position Jacobian J = d p_body / d q (3x4) [m/rad] and approach-vector Jacobian Ja = d a_body / d q "
+              "(3x4) [1/rad], body frame."),
+    CFunction("leg_points", "int", (_LEG, _a(_CD, "q", 4), _a(_D, "points", 12)),
+              "Hip, knee, P4 (end of the tibia) and foot tip in the body frame: points[3 * i + j] (4x3) [m]."),
+    CFunction("leg_approach", "int",
+              (_LEG, _a(_CD, "q", 4), _a(_CD, "normal_body", 3), _a(_D, "beta"), _a(_D, "grad_q", 4), _a(_D, "grad_w", 3)),
+              "Approach angle beta = asin(-a . n) [rad] to a substrate of outward unit normal normal_body (body frame), "
+              "its gradient in the joints grad_q [rad/rad] and in a rotation w of the body grad_w (body frame) [rad/rad]."),
+    CFunction("leg_gravity", "int",
+              (_LEG, _a(_CD, "q", 4), _a(_CD, "gravity_body", 3), _a(_D, "tau", 4), _a(_D, "moment", 3)),
+              "Gravity (body frame, [m/s^2]) on the leg's links (uniform rods, P->link_mass): tau = sum_k m_k J_k^T g, its "
+              "generalised force on theta1..theta4 [N m]; moment = sum_k m_k c_k, the links' mass-weighted centres of mass "
+              "(body frame) [kg m]."),
+    CFunction("leg_ik", "int", (_LEG, _a(_CD, "p", 3), _a("double", "phi"), _a(_D, "q", 16), _a(_I, "valid", 4)),
+              "Free-flight IK for a foot target p (body frame) and metatarsus pitch phi (measured in the leg plane facing "
+              "the target). Writes all four branches, q[4 * j + i] = theta(i+1) of branch j (0 facing/knee up, 1 facing/"
+              "knee down, 2 folded/knee up, 3 folded/knee down); valid[j] = 1 where branch j reaches the target (joint "
+              "limits not checked). Returns the number of valid branches (0 or 4), or a negative error."),
+    CFunction("pitch", "int", (_LEG, _a(_CD, "p", 3), _a("double", "beta"), _a(_CD, "normal_body", 3), _a(_D, "phi", 2)),
+              "The two metatarsus pitches [rad] (facing leg plane) that give approach angle beta [rad] with the foot at p "
+              "(body frame) on a substrate of outward unit normal normal_body (BODY frame): phi[0] the one pointing "
+              "further out, phi[1] the other. Returns OK, or EUNREACHABLE where no pitch in that plane gives beta."),
+    CFunction("contact_ik", "int",
+              (_LEG, _a(_CD, "T_world_body", 16), _a(_CD, "p_world", 3), _a("double", "beta"), _a(_CD, "normal", 3),
+               _a(_D, "q", 4), _a(_D, "spherical", 3), _a(_I, "candidate")),
+              "Contact IK: joints q and spherical angles (theta5, theta6, theta7; ZYZ of frame 7 in frame 4) that put the "
+              "foot on p_world (world frame) with approach angle beta [rad] on a substrate of outward unit normal "
+              "`normal` (world frame). Of the 8 candidates (4 * pitch + branch; pitch 0 out, 1 in) the first that reaches "
+              "inside the joint limits is written (OK), else the first that reaches (ELIMITS), else the nearest "
+              "configuration of candidate 0 (EUNREACHABLE); *candidate says which."),
+    CFunction("contact_ik_candidate", "int",
+              (_LEG, _a("int", "candidate"), _a(_CD, "T_world_body", 16), _a(_CD, "p_world", 3), _a("double", "beta"),
+               _a(_CD, "normal", 3), _a(_D, "q", 4), _a(_D, "spherical", 3)),
+              "Contact IK of one candidate 0..7: OK (reached, inside the limits), ELIMITS (reached, outside) or "
+              "EUNREACHABLE."),
+    CFunction("contact_ik_candidates", "int",
+              (_LEG, _a(_CD, "T_world_body", 16), _a(_CD, "p_world", 3), _a("double", "beta"), _a(_CD, "normal", 3),
+               _a(_D, "q", 32), _a(_D, "spherical", 24), _a(_I, "valid", 8), _a(_I, "inside", 8)),
+              "Every contact-IK candidate c = 4 * pitch + branch: q[4 * c + i], spherical[3 * c + i], valid[c] (reached), "
+              "inside[c] (reached and inside the joint limits). Returns the number of valid candidates."),
+    CFunction("stance_tangent", "int",
+              (_LEG, _a(_CD, "q", 4), _a(_CD, "normal_body", 3), _a(_D, "tangent", 4), _a(_D, "beta"),
+               _a(_D, "conditioning")),
+              "The self-motion of a stance leg (foot and body fixed) per unit change of its approach angle: tangent = "
+              "dq/dbeta [rad/rad] at joints q, for the substrate's outward unit normal in the BODY frame; beta its approach "
+              "angle [rad]; conditioning = |dbeta| / (|v| |grad beta|) along the null vector v of the foot Jacobian (0: the "
+              "self-motion leaves beta unchanged, tangent meaningless)."),
+    CFunction("robot_fk", "int", (_a(_CD, "Q"), _a(_D, "feet")),
+              "Every foot in the body frame: Q[4 * k + i] = theta(i+1) of leg k, feet[3 * k + i], k < P->n_legs."),
+    CFunction("robot_kinematics", "int", (_a(_CD, "Q"), _a(_D, "T"), _a(_D, "J"), _a(_D, "Ja")),
+              "Every leg at once: T[16 * k ..] its frame 4 in the body frame (4x4), J[12 * k ..] and Ja[12 * k ..] its foot "
+              "and approach Jacobians (3x4), for Q[4 * k + i] = theta(i+1) of leg k."),
+    CFunction("robot_gravity", "int", (_a(_CD, "Q"), _a(_CD, "gravity_body", 3), _a(_D, "tau"), _a(_D, "com", 3)),
+              "Gravity on every leg: tau[4 * k + i] (see leg_gravity) and the whole robot's centre of mass com (body frame, "
+              "body plate at the origin) [m]."),
+    CFunction("legs_approach", "int",
+              (_a("int", "n"), _a(_CI, "legs"), _a(_CD, "q"), _a(_CD, "normal_body"), _a(_D, "beta"), _a(_D, "grad_q"),
+               _a(_D, "grad_w")),
+              "leg_approach of n legs legs[i] of one robot: q[4 * i ..], normal_body[3 * i ..] -> beta[i], grad_q[4 * i ..], "
+              "grad_w[3 * i ..]."),
+    CFunction("stance_tangents", "int",
+              (_a("int", "n"), _a(_CI, "legs"), _a(_CD, "q"), _a(_CD, "normal_body"), _a(_D, "tangent"), _a(_D, "beta"),
+               _a(_D, "conditioning")),
+              "stance_tangent of n legs legs[i] of one robot: q[4 * i ..], normal_body[3 * i ..] -> tangent[4 * i ..], beta[i], "
+              "conditioning[i]."),
+    CFunction("stance_legs", "int",
+              (_a("int", "n"), _a(_CI, "legs"), _a(_CI, "candidates"), _a(_CD, "T_world_body", 16), _a(_CD, "p_world"),
+               _a(_CD, "beta"), _a(_CD, "normals"), _a(_CD, "q_ref"), _a("double", "max_jump"), _a("double", "margin"),
+               _a("double", "trust"), _a("double", "min_conditioning"), _a(_D, "q"), _a(_I, "ok"), _a(_D, "tangent"),
+               _a(_D, "approach"), _a(_D, "conditioning"), _a(_D, "dbeta_lo"), _a(_D, "dbeta_hi")),
+              "Stance legs of one body pose, for tracking (the body-pose solver's inner loop): contact IK of legs[i] on its "
+              "candidate candidates[i] at p_world[3 * i ..], beta[i], on a substrate of outward unit normal "
+              "normals[3 * i ..] (WORLD frame) -> q[4 * i ..]; tangent[4 * i ..], approach[i], conditioning[i]: the leg's "
+              "self-motion at q (see stance_tangent); [dbeta_lo[i], dbeta_hi[i]]: the changes of beta along that tangent "
+              "that keep every joint inside its limits tightened by margin (linearised), no joint moving more than trust "
+              "[rad]; lo <= 0 <= hi, +-HUGE_VAL where nothing bounds them. ok[i] = 1 where the foot is reached, every "
+              "joint is inside its limits, the conditioning exceeds min_conditioning and, when q_ref is not NULL, every "
+              "joint is within max_jump [rad] of q_ref[4 * i ..] (angles wrapped). Returns the number of legs with ok = 1, "
+              "or a negative error."),
+    CFunction("qp_identity_work", "long", (_a("int", "nv"), _a("int", "nc")),
+              "Work memory [doubles] of spidersym_qp_identity for nv variables and nc constraints.", params=False),
+    CFunction("qp_identity", "int",
+              (_a("int", "nv"), _a("int", "nc"), _a("int", "meq"), _a(_CD, "C"), _a(_CD, "b"), _a(_CD, "d"), _a(_D, "work"),
+               _a("long", "n_work"), _a(_D, "x")),
+              "The exact solution x of min 1/2 |x|^2 - d^T x s.t. C[:, j]^T x = b[j] for j < meq (at most 6) and >= b[j] "
+              "for the rest, C column-major nv x nc with unit columns (Goldfarb-Idnani's dual active-set method; the "
+              "statics' contact-force QP). Returns OK, EINFEASIBLE (no x meets the constraints), or an error.",
+              params=False),
+    CFunction("qp_identity_batch", "long",
+              (_a("int", "nv"), _a("int", "nc"), _a("int", "meq"), _N, _a(_CD, "C"), _a(_CD, "b"), _a(_CD, "d"), _a(_D, "work"),
+               _a("long", "n_work"), _a(_D, "x"), _a(_I, "status")),
+              "qp_identity of n QPs of one size and one d: C[nv * nc * k ..], b[nc * k ..] -> x[nv * k ..], status[k] (its "
+              "return code); the work memory is reused. Returns how many were solved (status OK), or a negative error "
+              "for bad arguments.", params=False),
+    CFunction("leg_fk_batch", "int", (_LEG, _N, _a(_CD, "q"), _a(_D, "T")), "leg_fk of n items: q[4 * k ..], T[16 * k ..]."),
+    CFunction("leg_jacobian_batch", "int", (_LEG, _N, _a(_CD, "q"), _a(_D, "J"), _a(_D, "Ja")),
+              "leg_jacobian of n items: q[4 * k ..], J[12 * k ..], Ja[12 * k ..]."),
+    CFunction("leg_points_batch", "int", (_LEG, _N, _a(_CD, "q"), _a(_D, "points")),
+              "leg_points of n items: q[4 * k ..], points[12 * k ..]."),
+    CFunction("leg_approach_batch", "int",
+              (_LEG, _N, _a(_CD, "q"), _a(_CD, "normal_body"), _a(_D, "beta"), _a(_D, "grad_q"), _a(_D, "grad_w")),
+              "leg_approach of n items: q[4 * k ..], normal_body[3 * k ..], beta[k], grad_q[4 * k ..], grad_w[3 * k ..]."),
+    CFunction("leg_gravity_batch", "int",
+              (_LEG, _N, _a(_CD, "q"), _a(_CD, "gravity_body"), _a(_D, "tau"), _a(_D, "moment")),
+              "leg_gravity of n items: q[4 * k ..], gravity_body[3 * k ..], tau[4 * k ..], moment[3 * k ..]."),
+    CFunction("leg_ik_batch", "int", (_LEG, _N, _a(_CD, "p"), _a(_CD, "phi"), _a(_D, "q"), _a(_I, "valid")),
+              "leg_ik of n items: p[3 * k ..], phi[k], q[16 * k ..], valid[4 * k ..]."),
+    CFunction("pitch_batch", "int",
+              (_LEG, _N, _a(_CD, "p"), _a(_CD, "beta"), _a(_CD, "normal_body"), _a(_D, "phi"), _a(_I, "valid")),
+              "pitch of n items: p[3 * k ..], beta[k], normal_body[3 * k ..], phi[2 * k ..], valid[k]."),
+    CFunction("contact_ik_batch", "int",
+              (_LEG, _N, _a(_CD, "T_world_body"), _a(_CD, "p_world"), _a(_CD, "beta"), _a(_CD, "normal"), _a(_D, "q"),
+               _a(_D, "spherical"), _a(_I, "candidate"), _a(_I, "status")),
+              "contact_ik of n items: T_world_body[16 * k ..], p_world[3 * k ..], beta[k], normal[3 * k ..], q[4 * k ..], "
+              "spherical[3 * k ..], candidate[k], status[k] (OK, ELIMITS or EUNREACHABLE)."),
+    CFunction("contact_ik_candidates_batch", "int",
+              (_LEG, _N, _a(_CD, "T_world_body"), _a(_CD, "p_world"), _a(_CD, "beta"), _a(_CD, "normal"), _a(_D, "q"),
+               _a(_D, "spherical"), _a(_I, "valid"), _a(_I, "inside")),
+              "contact_ik_candidates of n items: q[32 * k ..], spherical[24 * k ..], valid[8 * k ..], inside[8 * k ..]."),
+    CFunction("stance_tangent_batch", "int",
+              (_LEG, _N, _a(_CD, "q"), _a(_CD, "normal_body"), _a(_D, "tangent"), _a(_D, "beta"), _a(_D, "conditioning")),
+              "stance_tangent of n items: q[4 * k ..], normal_body[3 * k ..], tangent[4 * k ..], beta[k], conditioning[k]."),
+    CFunction("robot_points_batch", "int", (_N, _a(_CD, "Q"), _a(_D, "points")),
+              "leg_points of every leg of n robots: Q[4 * P->n_legs * k ..] -> points[12 * P->n_legs * k ..] (leg after leg)."),
+    CFunction("robot_fk_batch", "int", (_N, _a(_CD, "Q"), _a(_D, "feet")),
+              "robot_fk of n robots: Q[4 * P->n_legs * k ..], feet[3 * P->n_legs * k ..]."),
+)
+
+_BY_NAME = {f.name: f for f in C_API}
+
+
+def function(name: str) -> CFunction:
+    """The table's entry for ``spidersym_<name>``."""
+    return _BY_NAME[name]
+
+
+def cdef() -> str:
+    """The parametric build's declarations as cffi takes them (``ffi.cdef``): the parameter block, the return
+    codes and every function of :data:`C_API`."""
+    fields = "\n".join(f"    {decl.replace('SPIDERSYM_MAX_LEGS', str(MAX_LEGS))}" for _, decl, _ in PARAMS_FIELDS)
+    codes = "\n".join(f"#define SPIDERSYM_{name} {value}" for name, value, _ in ERRORS)
+    protos = "\n".join(f"{fn.prototype(True)};" for fn in C_API)
+    return f"typedef struct spidersym_params {{\n{fields}\n}} spidersym_params;\n{codes}\n{protos}\n"

@@ -1,0 +1,22 @@
+# @BANNER@
+# make            -> libspidersym.a (static) and libspidersym.so (shared); only libm is needed.
+CC ?= cc
+CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
+SRC = spidersym_kinematics.c spidersym.c spidersym_statics.c
+OBJ = $(SRC:.c=.o)
+
+all: libspidersym.a libspidersym.so
+
+%.o: %.c
+	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+
+libspidersym.a: $(OBJ)
+	$(AR) rcs $@ $(OBJ)
+
+libspidersym.so: $(OBJ)
+	$(CC) -shared $(OBJ) -lm -o $@
+
+clean:
+	rm -f $(OBJ) libspidersym.a libspidersym.so
+
+.PHONY: all clean

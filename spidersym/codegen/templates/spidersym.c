@@ -1,0 +1,596 @@
+/* The spidersym C API (spidersym.h) around the CasADi kernels of spidersym_kinematics.c.
+ *
+ * This file is a template of `spidersym codegen`, copied into every generated bundle as it stands (a
+ * prefix renames the spidersym_ / SPIDERSYM_ identifiers). Every function uses fixed-size stack arrays:
+ * no allocation, no mutable state, reentrant. Matrices of this API are row-major; the kernels are
+ * column-major (CasADi's order).
+ *
+ * A parametric build takes the model as `const spidersym_params *P`; a specialised build
+ * (SPIDERSYM_SPECIALISED, `spidersym codegen --specialise`) has the model's lengths folded into the
+ * kernels and its parameters in a constant here.
+ */
+#include <math.h>
+#include <stddef.h>
+
+#include "spidersym.h"
+#include "spidersym_kinematics.h"
+
+#ifdef SPIDERSYM_SPECIALISED
+static const spidersym_params spidersym_model_params = SPIDERSYM_MODEL_PARAMS;
+#define P (&spidersym_model_params)
+#define PARAMS_ONLY void
+#define PARAMS_ARG
+#define PARAMS_PASS
+#define CHECK_P
+#else
+#define PARAMS_ONLY const spidersym_params *P
+#define PARAMS_ARG const spidersym_params *P,
+#define PARAMS_PASS P,
+#define CHECK_P \
+  if (!P) return SPIDERSYM_EBADARG
+#endif
+
+#define CHECK_LEG(leg)                                   \
+  CHECK_P;                                               \
+  if ((leg) < 0 || (leg) >= P->n_legs) return SPIDERSYM_EBADLEG
+
+#define WORK                                \
+  const casadi_real *arg[SPIDERSYM_K_SZ_ARG]; \
+  casadi_real *res[SPIDERSYM_K_SZ_RES];       \
+  casadi_int iw[SPIDERSYM_K_SZ_IW];           \
+  casadi_real w[SPIDERSYM_K_SZ_W]
+
+#define TWO_PI 6.28318530717958647692
+
+typedef int (*kernel_fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+
+static kernel_fn const contact_kernels[SPIDERSYM_N_CANDIDATES] = {
+    spidersym_k_contact_ik_0, spidersym_k_contact_ik_1, spidersym_k_contact_ik_2, spidersym_k_contact_ik_3,
+    spidersym_k_contact_ik_4, spidersym_k_contact_ik_5, spidersym_k_contact_ik_6, spidersym_k_contact_ik_7};
+
+/* column-major (CasADi) <-> row-major (this API) */
+static void col_to_row(const double *c, double *r, int rows, int cols) {
+  int i, j;
+  for (i = 0; i < rows; ++i)
+    for (j = 0; j < cols; ++j) r[cols * i + j] = c[rows * j + i];
+}
+
+static void row_to_col(const double *r, double *c, int rows, int cols) {
+  int i, j;
+  for (i = 0; i < rows; ++i)
+    for (j = 0; j < cols; ++j) c[rows * j + i] = r[cols * i + j];
+}
+
+/* Input checks of the single-item functions (EINPUT): finite values, a rigid transform, a unit normal, each
+ * to the same tolerance as the Python API's checks. */
+#define UNIT_TOL 1e-6
+
+static int finite_n(const double *x, int n) {
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!isfinite(x[i])) return 0;
+  return 1;
+}
+
+static int rigid(const double T[16]) {
+  int i, j, k;
+  double dot, det;
+  if (!finite_n(T, 16)) return 0;
+  if (fabs(T[12]) > UNIT_TOL || fabs(T[13]) > UNIT_TOL || fabs(T[14]) > UNIT_TOL || fabs(T[15] - 1.0) > UNIT_TOL) return 0;
+  for (i = 0; i < 3; ++i)
+    for (j = i; j < 3; ++j) {
+      for (dot = 0.0, k = 0; k < 3; ++k) dot += T[4 * k + i] * T[4 * k + j];
+      if (fabs(dot - (i == j ? 1.0 : 0.0)) > UNIT_TOL) return 0;
+    }
+  det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) + T[2] * (T[4] * T[9] - T[5] * T[8]);
+  return det > 0.0;
+}
+
+/* normal / |normal| into out; 0 where it is not finite or not of unit length to UNIT_TOL */
+static int unit_normal(const double normal[3], double out[3]) {
+  double norm;
+  int j;
+  if (!finite_n(normal, 3)) return 0;
+  norm = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  if (fabs(norm - 1.0) > UNIT_TOL) return 0;
+  for (j = 0; j < 3; ++j) out[j] = normal[j] / norm;
+  return 1;
+}
+
+static int inside_limits(PARAMS_ARG const double q[4]) {
+  int j;
+  for (j = 0; j < 4; ++j)
+    if (!(q[j] >= P->lower[j] && q[j] <= P->upper[j])) return 0;
+  return 1;
+}
+
+int spidersym_check_params(PARAMS_ONLY) {
+  int j;
+  CHECK_P;
+  if (P->n_legs < 4 || P->n_legs > SPIDERSYM_MAX_LEGS || P->n_legs % 2) return SPIDERSYM_EBADARG;
+  for (j = 0; j < 4; ++j) {
+    if (!(P->lengths[j] > 0.0 && isfinite(P->lengths[j]))) return SPIDERSYM_EBADARG;
+    if (!(P->lower[j] < P->upper[j])) return SPIDERSYM_EBADARG;
+  }
+  for (j = 0; j < 3; ++j)
+    if (!(P->link_mass[j] >= 0.0 && isfinite(P->link_mass[j]))) return SPIDERSYM_EBADARG;
+  if (!(P->body_mass >= 0.0 && isfinite(P->body_mass))) return SPIDERSYM_EBADARG;
+  for (j = 0; j < P->n_legs; ++j)
+    if (!isfinite(P->mount_angle[j])) return SPIDERSYM_EBADARG;
+  return SPIDERSYM_OK;
+}
+
+void spidersym_default_params(spidersym_params *out) {
+  static const spidersym_params model = SPIDERSYM_MODEL_PARAMS;
+  if (out) *out = model;
+}
+
+int spidersym_leg_fk(PARAMS_ARG int leg, const double q[4], double T[16]) {
+  double Tc[16];
+  WORK;
+  CHECK_LEG(leg);
+  if (!q || !T) return SPIDERSYM_EBADARG;
+  if (!finite_n(q, 4)) return SPIDERSYM_EINPUT;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = q;
+  arg[2] = P->lengths;
+  res[0] = Tc;
+  if (spidersym_k_leg_fk(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  col_to_row(Tc, T, 4, 4);
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_jacobian(PARAMS_ARG int leg, const double q[4], double J[12], double Ja[12]) {
+  double Jc[12], Jac[12];
+  WORK;
+  CHECK_LEG(leg);
+  if (!q || !J || !Ja) return SPIDERSYM_EBADARG;
+  if (!finite_n(q, 4)) return SPIDERSYM_EINPUT;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = q;
+  arg[2] = P->lengths;
+  res[0] = Jc;
+  res[1] = Jac;
+  if (spidersym_k_leg_jacobian(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  col_to_row(Jc, J, 3, 4);
+  col_to_row(Jac, Ja, 3, 4);
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_points(PARAMS_ARG int leg, const double q[4], double points[12]) {
+  double pc[12];
+  WORK;
+  CHECK_LEG(leg);
+  if (!q || !points) return SPIDERSYM_EBADARG;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = q;
+  arg[2] = P->lengths;
+  res[0] = pc;
+  if (spidersym_k_leg_points(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  col_to_row(pc, points, 4, 3);
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_approach(PARAMS_ARG int leg, const double q[4], const double normal_body[3], double *beta,
+                           double grad_q[4], double grad_w[3]) {
+  WORK;
+  CHECK_LEG(leg);
+  if (!q || !normal_body || !beta || !grad_q || !grad_w) return SPIDERSYM_EBADARG;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = q;
+  arg[2] = normal_body;
+  arg[3] = P->lengths;
+  res[0] = beta;
+  res[1] = grad_q;
+  res[2] = grad_w;
+  if (spidersym_k_leg_approach(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_gravity(PARAMS_ARG int leg, const double q[4], const double gravity_body[3], double tau[4],
+                          double moment[3]) {
+  WORK;
+  CHECK_LEG(leg);
+  if (!q || !gravity_body || !tau || !moment) return SPIDERSYM_EBADARG;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = q;
+  arg[2] = gravity_body;
+  arg[3] = P->lengths;
+  arg[4] = P->link_mass;
+  res[0] = tau;
+  res[1] = moment;
+  if (spidersym_k_leg_gravity(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_ik(PARAMS_ARG int leg, const double p[3], double phi, double q[16], int valid[4]) {
+  double v[4];
+  int j, n = 0;
+  WORK;
+  CHECK_LEG(leg);
+  if (!p || !q || !valid) return SPIDERSYM_EBADARG;
+  if (!finite_n(p, 3) || !isfinite(phi)) return SPIDERSYM_EINPUT;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = p;
+  arg[2] = &phi;
+  arg[3] = P->lengths;
+  res[0] = q; /* column j of the 4x4 kernel output = branch j = q[4j .. 4j+3] */
+  res[1] = v;
+  if (spidersym_k_leg_ik(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  for (j = 0; j < 4; ++j) {
+    valid[j] = v[j] > 0.5;
+    n += valid[j];
+  }
+  return n;
+}
+
+int spidersym_pitch(PARAMS_ARG int leg, const double p[3], double beta, const double normal_body[3], double phi[2]) {
+  double v, n[3];
+  WORK;
+  CHECK_LEG(leg);
+  if (!p || !normal_body || !phi) return SPIDERSYM_EBADARG;
+  if (!finite_n(p, 3) || !isfinite(beta) || !unit_normal(normal_body, n)) return SPIDERSYM_EINPUT;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = p;
+  arg[2] = &beta;
+  arg[3] = n;
+  arg[4] = P->lengths;
+  res[0] = phi;
+  res[1] = &v;
+  if (spidersym_k_pitch(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  return v > 0.5 ? SPIDERSYM_OK : SPIDERSYM_EUNREACHABLE;
+}
+
+static void contact_args(PARAMS_ARG const casadi_real **arg, int leg, const double *Tc, const double *p_world,
+                         const double *beta, const double *normal) {
+  arg[0] = Tc;
+  arg[1] = &P->mount_angle[leg];
+  arg[2] = p_world;
+  arg[3] = beta;
+  arg[4] = normal;
+  arg[5] = P->lengths;
+}
+
+int spidersym_contact_ik_candidate(PARAMS_ARG int leg, int candidate, const double T_world_body[16],
+                                   const double p_world[3], double beta, const double normal[3], double q[4],
+                                   double spherical[3]) {
+  double Tc[16], n[3], v;
+  WORK;
+  CHECK_LEG(leg);
+  if (candidate < 0 || candidate >= SPIDERSYM_N_CANDIDATES) return SPIDERSYM_EBADARG;
+  if (!T_world_body || !p_world || !normal || !q || !spherical) return SPIDERSYM_EBADARG;
+  if (!rigid(T_world_body) || !finite_n(p_world, 3) || !isfinite(beta) || !unit_normal(normal, n)) return SPIDERSYM_EINPUT;
+  row_to_col(T_world_body, Tc, 4, 4);
+  contact_args(PARAMS_PASS arg, leg, Tc, p_world, &beta, n);
+  res[0] = q;
+  res[1] = spherical;
+  res[2] = &v;
+  if (contact_kernels[candidate](arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  if (!(v > 0.5)) return SPIDERSYM_EUNREACHABLE;
+  return inside_limits(PARAMS_PASS q) ? SPIDERSYM_OK : SPIDERSYM_ELIMITS;
+}
+
+int spidersym_contact_ik_candidates(PARAMS_ARG int leg, const double T_world_body[16], const double p_world[3],
+                                    double beta, const double normal[3], double q[32], double spherical[24],
+                                    int valid[8], int inside[8]) {
+  double Tc[16], n[3], v[SPIDERSYM_N_CANDIDATES];
+  int c, count = 0;
+  WORK;
+  CHECK_LEG(leg);
+  if (!T_world_body || !p_world || !normal || !q || !spherical || !valid || !inside) return SPIDERSYM_EBADARG;
+  if (!rigid(T_world_body) || !finite_n(p_world, 3) || !isfinite(beta) || !unit_normal(normal, n)) return SPIDERSYM_EINPUT;
+  row_to_col(T_world_body, Tc, 4, 4);
+  contact_args(PARAMS_PASS arg, leg, Tc, p_world, &beta, n);
+  res[0] = q; /* column c of the 4x8 kernel output = candidate c */
+  res[1] = spherical;
+  res[2] = v;
+  if (spidersym_k_contact_ik_all(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  for (c = 0; c < SPIDERSYM_N_CANDIDATES; ++c) {
+    valid[c] = v[c] > 0.5;
+    inside[c] = valid[c] && inside_limits(PARAMS_PASS q + 4 * c);
+    count += valid[c];
+  }
+  return count;
+}
+
+int spidersym_contact_ik(PARAMS_ARG int leg, const double T_world_body[16], const double p_world[3], double beta,
+                         const double normal[3], double q[4], double spherical[3], int *candidate) {
+  double qa[32], sa[24];
+  int valid[8], inside[8], c, j, pick = -1, rc;
+  if (!candidate) return SPIDERSYM_EBADARG;
+  /* the usual case first: candidate 0 (pitch out, facing, knee up) reaches inside the limits */
+  rc = spidersym_contact_ik_candidate(PARAMS_PASS leg, 0, T_world_body, p_world, beta, normal, q, spherical);
+  if (rc < 0 || rc == SPIDERSYM_OK) {
+    *candidate = 0;
+    return rc;
+  }
+  rc = spidersym_contact_ik_candidates(PARAMS_PASS leg, T_world_body, p_world, beta, normal, qa, sa, valid, inside);
+  if (rc < 0) return rc;
+  for (c = 0; c < SPIDERSYM_N_CANDIDATES && pick < 0; ++c)
+    if (inside[c]) pick = c;
+  rc = SPIDERSYM_OK;
+  for (c = 0; c < SPIDERSYM_N_CANDIDATES && pick < 0; ++c)
+    if (valid[c]) {
+      pick = c;
+      rc = SPIDERSYM_ELIMITS;
+    }
+  if (pick < 0) { /* none reaches: candidate 0's nearest configuration is already in q, spherical */
+    *candidate = 0;
+    return SPIDERSYM_EUNREACHABLE;
+  }
+  for (j = 0; j < 4; ++j) q[j] = qa[4 * pick + j];
+  for (j = 0; j < 3; ++j) spherical[j] = sa[3 * pick + j];
+  *candidate = pick;
+  return rc;
+}
+
+int spidersym_stance_tangent(PARAMS_ARG int leg, const double q[4], const double normal_body[3], double tangent[4],
+                             double *beta, double *conditioning) {
+  WORK;
+  CHECK_LEG(leg);
+  if (!q || !normal_body || !tangent || !beta || !conditioning) return SPIDERSYM_EBADARG;
+  arg[0] = &P->mount_angle[leg];
+  arg[1] = q;
+  arg[2] = normal_body;
+  arg[3] = P->lengths;
+  res[0] = tangent;
+  res[1] = beta;
+  res[2] = conditioning;
+  if (spidersym_k_stance_tangent(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_robot_fk(PARAMS_ARG const double *Q, double *feet) {
+  double T[16];
+  int k, j, rc;
+  CHECK_P;
+  if (!Q || !feet) return SPIDERSYM_EBADARG;
+  for (k = 0; k < P->n_legs; ++k) {
+    if ((rc = spidersym_leg_fk(PARAMS_PASS k, Q + 4 * k, T)) != SPIDERSYM_OK) return rc;
+    for (j = 0; j < 3; ++j) feet[3 * k + j] = T[4 * j + 3];
+  }
+  return SPIDERSYM_OK;
+}
+
+int spidersym_robot_kinematics(PARAMS_ARG const double *Q, double *T, double *J, double *Ja) {
+  int k, rc;
+  CHECK_P;
+  if (!Q || !T || !J || !Ja) return SPIDERSYM_EBADARG;
+  for (k = 0; k < P->n_legs; ++k) {
+    if ((rc = spidersym_leg_fk(PARAMS_PASS k, Q + 4 * k, T + 16 * k)) != SPIDERSYM_OK) return rc;
+    if ((rc = spidersym_leg_jacobian(PARAMS_PASS k, Q + 4 * k, J + 12 * k, Ja + 12 * k)) != SPIDERSYM_OK) return rc;
+  }
+  return SPIDERSYM_OK;
+}
+
+int spidersym_robot_gravity(PARAMS_ARG const double *Q, const double gravity_body[3], double *tau, double com[3]) {
+  double moment[3], total[3] = {0.0, 0.0, 0.0}, mass;
+  int k, j, rc;
+  CHECK_P;
+  if (!Q || !gravity_body || !tau || !com) return SPIDERSYM_EBADARG;
+  mass = P->body_mass + P->n_legs * (P->link_mass[0] + P->link_mass[1] + P->link_mass[2]);
+  if (!(mass > 0.0)) return SPIDERSYM_EBADARG;
+  for (k = 0; k < P->n_legs; ++k) {
+    if ((rc = spidersym_leg_gravity(PARAMS_PASS k, Q + 4 * k, gravity_body, tau + 4 * k, moment)) != SPIDERSYM_OK)
+      return rc;
+    for (j = 0; j < 3; ++j) total[j] += moment[j];
+  }
+  for (j = 0; j < 3; ++j) com[j] = total[j] / mass; /* the body plate's own centre of mass is the origin */
+  return SPIDERSYM_OK;
+}
+
+int spidersym_legs_approach(PARAMS_ARG int n, const int *legs, const double *q, const double *normal_body, double *beta,
+                            double *grad_q, double *grad_w) {
+  int i, rc;
+  CHECK_P;
+  if (n < 0 || !legs || !q || !normal_body || !beta || !grad_q || !grad_w) return SPIDERSYM_EBADARG;
+  for (i = 0; i < n; ++i)
+    if ((rc = spidersym_leg_approach(PARAMS_PASS legs[i], q + 4 * i, normal_body + 3 * i, beta + i, grad_q + 4 * i,
+                                     grad_w + 3 * i)) != SPIDERSYM_OK)
+      return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_stance_tangents(PARAMS_ARG int n, const int *legs, const double *q, const double *normal_body,
+                              double *tangent, double *beta, double *conditioning) {
+  int i, rc;
+  CHECK_P;
+  if (n < 0 || !legs || !q || !normal_body || !tangent || !beta || !conditioning) return SPIDERSYM_EBADARG;
+  for (i = 0; i < n; ++i)
+    if ((rc = spidersym_stance_tangent(PARAMS_PASS legs[i], q + 4 * i, normal_body + 3 * i, tangent + 4 * i, beta + i,
+                                       conditioning + i)) != SPIDERSYM_OK)
+      return rc;
+  return SPIDERSYM_OK;
+}
+
+/* The changes of beta along tangent g that keep every joint of q inside its limits tightened by margin
+ * (linearised), no joint moving more than trust: lo <= 0 <= hi. A joint whose rate is below 1e-12 of the largest one
+ * is taken not to move. */
+static void beta_room(PARAMS_ARG const double *q, const double *g, double margin, double trust, double *lo_out,
+                      double *hi_out) {
+  double lo, hi, room_lo = -HUGE_VAL, room_hi = HUGE_VAL, scale = 0.0;
+  int j;
+  for (j = 0; j < 4; ++j) scale = fmax(scale, fabs(g[j]));
+  scale *= 1e-12; /* a joint whose rate is below this share of the largest does not move (rounding noise) */
+  for (j = 0; j < 4; ++j) {
+    lo = fmin(fmax(P->lower[j] + margin - q[j], -trust), 0.0); /* lo <= g_j dbeta <= hi */
+    hi = fmax(fmin(P->upper[j] - margin - q[j], trust), 0.0);
+    if (g[j] > scale) {
+      room_lo = fmax(room_lo, lo / g[j]);
+      room_hi = fmin(room_hi, hi / g[j]);
+    } else if (g[j] < -scale) {
+      room_lo = fmax(room_lo, hi / g[j]);
+      room_hi = fmin(room_hi, lo / g[j]);
+    }
+  }
+  *lo_out = room_lo;
+  *hi_out = room_hi;
+}
+
+int spidersym_stance_legs(PARAMS_ARG int n, const int *legs, const int *candidates, const double T_world_body[16],
+                          const double *p_world, const double *beta, const double *normals, const double *q_ref,
+                          double max_jump, double margin, double trust, double min_conditioning, double *q, int *ok,
+                          double *tangent, double *approach, double *conditioning, double *dbeta_lo,
+                          double *dbeta_hi) {
+  const double *R = T_world_body, *ni;
+  double nb[3], sph[3], *qi, *gi;
+  int i, j, rc, count = 0;
+  CHECK_P;
+  if (n < 0 || !legs || !candidates || !T_world_body || !p_world || !beta || !normals || !q || !ok || !tangent ||
+      !approach || !conditioning || !dbeta_lo || !dbeta_hi)
+    return SPIDERSYM_EBADARG;
+  for (i = 0; i < n; ++i) {
+    qi = q + 4 * i;
+    gi = tangent + 4 * i;
+    ni = normals + 3 * i;
+    rc = spidersym_contact_ik_candidate(PARAMS_PASS legs[i], candidates[i], T_world_body, p_world + 3 * i, beta[i], ni,
+                                        qi, sph);
+    if (rc < 0) return rc;
+    ok[i] = rc == SPIDERSYM_OK; /* reached, inside the limits */
+    for (j = 0; j < 4; ++j)
+      if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], TWO_PI)) < max_jump)) ok[i] = 0;
+    for (j = 0; j < 3; ++j) nb[j] = R[j] * ni[0] + R[4 + j] * ni[1] + R[8 + j] * ni[2]; /* R^T n */
+    rc = spidersym_stance_tangent(PARAMS_PASS legs[i], qi, nb, gi, approach + i, conditioning + i);
+    if (rc < 0) return rc;
+    if (!(conditioning[i] > min_conditioning)) ok[i] = 0;
+    for (j = 0; j < 4; ++j)
+      if (!isfinite(gi[j])) ok[i] = 0;
+    count += ok[i];
+    beta_room(PARAMS_PASS qi, gi, margin, trust, dbeta_lo + i, dbeta_hi + i);
+  }
+  return count;
+}
+
+int spidersym_leg_fk_batch(PARAMS_ARG int leg, long n, const double *q, double *T) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_leg_fk(PARAMS_PASS leg, q + 4 * k, T + 16 * k)) != SPIDERSYM_OK) return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_jacobian_batch(PARAMS_ARG int leg, long n, const double *q, double *J, double *Ja) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_leg_jacobian(PARAMS_PASS leg, q + 4 * k, J + 12 * k, Ja + 12 * k)) != SPIDERSYM_OK) return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_points_batch(PARAMS_ARG int leg, long n, const double *q, double *points) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_leg_points(PARAMS_PASS leg, q + 4 * k, points + 12 * k)) != SPIDERSYM_OK) return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_approach_batch(PARAMS_ARG int leg, long n, const double *q, const double *normal_body, double *beta,
+                                 double *grad_q, double *grad_w) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_leg_approach(PARAMS_PASS leg, q + 4 * k, normal_body + 3 * k, beta + k, grad_q + 4 * k,
+                                     grad_w + 3 * k)) != SPIDERSYM_OK)
+      return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_gravity_batch(PARAMS_ARG int leg, long n, const double *q, const double *gravity_body, double *tau,
+                                double *moment) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_leg_gravity(PARAMS_PASS leg, q + 4 * k, gravity_body + 3 * k, tau + 4 * k, moment + 3 * k)) !=
+        SPIDERSYM_OK)
+      return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_leg_ik_batch(PARAMS_ARG int leg, long n, const double *p, const double *phi, double *q, int *valid) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_leg_ik(PARAMS_PASS leg, p + 3 * k, phi[k], q + 16 * k, valid + 4 * k)) < 0) return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_pitch_batch(PARAMS_ARG int leg, long n, const double *p, const double *beta, const double *normal_body,
+                          double *phi, int *valid) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k) {
+    rc = spidersym_pitch(PARAMS_PASS leg, p + 3 * k, beta[k], normal_body + 3 * k, phi + 2 * k);
+    if (rc < 0) return rc;
+    valid[k] = rc == SPIDERSYM_OK;
+  }
+  return SPIDERSYM_OK;
+}
+
+int spidersym_contact_ik_batch(PARAMS_ARG int leg, long n, const double *T_world_body, const double *p_world,
+                               const double *beta, const double *normal, double *q, double *spherical, int *candidate,
+                               int *status) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k) {
+    rc = spidersym_contact_ik(PARAMS_PASS leg, T_world_body + 16 * k, p_world + 3 * k, beta[k], normal + 3 * k,
+                              q + 4 * k, spherical + 3 * k, candidate + k);
+    if (rc < 0) return rc;
+    status[k] = rc;
+  }
+  return SPIDERSYM_OK;
+}
+
+int spidersym_contact_ik_candidates_batch(PARAMS_ARG int leg, long n, const double *T_world_body,
+                                          const double *p_world, const double *beta, const double *normal, double *q,
+                                          double *spherical, int *valid, int *inside) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_contact_ik_candidates(PARAMS_PASS leg, T_world_body + 16 * k, p_world + 3 * k, beta[k],
+                                              normal + 3 * k, q + 32 * k, spherical + 24 * k, valid + 8 * k,
+                                              inside + 8 * k)) < 0)
+      return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_stance_tangent_batch(PARAMS_ARG int leg, long n, const double *q, const double *normal_body,
+                                   double *tangent, double *beta, double *conditioning) {
+  long k;
+  int rc;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_stance_tangent(PARAMS_PASS leg, q + 4 * k, normal_body + 3 * k, tangent + 4 * k, beta + k,
+                                       conditioning + k)) != SPIDERSYM_OK)
+      return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_robot_points_batch(PARAMS_ARG long n, const double *Q, double *points) {
+  long k;
+  int rc;
+  CHECK_P;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n * P->n_legs; ++k)
+    if ((rc = spidersym_leg_points(PARAMS_PASS (int)(k % P->n_legs), Q + 4 * k, points + 12 * k)) != SPIDERSYM_OK) return rc;
+  return SPIDERSYM_OK;
+}
+
+int spidersym_robot_fk_batch(PARAMS_ARG long n, const double *Q, double *feet) {
+  long k;
+  int rc;
+  CHECK_P;
+  if (n < 0) return SPIDERSYM_EBADARG;
+  for (k = 0; k < n; ++k)
+    if ((rc = spidersym_robot_fk(PARAMS_PASS Q + 4 * P->n_legs * k, feet + 3 * P->n_legs * k)) != SPIDERSYM_OK) return rc;
+  return SPIDERSYM_OK;
+}
