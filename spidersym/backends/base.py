@@ -1,0 +1,271 @@
+"""What every kinematics backend offers: batched kernels over NumPy arrays for one model.
+
+A backend is the *data* half of Pinocchio's model/data split: built once for a
+:class:`~spidersym.SpiderModel` (the constant half), it owns the compiled library or the NumPy kernels and
+evaluates them. It takes arrays that are already checked (the model's methods and the kinematics
+functions validate user input) and never keeps scratch memory between calls, so two threads may call one
+backend at once. Frames and units follow ``docs/conventions.md``; ``leg`` is a leg index.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["ModelLike", "Backend", "StanceLegs", "ContactIK", "ContactCandidates", "Status"]
+
+Array = NDArray[np.float64]
+
+
+class ModelLike(Protocol):
+    """What the backends and the kinematics functions read of a model (:class:`spidersym.SpiderModel` has it
+    all; the layers below the model know it by this protocol alone)."""
+
+    n_legs: int
+    leg_names: tuple[str, ...]
+    mount_angles: tuple[float, ...]
+    joint_limits: tuple[tuple[float, float], ...]
+
+    @property
+    def lengths(self) -> tuple[float, float, float, float]:
+        """``(len_hip, len_f, len_t, len_m)`` [m]."""
+
+    @property
+    def link_masses(self) -> tuple[float, float, float]:
+        """Femur, tibia and metatarsus masses of one leg [kg]."""
+
+    @property
+    def body_mass(self) -> float:
+        """The body's mass [kg]."""
+
+    @property
+    def lower(self) -> Array:
+        """``(4,)`` lower joint limits [rad]."""
+
+    @property
+    def upper(self) -> Array:
+        """``(4,)`` upper joint limits [rad]."""
+
+    @property
+    def reach(self) -> tuple[float, float]:
+        """The foot's least and largest distance from the hip [m]."""
+
+    @property
+    def backend(self) -> Backend:
+        """The model's kinematics backend."""
+
+    def leg_index(self, leg: int | str | np.integer) -> int:
+        """The index of a leg given by index or name."""
+
+    def leg_name(self, leg: int | str | np.integer) -> str:
+        """The name of a leg given by index or name."""
+
+    def within_limits(self, q, tol: float = 0.0, *, checked: bool = True) -> NDArray[np.bool_]:
+        """Whether joint vectors ``(..., 4)`` lie inside the limits (widened by ``tol`` [rad])."""
+
+    def robot_joints(self, Q, name: str = "Q") -> Array:
+        """``Q`` checked as one robot's joints ``(n_legs, 4)`` [rad]."""
+
+
+class Status:
+    """Contact-IK outcomes (the C API's return codes)."""
+
+    OK = 0  #: reached, inside the joint limits
+    UNREACHABLE = 1  #: not reached (the nearest configuration is returned)
+    LIMITS = 2  #: reached, outside the joint limits
+
+
+class ContactIK(NamedTuple):
+    """Contact IK by the preference rule (see :meth:`Backend.contact_ik`)."""
+
+    q: Array  #: (..., 4) joints [rad]
+    spherical: Array  #: (..., 3) theta5..theta7 [rad]
+    candidate: NDArray[np.intc]  #: (...) which candidate, 4 * pitch + branch
+    status: NDArray[np.intc]  #: (...) a :class:`Status` code
+
+
+class ContactCandidates(NamedTuple):
+    """Every contact-IK candidate (``c = 4 * pitch + branch``; pitch 0 out, 1 in)."""
+
+    q: Array  #: (..., 8, 4) [rad]
+    spherical: Array  #: (..., 8, 3) [rad]
+    valid: NDArray[np.bool_]  #: (..., 8) reached
+    inside: NDArray[np.bool_]  #: (..., 8) reached and inside the joint limits
+
+
+class StanceLegs(NamedTuple):
+    """Stance legs of one body pose (see :meth:`Backend.stance_legs`)."""
+
+    q: Array  #: (g, 4) joints [rad]
+    ok: NDArray[np.bool_]  #: (g,) reached, inside the limits, well conditioned, near q_ref
+    tangent: Array  #: (g, 4) self-motion dq/dbeta [rad/rad]
+    beta: Array  #: (g,) approach angles of q [rad]
+    conditioning: Array  #: (g,)
+    room: Array  #: (g, 2) the room of beta along the tangent [rad]
+    count: int  #: how many are ok
+
+
+class Backend(ABC):
+    """Batched kinematics of one model; see the module docstring.
+
+    Args:
+        model: the model (any :class:`ModelLike`).
+    """
+
+    #: ``"c"`` or ``"numpy"``.
+    kind: str = ""
+
+    def __init__(self, model: ModelLike):
+        self.model = model
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} ({self.kind}) for a {self.model.n_legs}-legged model>"
+
+    # ---------------------------------------------------------------- one leg, batched
+    @abstractmethod
+    def leg_fk(self, leg: int, q: Array) -> Array:
+        """``T_body_foot`` ``(..., 4, 4)`` for joints ``(..., 4)``."""
+
+    @abstractmethod
+    def leg_jacobian(self, leg: int, q: Array) -> tuple[Array, Array]:
+        """Foot-position and approach-vector Jacobians ``(..., 3, 4)`` [m/rad], [1/rad], body frame."""
+
+    @abstractmethod
+    def leg_points(self, leg: int, q: Array) -> Array:
+        """Hip, knee, P4 and foot tip ``(..., 4, 3)`` in the body frame [m]."""
+
+    @abstractmethod
+    def leg_approach(self, leg: int, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """Approach angle ``(...)`` [rad], its gradient in the joints ``(..., 4)`` and in a body rotation
+        ``(..., 3)`` (body frame) for substrate normals ``(..., 3)`` in the body frame."""
+
+    @abstractmethod
+    def legs_approach(self, legs: NDArray[np.intc], q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """:meth:`leg_approach` of g legs of one robot: ``q (g, 4)``, ``normal_body (g, 3)`` -> ``beta (g,)``,
+        ``grad_q (g, 4)``, ``grad_w (g, 3)``."""
+
+    @abstractmethod
+    def leg_gravity(self, leg: int, q: Array, gravity_body: Array) -> tuple[Array, Array]:
+        """Gravity's generalised force on the joints ``(..., 4)`` [N m] and the links' mass-weighted centres
+        ``(..., 3)`` [kg m], body frame, for gravity ``(..., 3)`` [m/s^2] in the body frame."""
+
+    @abstractmethod
+    def leg_ik(self, leg: int, p: Array, phi: Array) -> tuple[Array, NDArray[np.bool_]]:
+        """All four free-flight branches: ``q (..., 4, 4)`` (``q[..., j, :]`` branch j), ``valid (..., 4)``."""
+
+    @abstractmethod
+    def pitch(self, leg: int, p: Array, beta: Array, normal_body: Array) -> tuple[Array, NDArray[np.bool_]]:
+        """Both pitches ``(..., 2)`` (out, in) [rad] for approach angle ``beta`` and ``valid (...)``."""
+
+    @abstractmethod
+    def contact_ik_candidates(self, leg: int, T: Array, p: Array, beta: Array, normal: Array) -> ContactCandidates:
+        """Every contact-IK candidate for body poses ``(..., 4, 4)``, contact points ``(..., 3)``, approach
+        angles ``(...)`` and world normals ``(..., 3)``."""
+
+    @abstractmethod
+    def contact_ik(self, leg: int, T: Array, p: Array, beta: Array, normal: Array) -> ContactIK:
+        """Contact IK by the preference rule: the first candidate that reaches inside the limits (status OK),
+        else the first that reaches (LIMITS), else candidate 0's nearest configuration (UNREACHABLE)."""
+
+    @abstractmethod
+    def stance_tangent(self, leg: int, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """Self-motion ``dq/dbeta (..., 4)``, approach angle ``(...)`` and conditioning ``(...)``."""
+
+    @abstractmethod
+    def stance_tangents(self, legs: NDArray[np.intc], q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """:meth:`stance_tangent` of g legs of one robot: ``q (g, 4)``, ``normal_body (g, 3)``."""
+
+    # ---------------------------------------------------------------- every leg
+    def robot_frames(self, Q: Array) -> Array:
+        """Every leg's ``T_body_foot (..., n_legs, 4, 4)`` for ``Q (..., n_legs, 4)``."""
+        Q = np.asarray(Q, dtype=np.float64)
+        out = np.empty(Q.shape[:-1] + (4, 4))
+        for k in range(self.model.n_legs):
+            out[..., k, :, :] = self.leg_fk(k, Q[..., k, :])
+        return out
+
+    def robot_points(self, Q: Array) -> Array:
+        """Every leg's hip, knee, P4 and foot ``(..., n_legs, 4, 3)`` in the body frame for ``Q (..., n_legs, 4)``."""
+        Q = np.asarray(Q, dtype=np.float64)
+        out = np.empty(Q.shape[:-1] + (4, 3))
+        for k in range(self.model.n_legs):
+            out[..., k, :, :] = self.leg_points(k, Q[..., k, :])
+        return out
+
+    @abstractmethod
+    def robot_fk(self, Q: Array) -> Array:
+        """Every foot ``(..., n_legs, 3)`` in the body frame for ``Q (..., n_legs, 4)``."""
+
+    @abstractmethod
+    def robot_kinematics(self, Q: Array) -> tuple[Array, Array, Array]:
+        """Every leg's ``T_body_foot (n, 4, 4)``, foot Jacobian ``(n, 3, 4)`` and approach Jacobian
+        ``(n, 3, 4)`` for one robot's joints ``(n, 4)``."""
+
+    @abstractmethod
+    def robot_gravity(self, Q: Array, gravity_body: Array) -> tuple[Array, Array]:
+        """Gravity's generalised force on every leg ``(n, 4)`` [N m] and the robot's centre of mass ``(3,)``
+        in the body frame [m], for one robot's joints ``(n, 4)``."""
+
+    @abstractmethod
+    def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
+        """The exact solution of ``min 1/2 |x|^2 - d^T x`` s.t. ``C[j] . x = b[j]`` (``j < meq <= 6``) and ``>= b[j]``
+        (the rest), rows of ``C (nc, nv)`` of unit length, or ``None`` where no ``x`` meets the constraints (the
+        statics' contact-force QP; Goldfarb and Idnani's dual active-set method)."""
+
+    def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
+        """:meth:`qp_identity` of ``m`` QPs of one size, ``C (m, nc, nv)``, ``b (m, nc)``, one ``d (nv,)``: the
+        solutions ``(m, nv)`` (NaN rows where none) and which were solved ``(m,)``."""
+        C, b = np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        x = np.full((len(C), C.shape[2]), np.nan)
+        ok = np.zeros(len(C), dtype=bool)
+        for k in range(len(C)):
+            out = self.qp_identity(C[k], b[k], d, meq)
+            if out is not None:
+                x[k], ok[k] = out, True
+        return x, ok
+
+    def robots_statics(self, Q: Array, gravity_body: Array) -> tuple[Array, Array, Array]:
+        """For ``m`` robots' joints ``Q (m, n, 4)`` and gravity in each body frame ``(m, 3)``: every foot's position
+        Jacobian ``(m, n, 3, 4)`` and gravity's generalised force on every leg ``(m, n, 4)`` [N m] (body frame), and
+        the centres of mass ``(m, 3)`` in the body frames [m]."""
+        Q = np.asarray(Q, dtype=np.float64)
+        m, n = Q.shape[:2]
+        J, tau, moment = np.empty((m, n, 3, 4)), np.empty((m, n, 4)), np.zeros((m, 3))
+        for k in range(n):
+            J[:, k] = self.leg_jacobian(k, Q[:, k])[0]
+            tau[:, k], mk = self.leg_gravity(k, Q[:, k], gravity_body)
+            moment += mk
+        mass = self.model.body_mass + n * float(sum(self.model.link_masses))
+        return J, tau, moment / mass
+
+    @abstractmethod
+    def stance_legs(
+        self, legs: NDArray[np.intc], candidates: NDArray[np.intc], T: Array, p: Array, beta: Array, normals: Array,
+        q_ref: Array | None = None, max_jump: float = np.inf, margin: float = 0.0, trust: float = np.inf,
+        min_conditioning: float = 0.0,
+    ) -> StanceLegs:
+        """Contact IK of g stance legs of one body pose ``T`` on their candidates, with their self-motion.
+
+        ``p (g, 3)`` contact points, ``beta (g,)``, ``normals (g, 3)`` world frame. ``room`` is the change of
+        beta along the tangent that keeps every joint inside its limits tightened by ``margin`` (linearised),
+        no joint moving more than ``trust`` [rad]; ``ok`` as in the C API's ``spidersym_stance_legs``.
+        """
+
+
+def beta_room(lower: Array, upper: Array, q: Array, tangent: Array, margin: float = 0.0, trust: float = np.inf) -> Array:
+    """``(g, 2)``: the changes of beta along self-motion tangents ``(g, 4)`` at joints ``q (g, 4)`` that keep
+    every joint inside ``[lower + margin, upper - margin]`` (linearised), no joint moving more than
+    ``trust`` [rad]; ``lower <= 0 <= upper`` (the NumPy twin of the C API's). A joint whose rate is below 1e-12 of
+    the largest one is taken not to move."""
+    lo = np.minimum(np.maximum(lower + margin - q, -trust), 0.0)  # lo <= g dbeta <= hi
+    hi = np.maximum(np.minimum(upper - margin - q, trust), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = lo / tangent, hi / tangent
+    scale = 1e-12 * np.abs(tangent).max(axis=-1, keepdims=True)  # a joint slower than this does not move (rounding)
+    pos, neg = tangent > scale, tangent < -scale
+    low = np.where(pos, a, np.where(neg, b, -np.inf)).max(axis=-1)
+    high = np.where(pos, b, np.where(neg, a, np.inf)).min(axis=-1)
+    return np.stack([low, high], axis=-1)

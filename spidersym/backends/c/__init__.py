@@ -1,0 +1,1 @@
+"""The C backend: the compiled parametric library through cffi."""

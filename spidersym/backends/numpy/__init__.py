@@ -1,0 +1,1 @@
+"""The NumPy backend: the generated NumPy kernels."""

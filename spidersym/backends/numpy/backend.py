@@ -1,0 +1,138 @@
+"""The NumPy backend: the generated kernels of :mod:`spidersym.kernels`, broadcasting."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...kernels import kernel
+from ...pose import angle_difference
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, beta_room
+from .qp_identity import qp_identity
+
+__all__ = ["NumpyBackend"]
+
+
+def _column_major(T: Array) -> Array:
+    """``(..., 4, 4)`` transforms as ``(..., 16)`` column-major rows (the kernels' order)."""
+    T = np.asarray(T, dtype=np.float64)
+    return np.swapaxes(T, -1, -2).reshape(T.shape[:-2] + (16,))
+
+
+class NumpyBackend(Backend):
+    """Every kernel evaluated by NumPy on arrays of any leading shape (the reference for the C backend)."""
+
+    kind = "numpy"
+
+    def __init__(self, model: ModelLike):
+        super().__init__(model)
+        self._theta0 = np.array(model.mount_angles, dtype=np.float64)
+        self._lengths = np.array(model.lengths, dtype=np.float64)
+        self._masses = np.array(model.link_masses, dtype=np.float64)
+
+    def _t0(self, leg) -> Array:
+        return self._theta0[leg]
+
+    def leg_fk(self, leg: int, q: Array) -> Array:
+        """See :meth:`Backend.leg_fk`."""
+        return kernel("leg_fk")(self._t0(leg), q, self._lengths)["T"]
+
+    def leg_jacobian(self, leg: int, q: Array) -> tuple[Array, Array]:
+        """See :meth:`Backend.leg_jacobian`."""
+        out = kernel("leg_jacobian")(self._t0(leg), q, self._lengths)
+        return out["J"], out["Ja"]
+
+    def leg_points(self, leg: int, q: Array) -> Array:
+        """See :meth:`Backend.leg_points`."""
+        return kernel("leg_points")(self._t0(leg), q, self._lengths)["points"]
+
+    def leg_approach(self, leg: int, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """See :meth:`Backend.leg_approach`."""
+        out = kernel("leg_approach")(self._t0(leg), q, self._lengths, normal_body)
+        return out["beta"][..., 0], out["grad_q"], out["grad_w"]
+
+    def legs_approach(self, legs, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """See :meth:`Backend.legs_approach`."""
+        return self.leg_approach(np.asarray(legs, dtype=np.intp), q, normal_body)
+
+    def leg_gravity(self, leg: int, q: Array, gravity_body: Array) -> tuple[Array, Array]:
+        """See :meth:`Backend.leg_gravity`."""
+        out = kernel("leg_gravity")(self._t0(leg), q, self._lengths, self._masses, gravity_body)
+        return out["tau"], out["moment"]
+
+    def leg_ik(self, leg: int, p: Array, phi: Array) -> tuple[Array, NDArray[np.bool_]]:
+        """See :meth:`Backend.leg_ik`."""
+        out = kernel("leg_ik")(self._t0(leg), p, phi, self._lengths)
+        return np.swapaxes(out["q"], -1, -2), out["valid"] > 0.5
+
+    def pitch(self, leg: int, p: Array, beta: Array, normal_body: Array) -> tuple[Array, NDArray[np.bool_]]:
+        """See :meth:`Backend.pitch`."""
+        out = kernel("pitch")(self._t0(leg), p, beta, normal_body, self._lengths)
+        return out["phi"], out["valid"][..., 0] > 0.5
+
+    def contact_ik_candidates(self, leg: int, T: Array, p: Array, beta: Array, normal: Array) -> ContactCandidates:
+        """See :meth:`Backend.contact_ik_candidates`."""
+        out = kernel("contact_ik_all")(_column_major(T), self._t0(leg), p, beta, normal, self._lengths)
+        q = np.swapaxes(out["q"], -1, -2)
+        valid = out["valid"] > 0.5
+        inside = valid & ((q >= self.model.lower) & (q <= self.model.upper)).all(axis=-1)
+        return ContactCandidates(q, np.swapaxes(out["spherical"], -1, -2), valid, inside)
+
+    def contact_ik(self, leg: int, T: Array, p: Array, beta: Array, normal: Array) -> ContactIK:
+        """See :meth:`Backend.contact_ik`."""
+        c = self.contact_ik_candidates(leg, T, p, beta, normal)
+        any_inside, any_valid = c.inside.any(axis=-1), c.valid.any(axis=-1)
+        pick = np.where(any_inside, np.argmax(c.inside, axis=-1), np.where(any_valid, np.argmax(c.valid, axis=-1), 0))
+        status = np.where(any_inside, Status.OK, np.where(any_valid, Status.LIMITS, Status.UNREACHABLE))
+        q = np.take_along_axis(c.q, pick[..., None, None], axis=-2)[..., 0, :]
+        sph = np.take_along_axis(c.spherical, pick[..., None, None], axis=-2)[..., 0, :]
+        return ContactIK(q, sph, pick.astype(np.intc), status.astype(np.intc))
+
+    def stance_tangent(self, leg: int, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """See :meth:`Backend.stance_tangent`."""
+        out = kernel("stance_tangent")(self._t0(leg), q, self._lengths, normal_body)
+        return out["tangent"], out["beta"][..., 0], out["conditioning"][..., 0]
+
+    def stance_tangents(self, legs, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
+        """See :meth:`Backend.stance_tangents`."""
+        return self.stance_tangent(np.asarray(legs, dtype=np.intp), q, normal_body)
+
+    def robot_fk(self, Q: Array) -> Array:
+        """See :meth:`Backend.robot_fk`."""
+        return kernel("leg_fk")(self._theta0, Q, self._lengths)["T"][..., :3, 3]
+
+    def robot_kinematics(self, Q: Array) -> tuple[Array, Array, Array]:
+        """See :meth:`Backend.robot_kinematics`."""
+        T = kernel("leg_fk")(self._theta0, Q, self._lengths)["T"]
+        out = kernel("leg_jacobian")(self._theta0, Q, self._lengths)
+        return T, out["J"], out["Ja"]
+
+    def robot_gravity(self, Q: Array, gravity_body: Array) -> tuple[Array, Array]:
+        """See :meth:`Backend.robot_gravity`."""
+        out = kernel("leg_gravity")(self._theta0, Q, self._lengths, self._masses, gravity_body)
+        mass = self.model.body_mass + self.model.n_legs * float(self._masses.sum())
+        return out["tau"], out["moment"].sum(axis=-2) / mass
+
+    def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
+        """See :meth:`Backend.qp_identity`."""
+        return qp_identity(np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64), np.asarray(d, dtype=np.float64), meq)
+
+    def stance_legs(
+        self, legs, candidates, T, p, beta, normals, q_ref=None, max_jump: float = np.inf, margin: float = 0.0,
+        trust: float = np.inf, min_conditioning: float = 0.0,
+    ) -> StanceLegs:
+        """See :meth:`Backend.stance_legs`."""
+        legs = np.asarray(legs, dtype=np.intp)
+        g = len(legs)
+        cand = self.contact_ik_candidates(legs, T, p, beta, normals)
+        rows = np.arange(g)
+        pick = np.asarray(candidates, dtype=np.intp)
+        q = cand.q[rows, pick]
+        ok = cand.inside[rows, pick]
+        if q_ref is not None:
+            ok = ok & (np.abs(angle_difference(q, q_ref)) < max_jump).all(axis=-1)
+        n_body = np.asarray(normals) @ np.asarray(T)[:3, :3]
+        tangent, beta_q, conditioning = self.stance_tangent(legs, q, n_body)
+        ok = ok & (conditioning > min_conditioning) & np.isfinite(tangent).all(axis=-1)
+        room = beta_room(self.model.lower, self.model.upper, q, tangent, margin, trust)
+        return StanceLegs(q, ok, tangent, beta_q, conditioning, room, int(ok.sum()))

@@ -1,0 +1,122 @@
+"""The NumPy twin of the C library's ``spidersym_qp_identity``: the same dual active-set method, step for step.
+
+Minimise ``1/2 |x|^2 - d^T x`` subject to ``C[j] . x = b[j]`` for ``j < meq`` and ``>= b[j]`` for the rest (rows of
+unit length), by Goldfarb and Idnani's dual method for the identity Hessian (see
+``spidersym/codegen/templates/spidersym_statics.c``), then the least-norm correction of the equality rows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["qp_identity"]
+
+Array = NDArray[np.float64]
+_TOL = 1e-11
+
+
+def _givens(a: float, b: float) -> tuple[float, float]:
+    h = math.hypot(a, b)
+    return (1.0, 0.0) if h == 0.0 else (a / h, b / h)
+
+
+def _rotate(J: Array, i: int, j: int, c: float, s: float) -> None:
+    a, b = J[:, i].copy(), J[:, j].copy()
+    J[:, i], J[:, j] = c * a + s * b, -s * a + c * b
+
+
+def _drop(J: Array, R: Array, u: list, active: list, q: int, k: int) -> None:
+    del active[k], u[k]
+    R[:, k : q - 1] = R[:, k + 1 : q]
+    for j in range(k, q - 1):
+        c, s = _givens(R[j, j], R[j + 1, j])
+        a, b = R[j, j : q - 1].copy(), R[j + 1, j : q - 1].copy()
+        R[j, j : q - 1], R[j + 1, j : q - 1] = c * a + s * b, -s * a + c * b
+        _rotate(J, j, j + 1, c, s)
+
+
+def _solve(C: Array, b: Array, d: Array, meq: int) -> Array | None:
+    nc, nv = C.shape
+    x = d.astype(np.float64).copy()
+    J, R = np.eye(nv), np.zeros((nv, nv))
+    sgn, done = np.ones(nc), np.zeros(nc, dtype=bool)
+    active: list[int] = []
+    u: list[float] = []
+    next_eq = 0
+    for _ in range(10 * (nc + nv) + 100):
+        q = len(active)
+        xnorm = float(np.abs(x).max())
+        if next_eq < meq:
+            p = next_eq
+            next_eq += 1
+            sp = float(C[p] @ x - b[p])
+            sgn[p] = -1.0 if sp > 0.0 else 1.0
+            sp *= sgn[p]
+        else:
+            slack = C[meq:] @ x - b[meq:]
+            slack[done[meq:]] = np.inf
+            worst = -_TOL * max(1.0, xnorm)
+            if not len(slack) or slack.min() >= worst:
+                return x
+            p = meq + int(np.argmin(slack))  # (the first of equal minima, as the C loop's strict <)
+            sp = float(slack[p - meq])
+        uplus = 0.0
+        while True:
+            q = len(active)
+            dv = sgn[p] * (J.T @ C[p])
+            z = J[:, q:] @ dv[q:]
+            zn = float(dv[q:] @ dv[q:])
+            r = np.zeros(q)
+            for i in range(q - 1, -1, -1):
+                r[i] = (dv[i] - R[i, i + 1 : q] @ r[i + 1 :]) / R[i, i]
+            t1, drop = math.inf, -1
+            for i in range(q):
+                if active[i] >= meq and r[i] > 0.0 and u[i] / r[i] < t1:
+                    t1, drop = u[i] / r[i], i
+            t2 = -sp / zn if zn > 1e-24 else math.inf
+            if t2 == math.inf and p < meq and abs(sp) <= _TOL * max(1.0, xnorm):
+                done[p] = True  # an equality dependent on the active ones and already met
+                break
+            t = min(t1, t2)
+            if t == math.inf:
+                return None
+            for i in range(q):
+                u[i] -= t * r[i]
+            uplus += t
+            if t2 != math.inf:
+                x += t * z
+                sp += t * zn
+            if t == t2:
+                for i in range(nv - 1, q, -1):
+                    c, s = _givens(dv[i - 1], dv[i])
+                    dv[i - 1], dv[i] = c * dv[i - 1] + s * dv[i], 0.0
+                    _rotate(J, i - 1, i, c, s)
+                R[:, q] = 0.0
+                R[: q + 1, q] = dv[: q + 1]
+                active.append(p)
+                u.append(uplus)
+                done[p] = True
+                break
+            done[active[drop]] = False
+            _drop(J, R, u, active, q, drop)
+    raise RuntimeError("the dual active-set method did not terminate")  # pragma: no cover - a finite QP terminates
+
+
+def qp_identity(C: Array, b: Array, d: Array, meq: int) -> Array | None:
+    """The exact ``x``, or ``None`` where no ``x`` meets the constraints (``C (nc, nv)`` rows of unit length)."""
+    x = _solve(C, b, d, meq)
+    if x is None or meq == 0:
+        return x
+    A = C[:meq]
+    M = A @ A.T
+    try:
+        L = np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        return x  # (dependent rows: they are met as far as they can be)
+    if np.diag(L).min() ** 2 <= 1e-14:
+        return x
+    y = np.linalg.solve(M, b[:meq] - A @ x)
+    return x + A.T @ y
