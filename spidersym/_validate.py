@@ -13,6 +13,7 @@ from .errors import ValidationError
 UNIT_TOL = 1e-6
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_F64 = np.dtype(np.float64)
 
 
 def _fmt(value: object) -> str:
@@ -44,6 +45,8 @@ def finite(arr: NDArray[np.float64], name: str) -> NDArray[np.float64]:
 
 def vector(value: ArrayLike, name: str, size: int, *, batch: bool = False) -> NDArray[np.float64]:
     """A finite float array of shape ``(size,)`` or, with ``batch``, ``(..., size)``."""
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,) and math.isfinite(sum(value.tolist())):
+        return value  # the one-call fast path (a non-finite sum takes the checks below)
     arr = as_float_array(value, name)
     ok = arr.ndim >= 1 and arr.shape[-1] == size if batch else arr.shape == (size,)
     if not ok:
@@ -54,11 +57,23 @@ def vector(value: ArrayLike, name: str, size: int, *, batch: bool = False) -> ND
 
 def scalar(value: ArrayLike, name: str, *, batch: bool = False) -> NDArray[np.float64] | float:
     """A finite float (or, with ``batch``, a finite float array of any shape)."""
+    if type(value) is float and math.isfinite(value):  # the one-call fast path
+        return value
     arr = as_float_array(value, name)
     if not batch and arr.ndim != 0:
         raise ValidationError(f"{name} must be a scalar, got shape {arr.shape}")
     finite(arr, name)
     return float(arr) if arr.ndim == 0 else arr
+
+
+def joints(value: ArrayLike, name: str = "q") -> NDArray[np.float64]:
+    """Joint vectors: a finite float array of shape ``(4,)`` or ``(..., 4)`` (theta1…theta4 [rad])."""
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (4,) and math.isfinite(sum(value.tolist())):
+        return value  # the one-call fast path (a non-finite sum, NaN or an overflow, takes the checks below)
+    arr = as_float_array(value, name)
+    if arr.ndim == 0 or arr.shape[-1] != 4:
+        raise ValidationError(f"{name} must have shape (4,) or (..., 4) (theta1..theta4 in rad), got shape {arr.shape}")
+    return finite(arr, name)
 
 
 def unit_vector(value: ArrayLike, name: str) -> NDArray[np.float64]:

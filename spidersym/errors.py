@@ -16,6 +16,7 @@ __all__ = [
     "ContactError",
     "CodegenError",
     "SolverError",
+    "SpiderSymWarning",
 ]
 
 
@@ -70,3 +71,7 @@ class SolverError(SpiderSymError):
         super().__init__(message)
         self.problem = problem
         self.solution = solution
+
+
+class SpiderSymWarning(UserWarning):
+    """Warnings of spidersym: a slower path taken for a reason, an implausible value."""

@@ -13,12 +13,15 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 from functools import cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 from numpy.typing import NDArray
 
 from .errors import ValidationError
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 __all__ = [
     "JointType",
@@ -36,6 +39,7 @@ __all__ = [
     "system_mobility",
     "mobility_table",
     "MobilityTable",
+    "MAX_TABLE",
 ]
 
 #: Spatial mechanisms: a free rigid body has 6 DOF.
@@ -89,8 +93,8 @@ def _check_int(value: object, name: str, lo: int, hi: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise ValidationError(f"{name} must be an integer, got {value!r}")
     if value < lo or (hi is not None and value > hi):
-        rng = f"{lo}..{hi}" if hi is not None else f">= {lo}"
-        raise ValidationError(f"{name} must be in {rng}, got {value}")
+        rng = f"in {lo}..{hi}" if hi is not None else f">= {lo}"
+        raise ValidationError(f"{name} must be {rng}, got {value}")
     return int(value)
 
 
@@ -184,6 +188,8 @@ def derive_system_mobility() -> sp.Expr:
     body to the ground, so ``d - 1`` intermediate links per leg:
     ``n = 2 + g (d - 1)`` links (ground and body counted), ``j = g d`` joints of ``f = 1``.
     """
+    import sympy as sp  # (here: the CLI's other paths need no SymPy)
+
     d, g = sp.symbols("d g", integer=True, nonnegative=True)
     n = 2 + g * (d - 1)
     j = g * d
@@ -216,18 +222,41 @@ class MobilityTable:
         return [[d, *map(int, row)] for d, row in zip(self.d_values, self.values)]
 
 
+#: The largest table :func:`mobility_table` makes (rows x columns).
+MAX_TABLE = 1_000_000
+
+
 def mobility_table(d_values: Iterable[int] = range(3, 18), g_values: Iterable[int] = range(1, 9)) -> MobilityTable:
-    """Table I: system mobility for each ``d`` (rows) and ``g`` (columns), computed from
-    :func:`derive_system_mobility`'s expression.
+    """Table I: system mobility for each ``d`` (rows, >= 0) and ``g`` (columns, 0..32; 0 is the free body), evaluated from
+    :func:`derive_system_mobility`'s expression (vectorised: any size up to :data:`MAX_TABLE` cells is quick).
+
+    Raises:
+        ValidationError: no row or column, a value out of range, a table over :data:`MAX_TABLE` cells.
     """
     ds, gs = tuple(d_values), tuple(g_values)
     if not ds or not gs:
         raise ValidationError("a mobility table needs at least one d and one g value")
+    if len(ds) * len(gs) > MAX_TABLE:
+        raise ValidationError(f"a mobility table of {len(ds):,} x {len(gs):,} cells is over the cap of {MAX_TABLE:,}")
+    for d in ds:
+        _check_int(d, "d (DOF per leg)", 0)
+    for g in gs:
+        _check_int(g, "g (legs in contact)", 0, 32)
+    D, G = np.array(ds, dtype=np.int64)[:, None], np.array(gs, dtype=np.int64)[None, :]
+    values = np.zeros((len(ds), len(gs)), dtype=np.int64)
+    for (i, j), c in _mobility_terms():  # the polynomial's terms c d^i g^j, summed over the whole grid at once
+        values += c * D**i * G**j
+    return MobilityTable(ds, gs, values)
+
+
+@cache
+def _mobility_terms() -> tuple[tuple[tuple[int, int], int], ...]:
+    """The terms ``((i, j), c)`` of :func:`derive_system_mobility`'s polynomial ``sum c d^i g^j`` (integers)."""
+    import sympy as sp
+
     expr = derive_system_mobility()
     d_sym, g_sym = sorted(expr.free_symbols, key=lambda s: s.name)
-    values = np.empty((len(ds), len(gs)), dtype=np.int64)
-    for i, d in enumerate(ds):
-        for j, g in enumerate(gs):
-            system_mobility(d, g)  # validates d and g
-            values[i, j] = int(expr.subs({d_sym: d, g_sym: g}))
-    return MobilityTable(ds, gs, values)
+    terms = sp.Poly(expr, d_sym, g_sym).terms()
+    if not all(c.is_integer for _, c in terms):  # pragma: no cover - Kutzbach's count is integral
+        raise ValueError(f"M(d, g) = {expr} has a non-integer coefficient")
+    return tuple(((int(i), int(j)), int(c)) for (i, j), c in terms)

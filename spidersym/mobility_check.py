@@ -10,34 +10,16 @@ drops and the true (instantaneous) mobility is higher.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from functools import cache
 
 import numpy as np
-import sympy as sp
 from numpy.typing import NDArray
 
-from . import numeric, symbolic
-from .dh import CONTACT_TABLE, LEG_JOINTS, LENGTHS, SPHERICAL_JOINTS, THETA
+from .kernels import kernel
 from .mobility import robot_leg_dof, system_mobility
-from .model import N_LEGS, SpiderModel
-from .pose import make_transform, skew, so3_exp
-from .symbolic.program import Program
+from .model import SpiderModel
+from .pose import compose, skew, so3_exp
 
 __all__ = ["constraint_jacobian", "numeric_mobility", "MobilityCheck", "ModelCheckReport", "model_check"]
-
-
-@cache
-def _frames_fn() -> numeric.ProgramFunction:
-    frames = list(symbolic.leg_frames())
-    T4 = frames[-1]
-    frames.append(sp.ImmutableMatrix((T4 * symbolic.chain(CONTACT_TABLE[:1])).applyfunc(sp.expand)))
-    frames.append(sp.ImmutableMatrix((T4 * symbolic.chain(CONTACT_TABLE[:2])).applyfunc(sp.expand)))
-    prog = Program.from_matrices(
-        "leg_frames_contact",
-        [("theta0", (THETA[0],)), ("q", LEG_JOINTS), ("spherical", SPHERICAL_JOINTS), ("lengths", LENGTHS)],
-        {f"F{i}": f for i, f in enumerate(frames)},
-    )
-    return numeric.compile_program(prog)
 
 
 def constraint_jacobian(
@@ -56,7 +38,7 @@ def constraint_jacobian(
     g = len(legs)
     J = np.zeros((6 * g, 6 + 7 * g))
     for i, leg in enumerate(legs):
-        out = _frames_fn()(model.mount_angles[leg], q[i], spherical[i], model.lengths)
+        out = kernel("leg_contact_frames")(model.mount_angles[leg], q[i], spherical[i], model.lengths)
         frames = [T_world_body @ out[f"F{k}"] for k in range(7)]  # frames 0…6 in the world
         p7 = frames[4][:3, 3]
         rows = slice(6 * i, 6 * i + 6)
@@ -110,7 +92,7 @@ class ModelCheckReport:
 
 
 def _generic_config(model: SpiderModel, rng: np.random.Generator, g: int):
-    T = make_transform(so3_exp(rng.normal(size=3) * 0.3), rng.normal(size=3) * 0.02)
+    T = compose(so3_exp(rng.normal(size=3) * 0.3), rng.normal(size=3) * 0.02)
     legs = list(range(g))
     lo, hi = model.lower, model.upper
     q = rng.uniform(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo), size=(g, 4))
@@ -120,7 +102,7 @@ def _generic_config(model: SpiderModel, rng: np.random.Generator, g: int):
 
 
 def model_check(model: SpiderModel | None = None, *, seed: int = 0) -> ModelCheckReport:
-    """Compare the rank-based mobility with Kutzbach's ``M(7, g)`` for g = 1…8 legs in contact at
+    """Compare the rank-based mobility with Kutzbach's ``M(7, g)`` for g = 1…n_legs legs in contact at
     seeded random generic poses, and at candidate singular configurations: fully stretched legs
     (hip, knee, ankle and foot on one line), a foot on its hip's yaw axis, and a gimbal-locked
     spherical joint (theta6 = 0)."""
@@ -128,18 +110,19 @@ def model_check(model: SpiderModel | None = None, *, seed: int = 0) -> ModelChec
     rng = np.random.default_rng(seed)
     d = robot_leg_dof(contact=True)
     generic = []
-    for g in range(1, N_LEGS + 1):
+    for g in range(1, model.n_legs + 1):
         T, legs, q, sph = _generic_config(model, rng, g)
         m = numeric_mobility(constraint_jacobian(model, T, legs, q, sph))
-        generic.append(MobilityCheck(g, system_mobility(d, g), m, "generic pose", [model.leg_names[k] for k in legs]))
+        generic.append(MobilityCheck(g, system_mobility(d, g, n_legs=model.n_legs), m, "generic pose", [model.leg_names[k] for k in legs]))
     singular = []
+    n = model.n_legs
     cases = (
         (4, "one stance leg fully stretched (theta3 = theta4 = 0)"),
-        (6, "every stance leg fully stretched"),
-        (7, "every stance leg fully stretched"),
-        (8, "every stance leg fully stretched"),
-        (8, "every stance foot on its hip's yaw axis"),
-        (8, "every spherical joint gimbal-locked (theta6 = 0)"),
+        (n - 2, "every stance leg fully stretched"),
+        (n - 1, "every stance leg fully stretched"),
+        (n, "every stance leg fully stretched"),
+        (n, "every stance foot on its hip's yaw axis"),
+        (n, "every spherical joint gimbal-locked (theta6 = 0)"),
     )
     for g, what in cases:
         T, legs, q, sph = _generic_config(model, rng, g)
@@ -154,5 +137,5 @@ def model_check(model: SpiderModel | None = None, *, seed: int = 0) -> ModelChec
         else:
             sph[:, 1] = 0.0
         m = numeric_mobility(constraint_jacobian(model, T, legs, q, sph))
-        singular.append(MobilityCheck(g, system_mobility(d, g), m, what, [model.leg_names[k] for k in legs]))
+        singular.append(MobilityCheck(g, system_mobility(d, g, n_legs=n), m, what, [model.leg_names[k] for k in legs]))
     return ModelCheckReport(generic, singular)

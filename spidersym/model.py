@@ -1,45 +1,69 @@
-"""The constant robot model: lengths, mount angles, joint limits, nominal posture, mass.
+"""The constant robot model: legs, lengths, mount angles, joint limits, nominal posture, masses, torque limits.
 
-:class:`SpiderModel` is a frozen value: every field is checked when it is built, and it never
-changes afterwards. Kinematics that depend only on the model and the joints (forward kinematics,
-Jacobians, the leg's points) are methods; they evaluate the SymPy derivation through
-:mod:`spidersym.numeric`.
+:class:`SpiderModel` is a frozen value: every field is checked when it is built, and it never changes
+afterwards. Its kinematics methods (forward kinematics, Jacobians, IK, contact IK) validate their input
+and evaluate the model's backend (:attr:`SpiderModel.backend`: the compiled C where a compiler works, else
+NumPy; see :mod:`spidersym.backends`).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field, fields
+import warnings
+from dataclasses import dataclass, fields
 from functools import cached_property
 from os import PathLike
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as _kin
-from . import numeric
-from ._validate import as_float_array, finite
-from .errors import UnknownLegError, ValidationError
+from ._validate import as_float_array, finite, joints, scalar
+from .backends import default_backend
+from .backends.c.signatures import MAX_LEGS
+from .errors import SpiderSymWarning, UnknownLegError, ValidationError
+from .kinematics.contact import preferred as _contact_preferred
+from .legs import alternating_groups, default_leg_names, default_mount_angles
 
-__all__ = ["SpiderModel", "Leg", "LEG_NAMES", "GROUP_A", "GROUP_B", "N_LEGS", "N_JOINTS", "JOINT_NAMES"]
+if TYPE_CHECKING:
+    from .backends import Backend
 
-#: Number of legs and of actuated joints per leg.
-N_LEGS = 8
+__all__ = [
+    "SpiderModel",
+    "Leg",
+    "LEG_NAMES",
+    "GROUP_A",
+    "GROUP_B",
+    "N_JOINTS",
+    "JOINT_NAMES",
+    "LINK_RADIUS",
+    "default_leg_names",
+    "default_mount_angles",
+    "alternating_groups",
+]
+
+#: Actuated joints per leg, and their names: q = (theta1, theta2, theta3, theta4).
 N_JOINTS = 4
-#: Leg names by index k (mount angle 22.5° + 45°·k, counter-clockwise seen from above).
-LEG_NAMES: tuple[str, ...] = ("L1", "L2", "L3", "L4", "R4", "R3", "R2", "R1")
-#: Joint names of one leg, q = (theta1, theta2, theta3, theta4).
 JOINT_NAMES: tuple[str, ...] = ("theta1", "theta2", "theta3", "theta4")
-#: Alternate-tetrapod groups (leg names).
-GROUP_A: tuple[str, ...] = ("R1", "R3", "L2", "L4")
-GROUP_B: tuple[str, ...] = ("R2", "R4", "L1", "L3")
+#: The legs' segments are capsules of this radius [m] (leg clearance, hip spacing, URDF/MJCF geometry).
+LINK_RADIUS = 0.004
+#: Lengths outside this range [m] draw a plausibility warning (millimetres given for metres, say).
+PLAUSIBLE_LENGTH = (1e-3, 1.0)
 
-#: A leg, by index 0…7 or by name ("L1" … "R1").
+#: A leg, by index 0…n-1 or by name ("L1" … "R1").
 Leg = Union[int, str, np.integer]
 
 _DEG = math.pi / 180.0
+
+#: The default model's leg names and alternate-tetrapod groups.
+LEG_NAMES: tuple[str, ...] = default_leg_names(8)
+GROUP_A: tuple[str, ...] = ("R1", "R3", "L2", "L4")
+GROUP_B: tuple[str, ...] = ("R2", "R4", "L1", "L3")
+
+_LENGTHS = ("len_hip", "len_f", "len_t", "len_m")
+_DERIVED = ("backend", "_hash", "_lookup", "mount_angles_array", "lower", "upper", "nominal", "nominal_height")
 
 
 def _floats(value: Any, name: str, shape: tuple[int, ...]) -> tuple:
@@ -50,28 +74,42 @@ def _floats(value: Any, name: str, shape: tuple[int, ...]) -> tuple:
     return tuple(map(tuple, arr.tolist())) if len(shape) == 2 else tuple(arr.tolist())
 
 
+def _positive(value: Any, name: str, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValidationError(f"{name} must be a number in {unit}, got {value!r}")
+    if not math.isfinite(value) or value <= 0:
+        raise ValidationError(f"{name} must be a positive finite number in {unit}, got {value!r}")
+    return float(value)
+
+
 @dataclass(frozen=True)
 class SpiderModel:
-    """Eight identical 4-DOF legs on a round body (paper section IV, Table II).
+    """Identical 4-DOF legs mounted radially on a round body (paper section IV, Table II).
 
     Attributes:
         len_hip: body centre to hip, along the mount direction [m].
         len_f: femur length, hip to knee [m].
         len_t: tibia length, knee to the metatarsus joint P4 [m].
         len_m: metatarsus length, P4 to the foot tip [m].
-        mount_angles: theta0 of each leg, index order [rad].
-        joint_limits: ``(lower, upper)`` of theta1…theta4, the same for every leg [rad],
-            each within [-pi, pi].
+        mount_angles: theta0 of each leg, index order, counter-clockwise and within one turn [rad];
+            default evenly spaced (:func:`default_mount_angles`).
+        joint_limits: ``(lower, upper)`` of theta1…theta4, the same for every leg [rad], each within [-pi, pi].
         nominal_q: the nominal posture (theta1…theta4) [rad], inside the limits.
         mass: total mass [kg].
-        leg_names: the legs' names, index order.
+        leg_names: the legs' names, index order; default :func:`default_leg_names`.
+        n_legs: the number of legs, even, 4…32; default that of ``mount_angles`` or ``leg_names``, else 8.
+        body_mass_fraction: share of ``mass`` in the body plate (centre of mass at the body origin); the rest is
+            split evenly over the legs and, within a leg, over femur, tibia and metatarsus by length (uniform
+            rods; the coxa is massless). Statics and the URDF/MJCF export use this one distribution.
+        torque_limits: the largest torque each motor (theta1…theta4) gives [N m]; default 0.25 N m, a
+            metal-gear micro servo's stall torque (about 2.5 kg cm), see ``docs/statics.md``.
     """
 
     len_hip: float = 0.050
     len_f: float = 0.060
     len_t: float = 0.060
     len_m: float = 0.050
-    mount_angles: tuple[float, ...] = tuple((22.5 + 45.0 * k) * _DEG for k in range(N_LEGS))
+    mount_angles: tuple[float, ...] | None = None
     joint_limits: tuple[tuple[float, float], ...] = (
         (-30.0 * _DEG, 30.0 * _DEG),
         (-60.0 * _DEG, 90.0 * _DEG),
@@ -80,44 +118,95 @@ class SpiderModel:
     )
     nominal_q: tuple[float, ...] = (0.0, 30.0 * _DEG, -80.0 * _DEG, 20.0 * _DEG)
     mass: float = 0.5
-    leg_names: tuple[str, ...] = field(default=LEG_NAMES)
+    leg_names: tuple[str, ...] | None = None
+    n_legs: int | None = None
+    body_mass_fraction: float = 0.5
+    torque_limits: tuple[float, ...] = (0.25, 0.25, 0.25, 0.25)
 
     def __post_init__(self) -> None:
-        for name in ("len_hip", "len_f", "len_t", "len_m", "mass"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ValidationError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(value) or value <= 0:
-                unit = "kg" if name == "mass" else "m"
-                raise ValidationError(f"{name} must be a positive finite length/mass in {unit}, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        object.__setattr__(self, "mount_angles", _floats(self.mount_angles, "mount_angles", (N_LEGS,)))
+        for name in _LENGTHS:
+            object.__setattr__(self, name, _positive(getattr(self, name), name, "m"))
+        object.__setattr__(self, "mass", _positive(self.mass, "mass", "kg"))
+        n = self._count()
+        object.__setattr__(self, "n_legs", n)
+        mounts = default_mount_angles(n) if self.mount_angles is None else _floats(self.mount_angles, "mount_angles", (n,))
+        object.__setattr__(self, "mount_angles", mounts)
+        object.__setattr__(self, "joint_limits", self._limits())
+        object.__setattr__(self, "nominal_q", self._nominal())
+        names = default_leg_names(n) if self.leg_names is None else tuple(self.leg_names)
+        if len(names) != n or not all(isinstance(s, str) and s for s in names) or len({s.upper() for s in names}) != n:
+            raise ValidationError(f"leg_names must be {n} distinct non-empty strings (case-insensitive), got {names!r}")
+        object.__setattr__(self, "leg_names", names)
+        frac = scalar(self.body_mass_fraction, "body_mass_fraction")
+        if not 0.0 <= frac <= 1.0:
+            raise ValidationError(f"body_mass_fraction must be in [0, 1], got {frac!r}")
+        object.__setattr__(self, "body_mass_fraction", frac)
+        limits = _floats(self.torque_limits, "torque_limits", (N_JOINTS,))
+        if min(limits) <= 0:
+            raise ValidationError(f"torque_limits must be > 0 N m for every joint, got {limits!r}")
+        object.__setattr__(self, "torque_limits", limits)
+        self._check_mounts()
+        self._check_plausible()
+
+    # ------------------------------------------------------------------ validation
+    def _count(self) -> int:
+        n = self.n_legs
+        for other in (self.mount_angles, self.leg_names):
+            if n is None and other is not None and not isinstance(other, str):
+                n = len(other)
+        if n is None:
+            return 8
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4 or n % 2 or n > MAX_LEGS:
+            raise ValidationError(f"n_legs must be an even integer in 4..{MAX_LEGS}, got {n!r}")
+        return int(n)
+
+    def _limits(self) -> tuple[tuple[float, float], ...]:
         limits = _floats(self.joint_limits, "joint_limits", (N_JOINTS, 2))
         for j, (lo, hi) in enumerate(limits):
             if not lo < hi:
-                raise ValidationError(
-                    f"joint_limits of {JOINT_NAMES[j]}: lower {lo!r} rad must be below upper {hi!r} rad"
-                )
+                raise ValidationError(f"joint_limits of {JOINT_NAMES[j]}: lower {lo!r} rad must be below upper {hi!r} rad")
             if lo < -math.pi or hi > math.pi:
-                raise ValidationError(
-                    f"joint_limits of {JOINT_NAMES[j]} must lie within [-pi, pi] rad, got ({lo!r}, {hi!r})"
-                )
-        object.__setattr__(self, "joint_limits", limits)
+                raise ValidationError(f"joint_limits of {JOINT_NAMES[j]} must lie within [-pi, pi] rad, got ({lo!r}, {hi!r})")
+        return limits
+
+    def _nominal(self) -> tuple[float, ...]:
         nominal = _floats(self.nominal_q, "nominal_q", (N_JOINTS,))
         for j, value in enumerate(nominal):
-            lo, hi = limits[j]
+            lo, hi = self.joint_limits[j]
             if not lo <= value <= hi:
+                raise ValidationError(f"nominal_q {JOINT_NAMES[j]} = {value!r} rad lies outside its limits [{lo!r}, {hi!r}] rad")
+        return nominal
+
+    def _check_mounts(self) -> None:
+        """Mount angles counter-clockwise within one turn, neighbouring hips apart by more than a leg's thickness."""
+        a = self.mount_angles
+        n = self.n_legs
+        steps = [a[k + 1] - a[k] for k in range(n - 1)] + [a[0] + 2 * math.pi - a[-1]]
+        for k, step in enumerate(steps):
+            j = (k + 1) % n
+            gap = 2.0 * self.len_hip * math.sin(max(step, 0.0) / 2.0)
+            if step <= 0 or gap < 2.0 * LINK_RADIUS:
                 raise ValidationError(
-                    f"nominal_q {JOINT_NAMES[j]} = {value!r} rad lies outside its limits [{lo!r}, {hi!r}] rad"
+                    f"mount angles of {self.leg_names[k]} ({math.degrees(a[k]):.4g} deg) and {self.leg_names[j]} "
+                    f"({math.degrees(a[j]):.4g} deg) put their hips {gap * 1e3:.3g} mm apart: they must increase "
+                    f"counter-clockwise within one turn, with neighbouring hips more than a leg's thickness "
+                    f"({2e3 * LINK_RADIUS:g} mm, two link radii) apart"
                 )
-        object.__setattr__(self, "nominal_q", nominal)
-        names = tuple(self.leg_names)
-        if len(names) != N_LEGS or not all(isinstance(n, str) and n for n in names) or len(set(names)) != N_LEGS:
-            raise ValidationError(f"leg_names must be {N_LEGS} distinct non-empty strings, got {names!r}")
-        object.__setattr__(self, "leg_names", names)
+
+    def _check_plausible(self) -> None:
+        lo, hi = PLAUSIBLE_LENGTH
+        for name in _LENGTHS:
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                warnings.warn(
+                    f"spidersym: {name} = {value:g} m is not a plausible leg segment (expected {lo:g}..{hi:g} m); "
+                    f"lengths are in metres (60 mm is 0.06)",
+                    SpiderSymWarning,
+                    stacklevel=4,
+                )
 
     def __hash__(self) -> int:
-        # computed once: models key the caches of compiled kinematics, looked up in inner loops
+        # computed once: models key caches looked up in inner loops
         value = self.__dict__.get("_hash")
         if value is None:
             value = hash(tuple(getattr(self, f.name) for f in fields(self)))
@@ -125,9 +214,8 @@ class SpiderModel:
         return value
 
     def __getstate__(self) -> dict[str, Any]:
-        state = dict(self.__dict__)
-        state.pop("_hash", None)  # (string hashes differ between processes)
-        return state
+        # the fields only: derived values (the backend's library handle among them) are rebuilt on demand
+        return {k: v for k, v in self.__dict__.items() if k not in _DERIVED}
 
     # ------------------------------------------------------------------ construction, I/O
     @classmethod
@@ -136,7 +224,7 @@ class SpiderModel:
         return cls()
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON form (SI units, radians)."""
+        """Plain-JSON form (SI units, radians), every field explicit."""
         return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
 
     @classmethod
@@ -156,25 +244,44 @@ class SpiderModel:
 
     @classmethod
     def from_json(cls, path: str | PathLike[str]) -> SpiderModel:
-        """Read a model from a JSON file (the form of :meth:`to_dict`)."""
+        """Read a model from a JSON file (UTF-8, the form of :meth:`to_dict`; see ``docs/model.md``)."""
         try:
             with open(path, encoding="utf-8") as fh:
                 data = json.load(fh)
         except OSError as exc:
             raise ValidationError(f"cannot read model file {str(path)!r}: {exc.strerror}") from exc
+        except UnicodeDecodeError as exc:
+            raise ValidationError(f"model file {str(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
         except json.JSONDecodeError as exc:
             raise ValidationError(f"model file {str(path)!r} is not valid JSON: {exc}") from exc
         return cls.from_dict(data)
 
-    # ------------------------------------------------------------------ arrays and lookup
+    # ------------------------------------------------------------------ arrays, masses and lookup
     @property
     def lengths(self) -> tuple[float, float, float, float]:
         """``(len_hip, len_f, len_t, len_m)`` [m]."""
         return (self.len_hip, self.len_f, self.len_t, self.len_m)
 
+    @property
+    def body_mass(self) -> float:
+        """The body plate's mass [kg]."""
+        return self.mass * self.body_mass_fraction
+
+    @property
+    def link_masses(self) -> tuple[float, float, float]:
+        """Femur, tibia and metatarsus of one leg [kg] (see ``body_mass_fraction``)."""
+        leg = self.mass * (1.0 - self.body_mass_fraction) / self.n_legs
+        total = self.len_f + self.len_t + self.len_m
+        return (leg * self.len_f / total, leg * self.len_t / total, leg * self.len_m / total)
+
+    @property
+    def groups(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """The alternating groups by index (:func:`alternating_groups`)."""
+        return alternating_groups(self.n_legs)
+
     @cached_property
     def mount_angles_array(self) -> NDArray[np.float64]:
-        """Mount angles theta0, shape (8,) [rad] (read-only)."""
+        """Mount angles theta0, shape (n_legs,) [rad] (read-only)."""
         return _frozen(np.array(self.mount_angles))
 
     @cached_property
@@ -195,25 +302,31 @@ class SpiderModel:
     @cached_property
     def nominal_height(self) -> float:
         """Height of the body origin over the feet in the nominal posture [m] (0.04096 m by default)."""
-        return float(-self.leg_fk(0, self.nominal)[2, 3])
+        return float(-self.backend.leg_fk(0, self.nominal)[2, 3])
 
     @property
     def reach(self) -> tuple[float, float]:
         """Inner and outer radius of the ankle's (P4's) annulus about the hip [m]."""
         return (abs(self.len_f - self.len_t), self.len_f + self.len_t)
 
+    @cached_property
+    def _lookup(self) -> dict[str, int]:
+        return {name.upper(): k for k, name in enumerate(self.leg_names)}
+
     def leg_index(self, leg: Leg) -> int:
-        """Index 0…7 of a leg given by index or name (names are case-insensitive)."""
-        if isinstance(leg, (int, np.integer)) and not isinstance(leg, bool):
-            if 0 <= int(leg) < N_LEGS:
-                return int(leg)
-            raise UnknownLegError(f"leg index {int(leg)} is out of range 0..{N_LEGS - 1}")
+        """Index 0…n-1 of a leg given by index or name (names are case-insensitive)."""
+        if type(leg) is int and 0 <= leg < self.n_legs:  # the one-call fast path
+            return leg
         if isinstance(leg, str):
-            upper = [n.upper() for n in self.leg_names]
-            if leg.upper() in upper:
-                return upper.index(leg.upper())
-            raise UnknownLegError(f"unknown leg {leg!r}; valid names are {', '.join(self.leg_names)}")
-        raise UnknownLegError(f"a leg is an index 0..{N_LEGS - 1} or a name in {self.leg_names}, got {leg!r}")
+            k = self._lookup.get(leg.upper())
+            if k is None:
+                raise UnknownLegError(f"unknown leg {leg!r}; valid names are {', '.join(self.leg_names)}")
+            return k
+        if isinstance(leg, (int, np.integer)) and not isinstance(leg, bool):
+            if 0 <= leg < self.n_legs:
+                return int(leg)
+            raise UnknownLegError(f"leg index {int(leg)} is out of range 0..{self.n_legs - 1}")
+        raise UnknownLegError(f"a leg is an index 0..{self.n_legs - 1} or a name in {self.leg_names}, got {leg!r}")
 
     def leg_name(self, leg: Leg) -> str:
         """Name of a leg given by index or name."""
@@ -225,65 +338,68 @@ class SpiderModel:
         ``checked=False`` skips the input checks (for solvers' inner loops: ``q`` must be a finite float
         array of shape ``(..., 4)``).
         """
-        arr = self._joints(q) if checked else q
+        arr = joints(q) if checked else q
         if tol:
             return ((arr >= self.lower - tol) & (arr <= self.upper + tol)).all(axis=-1)
         return ((arr >= self.lower) & (arr <= self.upper)).all(axis=-1)
 
     def limit_margin(self, q: ArrayLike) -> NDArray[np.float64]:
         """Signed distance of each joint to its nearest limit [rad], ``(..., 4)``; negative outside."""
-        arr = self._joints(q)
+        arr = joints(q)
         return np.minimum(arr - self.lower, self.upper - arr)
 
-    # ------------------------------------------------------------------ forward kinematics
-    def _joints(self, q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
-        arr = as_float_array(q, name)
-        if arr.ndim == 0 or arr.shape[-1] != N_JOINTS:
-            raise ValidationError(f"{name} must have shape (4,) or (N, 4) (theta1..theta4 in rad), got shape {arr.shape}")
-        return finite(arr, name)
-
-    def _eval(self, fn: numeric.ProgramFunction, leg: Leg, q: ArrayLike) -> dict[str, NDArray[np.float64]]:
-        theta0 = self.mount_angles[self.leg_index(leg)]
-        return fn(theta0, self._joints(q), self.lengths)
+    # ------------------------------------------------------------------ kinematics
+    @cached_property
+    def backend(self) -> Backend:
+        """The model's kinematics backend, chosen once: compiled C where a compiler works, else NumPy with one
+        warning naming the cause (``SPIDERSYM_BACKEND=c|numpy`` forces a choice; see
+        :func:`spidersym.backends.default_backend`)."""
+        return default_backend(self)
 
     def leg_fk(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """``T_body_foot``: frame 4 (foot tip, x = approach vector) in the body frame.
 
         Args:
-            leg: index 0…7 or name.
-            q: joints (theta1…theta4) [rad], shape ``(4,)`` or ``(N, 4)``.
+            leg: index or name.
+            q: joints (theta1…theta4) [rad], shape ``(4,)`` or ``(..., 4)``.
 
         Returns:
-            ``(4, 4)`` or ``(N, 4, 4)`` homogeneous transforms [m].
+            ``(4, 4)`` or ``(..., 4, 4)`` homogeneous transforms [m].
         """
-        return self._eval(numeric.leg_fk_fn(), leg, q)["T"]
+        return self.backend.leg_fk(self.leg_index(leg), joints(q))
 
     def leg_points(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """Hip, knee, tibia end (P4) and foot tip in the body frame [m], ``(..., 4, 3)``."""
-        return self._eval(numeric.leg_points_fn(), leg, q)["points"]
+        return self.backend.leg_points(self.leg_index(leg), joints(q))
 
     def leg_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """Foot-position Jacobian d p_body / d q [m/rad], ``(..., 3, 4)``."""
-        return self._eval(numeric.leg_jacobian_fn(), leg, q)["J"]
+        return self.backend.leg_jacobian(self.leg_index(leg), joints(q))[0]
 
     def approach_jacobian(self, leg: Leg, q: ArrayLike) -> NDArray[np.float64]:
         """Approach-vector Jacobian d a_body / d q [1/rad], ``(..., 3, 4)``."""
-        return self._eval(numeric.leg_jacobian_fn(), leg, q)["Ja"]
+        return self.backend.leg_jacobian(self.leg_index(leg), joints(q))[1]
 
     def robot_fk(self, Q: ArrayLike) -> NDArray[np.float64]:
-        """Every foot's ``T_body_foot`` for the robot's joints ``Q`` of shape ``(8, 4)`` or
-        ``(N, 8, 4)``; returns ``(8, 4, 4)`` or ``(N, 8, 4, 4)``.
-        """
-        arr = self._joints(Q, "Q")
-        if arr.ndim < 2 or arr.shape[-2] != N_LEGS:
-            raise ValidationError(f"Q must have shape (8, 4) or (N, 8, 4), got shape {arr.shape}")
-        return numeric.leg_fk_fn()(self.mount_angles_array, arr, self.lengths)["T"]
+        """Every foot's ``T_body_foot`` for the robot's joints ``Q`` of shape ``(n_legs, 4)`` or ``(..., n_legs, 4)``;
+        returns ``(n_legs, 4, 4)`` or ``(..., n_legs, 4, 4)``."""
+        arr = self.robot_joints(Q)
+        return self.backend.robot_frames(arr)
+
+    def robot_joints(self, Q: ArrayLike, name: str = "Q") -> NDArray[np.float64]:
+        """``Q`` checked as the whole robot's joints, ``(..., n_legs, 4)`` [rad]."""
+        arr = as_float_array(Q, name)
+        n = self.n_legs
+        if arr.ndim < 2 or arr.shape[-2:] != (n, N_JOINTS):
+            raise ValidationError(
+                f"{name} must have shape ({n}, 4) or (..., {n}, 4): one row (theta1..theta4 [rad]) per leg, got shape {arr.shape}"
+            )
+        return finite(arr, name)
 
     def nominal_robot_q(self) -> NDArray[np.float64]:
-        """The nominal posture for every leg, shape (8, 4) [rad]."""
-        return np.tile(self.nominal, (N_LEGS, 1))
+        """The nominal posture for every leg, shape (n_legs, 4) [rad]."""
+        return np.tile(self.nominal, (self.n_legs, 1))
 
-    # ------------------------------------------------------------------ inverse kinematics
     def leg_ik(
         self,
         leg: Leg,
@@ -313,17 +429,27 @@ class SpiderModel:
         beta: float,
         normal: ArrayLike = (0.0, 0.0, 1.0),
         *,
-        branch: _kin.Branch = _kin.Branch.FACING_KNEE_UP,
+        branch: _kin.Branch | None = None,
+        pitch: _kin.Pitch | None = None,
+        within_limits: bool = False,
     ) -> _kin.ContactSolution:
         """Contact IK of a stance leg; see :func:`spidersym.kinematics.contact_ik`."""
-        return _kin.contact_ik(self, leg, T_world_body, p_world, beta, normal, branch=branch)
+        if branch is None and pitch is None and not within_limits:  # the one-call path: one function less
+            return _contact_preferred(self, leg, T_world_body, p_world, beta, normal)
+        return _kin.contact_ik(self, leg, T_world_body, p_world, beta, normal, branch=branch, pitch=pitch,
+                               within_limits=within_limits)
+
+    def contact_ik_candidates(self, leg: Leg, T_world_body: ArrayLike, p_world: ArrayLike, beta: float,
+                              normal: ArrayLike = (0.0, 0.0, 1.0)) -> list[_kin.ContactSolution]:
+        """Every contact-IK candidate that reaches; see :func:`spidersym.kinematics.contact_ik_candidates`."""
+        return _kin.contact_ik_candidates(self, leg, T_world_body, p_world, beta, normal)
 
     def contact_fk(self, leg: Leg, q: ArrayLike, spherical: ArrayLike, T_world_contact: ArrayLike) -> NDArray[np.float64]:
         """Body pose from one stance leg; see :func:`spidersym.kinematics.contact_fk`."""
         return _kin.contact_fk(self, leg, q, spherical, T_world_contact)
 
     def robot_ik(self, T_world_body: ArrayLike, contacts: dict, **kwargs: Any) -> NDArray[np.float64]:
-        """Whole-robot joints ``(8, 4)`` for a body pose and stance feet; see :func:`spidersym.kinematics.robot_ik`."""
+        """Whole-robot joints ``(n_legs, 4)`` for a body pose and stance feet; see :func:`spidersym.kinematics.robot_ik`."""
         return _kin.robot_ik(self, T_world_body, contacts, **kwargs)
 
 

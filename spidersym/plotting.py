@@ -16,13 +16,19 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from .model import Leg, SpiderModel
-    from .plane import Plane
-    from .workspace import WorkspaceSlice
+    from .reach import WorkspaceSlice
 
-__all__ = ["draw_leg", "draw_body", "draw_robot", "draw_plane", "draw_workspace", "set_equal_3d", "LEG_COLORS"]
+from .surfaces import Cylinder, Plane, Surface, Terrain
 
-#: One colour per leg, index order.
-LEG_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf")
+__all__ = ["draw_leg", "draw_body", "draw_robot", "draw_plane", "draw_surface", "draw_workspace", "set_equal_3d", "LEG_COLORS", "leg_color"]
+
+#: Leg colours, index order (cycled for more legs).
+LEG_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
+
+
+def leg_color(k: int) -> str:
+    """The colour of leg ``k``."""
+    return LEG_COLORS[k % len(LEG_COLORS)]
 
 
 def _world(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -35,7 +41,7 @@ def draw_leg(
     """Draw one leg (hip, knee, P4, foot) as a polyline; the foot tip as a dot."""
     T = np.eye(4) if T_world_body is None else np.asarray(T_world_body, dtype=float)
     pts = _world(T, model.leg_points(leg, q))
-    style = {"color": LEG_COLORS[model.leg_index(leg)], "lw": 2.0} | style
+    style = {"color": leg_color(model.leg_index(leg)), "lw": 2.0} | style
     ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], marker="o", ms=3, **style)
     return ax
 
@@ -62,6 +68,40 @@ def draw_plane(ax: Axes, plane: Plane, center: ArrayLike, size: float = 0.3, **s
     return ax
 
 
+def draw_surface(ax: Axes, surface: Surface, center: ArrayLike, size: float = 0.3, **style: Any) -> Axes:
+    """Draw the surface around ``center`` [m]: a square patch of a plane, a strip of a cylinder's climbing side,
+    the faces of a terrain profile near it."""
+    if isinstance(surface, Plane):
+        return draw_plane(ax, surface, center, size, **style)
+    look = {"color": "0.8", "alpha": 0.4} | style
+    c = np.asarray(center, dtype=float)
+    if isinstance(surface, Cylinder):
+        a, side = surface.a, surface.side
+        foot = np.array(surface.point) + ((c - np.array(surface.point)) @ a) * a
+        t = np.linspace(-size / 2, size / 2, 2)
+        phi = np.linspace(-np.pi / 2, np.pi / 2, 13)
+        other = np.cross(a, side)
+        T, P = np.meshgrid(t, phi)
+        pts = foot + T[..., None] * a + surface.radius * (np.cos(P)[..., None] * side + np.sin(P)[..., None] * other)
+        ax.plot_surface(pts[..., 0], pts[..., 1], pts[..., 2], **look)
+        return ax
+    if isinstance(surface, Terrain):
+        prof = surface.points2
+        y = np.array([c[1] - size / 2, c[1] + size / 2])
+        for i in range(surface.n_faces):
+            a, b = prof[i], prof[i + 1]
+            d = b - a
+            s0, s1 = np.clip(((c[[0, 2]] - a) @ d / (d @ d)) + np.array([-1, 1]) * size / np.linalg.norm(d), 0.0, 1.0)
+            if s1 - s0 < 1e-9:
+                continue
+            ends = a + np.outer([s0, s1], d)
+            X, Y = np.meshgrid(ends[:, 0], y, indexing="ij")
+            Z = np.repeat(ends[:, 1:2], 2, axis=1)
+            ax.plot_surface(X, Y, Z, **look)
+        return ax
+    raise TypeError(f"cannot draw a {type(surface).__name__}")
+
+
 def draw_robot(
     ax: Axes,
     model: SpiderModel,
@@ -69,19 +109,23 @@ def draw_robot(
     Q: ArrayLike,
     *,
     contact: Sequence[bool] | None = None,
-    plane: Plane | None = None,
+    surface: Surface | None = None,
+    labels: bool = False,
 ) -> Axes:
-    """Draw the body, the eight legs (stance feet marked with a black ring) and the substrate."""
+    """Draw the body, every leg (stance feet marked with a black ring, with their names where ``labels``) and the
+    surface (:func:`draw_surface`)."""
     T = np.asarray(T_world_body, dtype=float)
     Q = np.asarray(Q, dtype=float)
-    if plane is not None:
-        draw_plane(ax, plane, T[:3, 3], size=0.45)
+    if surface is not None:
+        draw_surface(ax, surface, T[:3, 3], size=0.45)
     draw_body(ax, model, T)
-    for k in range(8):
+    for k in range(model.n_legs):
         draw_leg(ax, model, k, Q[k], T)
+        foot = _world(T, model.leg_points(k, Q[k])[-1:])[0]
         if contact is not None and contact[k]:
-            foot = _world(T, model.leg_points(k, Q[k])[-1:])[0]
             ax.scatter(*foot, s=60, facecolors="none", edgecolors="k")
+        if labels:
+            ax.text(*foot, f" {model.leg_names[k]}", fontsize=7, color=leg_color(k))
     return set_equal_3d(ax)
 
 

@@ -17,9 +17,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import numeric
-from ._validate import as_float_array, finite, transform, vector
+from ._validate import as_float_array, finite, rotation, scalar, transform, vector
 from .errors import ValidationError
+from .kernels import kernel
 
 __all__ = [
     "rot_x",
@@ -31,6 +31,7 @@ __all__ = [
     "transform_to_pose",
     "as_transform",
     "make_transform",
+    "compose",
     "invert",
     "skew",
     "so3_exp",
@@ -47,21 +48,26 @@ def angle_difference(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
 
 
 def rot_x(a: float) -> NDArray[np.float64]:
-    """Rotation about x by ``a`` [rad]."""
-    c, s = np.cos(a), np.sin(a)
+    """Rotation about x by ``a`` [rad] (a finite scalar)."""
+    c, s = _cos_sin(a, "rot_x angle")
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(a: float) -> NDArray[np.float64]:
-    """Rotation about y by ``a`` [rad]."""
-    c, s = np.cos(a), np.sin(a)
+    """Rotation about y by ``a`` [rad] (a finite scalar)."""
+    c, s = _cos_sin(a, "rot_y angle")
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def rot_z(a: float) -> NDArray[np.float64]:
-    """Rotation about z by ``a`` [rad]."""
-    c, s = np.cos(a), np.sin(a)
+    """Rotation about z by ``a`` [rad] (a finite scalar)."""
+    c, s = _cos_sin(a, "rot_z angle")
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _cos_sin(a: float, name: str) -> tuple[float, float]:
+    value = scalar(a, name)
+    return math.cos(value), math.sin(value)
 
 
 def zyz_to_matrix(phi: float, theta: float, psi: float) -> NDArray[np.float64]:
@@ -78,11 +84,17 @@ def matrix_to_zyz(R: ArrayLike) -> NDArray[np.float64]:
     if arr.shape != (3, 3):
         raise ValidationError(f"R must have shape (3, 3), got shape {arr.shape}")
     finite(arr, "R")
-    return numeric.zyz_fn()(arr.reshape(9, order="F"))["angles"]
+    return kernel("zyz")(arr.reshape(9, order="F"))["angles"]
 
 
 def make_transform(R: ArrayLike, p: ArrayLike) -> NDArray[np.float64]:
-    """4x4 transform from a rotation and a translation [m]."""
+    """4x4 rigid transform from a rotation ``R`` (3x3, proper: ``R^T R = I``, ``det R = +1``) and a
+    translation ``p`` [m] (3,); anything else is a :class:`~spidersym.ValidationError`."""
+    return compose(rotation(R, "R"), vector(p, "p", 3))
+
+
+def compose(R: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`make_transform` without the checks (for arrays the caller has checked)."""
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = p
@@ -92,7 +104,7 @@ def make_transform(R: ArrayLike, p: ArrayLike) -> NDArray[np.float64]:
 def pose_to_transform(pose: ArrayLike, name: str = "pose") -> NDArray[np.float64]:
     """``T_world_body`` from ``pose = (x, y, z, phi_B, theta_B, psi_B)`` [m, rad]."""
     p = vector(pose, name, 6)
-    return make_transform(zyz_to_matrix(*p[3:]), p[:3])
+    return compose(zyz_to_matrix(*p[3:]), p[:3])
 
 
 def transform_to_pose(T: ArrayLike) -> NDArray[np.float64]:
@@ -114,10 +126,10 @@ def as_transform(pose_or_T: ArrayLike, name: str = "pose") -> NDArray[np.float64
 
 
 def invert(T: ArrayLike) -> NDArray[np.float64]:
-    """Inverse of a rigid transform."""
+    """Inverse of a rigid transform (4x4)."""
     arr = np.asarray(T, dtype=np.float64)
     R = arr[:3, :3]
-    return make_transform(R.T, -R.T @ arr[:3, 3])
+    return compose(R.T, -R.T @ arr[:3, 3])
 
 
 def skew(w: ArrayLike) -> NDArray[np.float64]:
@@ -166,7 +178,7 @@ def retract(T: ArrayLike, xi: ArrayLike) -> NDArray[np.float64]:
     """
     arr = np.asarray(T, dtype=np.float64)
     xi = vector(xi, "xi", 6)
-    return make_transform(so3_exp(xi[3:]) @ arr[:3, :3], arr[:3, 3] + xi[:3])
+    return compose(so3_exp(xi[3:]) @ arr[:3, :3], arr[:3, 3] + xi[:3])
 
 
 def difference(T: ArrayLike, T_ref: ArrayLike) -> NDArray[np.float64]:

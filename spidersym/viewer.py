@@ -7,17 +7,21 @@ had, the same scene is drawn with Matplotlib instead, and the PNG says so in its
 
 from __future__ import annotations
 
+import io
+import json
 import math
 import os
+import subprocess
+import sys
+import warnings
 from os import PathLike
-from pathlib import Path
 
 import numpy as np
 
-from .errors import SpiderSymError
+from .errors import SpiderSymWarning, ValidationError
 from .kinematics import nominal_stance
 from .model import SpiderModel
-from .plane import Plane
+from .surfaces import Plane
 
 __all__ = ["view", "render_png"]
 
@@ -44,43 +48,99 @@ def _mujoco_scene(model: SpiderModel, slope: float):
     return mj, data, T
 
 
+#: The child process that renders with MuJoCo: a broken OpenGL driver aborts the process that tries (no
+#: exception to catch), so the rendering never runs in the caller's. Reads JSON on stdin, writes PNG bytes.
+_RENDER = """
+import io, json, sys
+import mujoco
+from PIL import Image
+job = json.load(sys.stdin)
+mj = mujoco.MjModel.from_xml_string(job["xml"])
+data = mujoco.MjData(mj)
+for name, value in job["qpos"].items():
+    data.qpos[mj.jnt_qposadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
+mujoco.mj_forward(mj, data)
+cam = mujoco.MjvCamera()
+cam.lookat[:] = job["lookat"]
+cam.distance, cam.azimuth, cam.elevation = 0.55, 135.0, -25.0
+with mujoco.Renderer(mj, job["height"], job["width"]) as renderer:
+    renderer.update_scene(data, camera=cam)
+    pixels = renderer.render()
+buf = io.BytesIO()
+Image.fromarray(pixels).save(buf, format="PNG")
+sys.stdout.buffer.write(buf.getvalue())
+"""
+
+
+def _mujoco_png(model: SpiderModel, slope: float, width: int, height: int) -> bytes:
+    """The PNG of the MuJoCo scene, rendered in a child process (:data:`_RENDER`).
+
+    Raises:
+        RuntimeError: MuJoCo cannot render here (the child's last error line).
+    """
+    from .export import to_mjcf
+
+    T, plane = _stance(model, slope)
+    job = {"xml": to_mjcf(model, substrate=plane, body_pose=T), "lookat": T[:3, 3].tolist(), "width": width, "height": height,
+           "qpos": {f"{leg}_theta{j + 1}": float(model.nominal[j]) for leg in model.leg_names for j in range(4)}}
+    try:
+        done = subprocess.run([sys.executable, "-c", _RENDER], input=json.dumps(job).encode(), capture_output=True,
+                              timeout=120, env=dict(os.environ))
+    except subprocess.TimeoutExpired as exc:
+        raise RuntimeError(f"MuJoCo's renderer did not finish in {exc.timeout:g} s") from None
+    if done.returncode != 0 or not done.stdout.startswith(b"\x89PNG"):
+        lines = [line for line in done.stderr.decode(errors="replace").strip().splitlines() if line.strip()]
+        raise RuntimeError(lines[-1] if lines else f"the renderer exited with code {done.returncode}")
+    return done.stdout
+
+
+def _matplotlib_png(model: SpiderModel, slope: float, width: int, height: int, why: str) -> bytes:
+    from matplotlib.figure import Figure
+
+    from .plotting import draw_robot
+
+    T, plane = _stance(model, slope)
+    fig = Figure(figsize=(width / 100, height / 100))
+    ax = fig.add_subplot(projection="3d")
+    draw_robot(ax, model, T, model.nominal_robot_q(), contact=[True] * model.n_legs, surface=plane, labels=True)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"nominal stance on a {math.degrees(slope):.0f} deg incline (Matplotlib: {why})", fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    return buf.getvalue()
+
+
 def render_png(model: SpiderModel, path: str | PathLike[str], *, slope: float = math.radians(30), width: int = 640, height: int = 480) -> str:
-    """Render the nominal stance on an incline to a PNG; returns the renderer used (``mujoco`` or ``matplotlib``)."""
-    out = Path(path)
-    if out.is_dir():
-        raise SpiderSymError(f"{str(out)!r} is a folder; give a .png file name")
+    """Render the nominal stance on an incline to a PNG; returns the renderer used (``mujoco``, or ``matplotlib``
+    where MuJoCo cannot render here: that fallback is announced with its reason, and says so in the picture).
+
+    The picture is rendered in memory, then written whole or not at all (:func:`spidersym.output_folder.write_file`):
+    a file that cannot be written is a :class:`~spidersym.errors.ValidationError`, never a reason to change renderer.
+    """
+    from .output_folder import check_output_file
+
+    check_output_file(path, "the PNG")  # (before rendering: a bad name fails at once)
+    if isinstance(width, bool) or not isinstance(width, int) or isinstance(height, bool) or not isinstance(height, int) \
+            or not (1 <= width <= 8192 and 1 <= height <= 8192):
+        raise ValidationError(f"width and height must be integers in 1..8192 pixels, got {width!r} x {height!r}")
     if "DISPLAY" not in os.environ:
         os.environ.setdefault("MUJOCO_GL", "egl")
     try:
-        import mujoco
-        from PIL import Image
+        return _write(path, _mujoco_png(model, slope, width, height), "mujoco")
+    except (RuntimeError, OSError) as exc:  # MuJoCo missing, or no OpenGL context here
+        why = f"{type(exc).__name__}: {exc}"
+    warnings.warn(f"MuJoCo cannot render here ({why}); drawing the scene with Matplotlib instead", SpiderSymWarning,
+                  stacklevel=2)
+    return _write(path, _matplotlib_png(model, slope, width, height, "no OpenGL for MuJoCo"), "matplotlib")
 
-        mj, data, T = _mujoco_scene(model, slope)
-        cam = mujoco.MjvCamera()
-        cam.lookat[:] = T[:3, 3]
-        cam.distance = 0.55
-        cam.azimuth = 135.0
-        cam.elevation = -25.0
-        with mujoco.Renderer(mj, height, width) as renderer:
-            renderer.update_scene(data, camera=cam)
-            Image.fromarray(renderer.render()).save(out)
-        return "mujoco"
-    except Exception:  # no OpenGL here: draw the same scene with Matplotlib
-        import matplotlib
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+def _write(path, png: bytes, used: str) -> str:
+    from .output_folder import write_file
 
-        from .plotting import draw_robot
-
-        T, plane = _stance(model, slope)
-        fig = plt.figure(figsize=(width / 100, height / 100))
-        ax = fig.add_subplot(projection="3d")
-        draw_robot(ax, model, T, model.nominal_robot_q(), contact=[True] * 8, plane=plane)
-        ax.set_title(f"nominal stance on a {math.degrees(slope):.0f} deg incline (Matplotlib: no OpenGL for MuJoCo)")
-        fig.savefig(out, dpi=100)
-        plt.close(fig)
-        return "matplotlib"
+    write_file(path, png, "the PNG")
+    return used
 
 
 def view(model: SpiderModel, *, slope: float = math.radians(30), png: str | PathLike[str] | None = None) -> str:

@@ -6,8 +6,8 @@ from conftest import TOL_IK
 
 from spidersym import ContactError, JointLimitError, UnreachableError, ValidationError
 from spidersym.kinematics import Branch, body_from_contacts, contact_frame
-from spidersym.plane import Plane
 from spidersym.pose import make_transform, rot_y, so3_exp
+from spidersym.surfaces import Plane
 
 
 def stance_pose(model, sigma, rng=None, shift=0.0, tilt=0.0):
@@ -107,15 +107,13 @@ def test_robot_ik_reports_each_failing_leg(model):
     far[3] += (0, 0.3, 0)
     with pytest.raises(UnreachableError, match=r"2 leg\(s\) \[L1, L4\].*leg L1:.*leg L4:"):
         model.robot_ik(T, {k: far[k] for k in range(8)})
-    # reachable but outside the limits: a foot 3 cm out from the hip needs a knee beyond its range
-    hip = (T @ np.append(model.leg_points(6, model.nominal)[0], 1.0))[:3]
-    u = np.array([np.cos(model.mount_angles[6]), np.sin(model.mount_angles[6]), 0.0])
-    near = hip + 0.03 * u
-    near[2] = feet[6, 2]
-    with pytest.raises(JointLimitError, match=r"leg R2: no IK branch within the joint limits"):
-        model.robot_ik(T, {"R2": near})
-    Q = model.robot_ik(T, {"R2": near}, check_limits=False)
-    np.testing.assert_allclose((T @ model.leg_fk(6, Q[6]))[:3, 3], near, atol=TOL_IK)
+    # reachable but outside the limits: the metatarsus pointing 30 deg away from the floor needs theta4 = 87 deg
+    beta = np.radians(-30.0)
+    with pytest.raises(JointLimitError, match=r"leg R2: .* none inside the joint limits"):
+        model.robot_ik(T, {"R2": feet[6]}, beta=beta)
+    Q = model.robot_ik(T, {"R2": feet[6]}, beta=beta, check_limits=False)
+    np.testing.assert_allclose((T @ model.leg_fk(6, Q[6]))[:3, 3], feet[6], atol=TOL_IK)
+    assert not model.within_limits(Q[6])
 
 
 @pytest.mark.parametrize(

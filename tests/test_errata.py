@@ -4,8 +4,9 @@ import numpy as np
 import sympy as sp
 
 from spidersym import symbolic
-from spidersym.dh import FREE_FLIGHT_TABLE, LENGTHS, THETA
+from spidersym.dh import FREE_FLIGHT_TABLE
 from spidersym.pose import zyz_to_matrix
+from spidersym.symbolic import LENGTHS, THETA
 
 
 def test_1_metatarsus_pitch(model, rng):

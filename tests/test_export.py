@@ -10,7 +10,8 @@ from spidersym.export import model_from_urdf, to_mjcf, to_urdf
 pin = pytest.importorskip("pinocchio", reason="pin (Pinocchio) is a test dependency: pip install -e '.[test]'")
 mujoco = pytest.importorskip("mujoco", reason="mujoco is a test dependency: pip install -e '.[test]'")
 
-MODELS = [SpiderModel.default(), SpiderModel(len_hip=0.04, len_f=0.07, len_t=0.05, len_m=0.03, mass=0.8)]
+MODELS = [SpiderModel.default(), SpiderModel(len_hip=0.04, len_f=0.07, len_t=0.05, len_m=0.03, mass=0.8), SpiderModel(n_legs=6)]
+IDS = ["default", "other", "hexapod"]
 
 
 def pin_q(pm, model, Q):
@@ -21,13 +22,13 @@ def pin_q(pm, model, Q):
     return q
 
 
-@pytest.mark.parametrize("model", MODELS, ids=["default", "other"])
+@pytest.mark.parametrize("model", MODELS, ids=IDS)
 def test_pinocchio_agrees_with_fk(model, rng, capfd):
     pm = pin.buildModelFromXML(to_urdf(model))
     assert capfd.readouterr().err == ""  # loads without warnings
-    assert pm.nq == 32 and pm.existFrame("L1_foot") and pm.getJointId("R1_theta4") < pm.njoints
+    assert pm.nq == 4 * model.n_legs and pm.existFrame("L1_foot") and pm.getJointId("R1_theta4") < pm.njoints
     data = pm.createData()
-    for Q in rng.uniform(-np.pi, np.pi, (50, 8, 4)):
+    for Q in rng.uniform(-np.pi, np.pi, (50, model.n_legs, 4)):
         pin.framesForwardKinematics(pm, data, pin_q(pm, model, Q))
         for k, leg in enumerate(model.leg_names):
             M = data.oMf[pm.getFrameId(f"{leg}_foot")]
@@ -40,7 +41,7 @@ def test_pinocchio_agrees_with_fk(model, rng, capfd):
     assert sum(inertia.mass for inertia in pm.inertias) == pytest.approx(model.mass)
 
 
-@pytest.mark.parametrize("model", MODELS, ids=["default", "other"])
+@pytest.mark.parametrize("model", MODELS, ids=IDS)
 def test_mujoco_agrees_with_fk(model, rng):
     mj = mujoco.MjModel.from_xml_string(to_mjcf(model))
     data = mujoco.MjData(mj)
@@ -48,11 +49,11 @@ def test_mujoco_agrees_with_fk(model, rng):
            for k, leg in enumerate(model.leg_names) for j in range(4)}
     sites = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot") for leg in model.leg_names]
     assert min(sites) >= 0
-    for Q in rng.uniform(-np.pi, np.pi, (50, 8, 4)):
+    for Q in rng.uniform(-np.pi, np.pi, (50, model.n_legs, 4)):
         for (k, j), a in adr.items():
             data.qpos[a] = Q[k, j]
         mujoco.mj_kinematics(mj, data)
-        for k in range(8):
+        for k in range(model.n_legs):
             T = model.leg_fk(k, Q[k])
             np.testing.assert_allclose(data.site_xpos[sites[k]], T[:3, 3], atol=1e-12)
             np.testing.assert_allclose(data.site_xmat[sites[k]].reshape(3, 3), T[:3, :3], atol=1e-12)
@@ -62,7 +63,7 @@ def test_mujoco_agrees_with_fk(model, rng):
     assert mj.body_mass.sum() == pytest.approx(model.mass, rel=1e-6)
 
 
-@pytest.mark.parametrize("model", MODELS, ids=["default", "other"])
+@pytest.mark.parametrize("model", MODELS, ids=IDS)
 def test_urdf_round_trip(model):
     back = model_from_urdf(to_urdf(model), nominal_q=model.nominal_q)
     for name in ("len_hip", "len_f", "len_t", "len_m", "mass"):
@@ -72,7 +73,7 @@ def test_urdf_round_trip(model):
     assert back.leg_names == model.leg_names
     with pytest.raises(ValidationError, match="not a valid URDF"):
         model_from_urdf("<robot")
-    with pytest.raises(ValidationError, match="expected 8 legs"):
+    with pytest.raises(ValidationError, match="expected at least 4 legs"):
         model_from_urdf("<robot name='x'/>")
 
 

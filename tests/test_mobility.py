@@ -72,13 +72,14 @@ def test_kutzbach_textbook_cases():
     [
         (lambda: mobility.system_mobility(7, -1), r"g \(legs in contact\) must be in 0..8, got -1"),
         (lambda: mobility.system_mobility(7, 9), "must be in 0..8, got 9"),
-        (lambda: mobility.system_mobility(-1, 2), r"d \(DOF per leg\) must be in >= 0, got -1"),
+        (lambda: mobility.system_mobility(7, 7, n_legs=6), "must be in 0..6, got 7"),
+        (lambda: mobility.system_mobility(-1, 2), r"d \(DOF per leg\) must be >= 0, got -1"),
         (lambda: mobility.system_mobility(7.5, 2), "must be an integer"),
         (lambda: mobility.kutzbach(3, [1, 7]), r"joint_dofs\[1\] must be in 0..6, got 7"),
         (lambda: mobility.kutzbach(3, [-1]), "0..6, got -1"),
-        (lambda: mobility.kutzbach(0, []), "n_links must be in >= 1"),
+        (lambda: mobility.kutzbach(0, []), "n_links must be >= 1"),
         (lambda: mobility.mobility_table([], [1]), "at least one"),
-        (lambda: mobility.mobility_table([3], [9]), "0..8, got 9"),
+        (lambda: mobility.mobility_table([3], [33]), "0..32, got 33"),
     ],
 )
 def test_bad_input(call, message):

@@ -21,8 +21,7 @@ def test_singular_configurations_are_found(model):
 
 
 def test_constraint_jacobian_against_finite_differences(model, rng):
-    from spidersym.mobility_check import _frames_fn
-    from spidersym.pose import make_transform, so3_exp, so3_log
+    from spidersym.pose import make_transform, so3_exp, so3_log, zyz_to_matrix
 
     T = make_transform(so3_exp(rng.normal(size=3) * 0.3), rng.normal(size=3) * 0.02)
     q = rng.uniform(model.lower, model.upper, (1, 4))
@@ -31,10 +30,7 @@ def test_constraint_jacobian_against_finite_differences(model, rng):
 
     def frame7(x):
         Tb = make_transform(so3_exp(x[3:6]) @ T[:3, :3], T[:3, 3] + x[:3])
-        out = _frames_fn()(model.mount_angles[2], q[0] + x[6:10], sph[0] + x[10:13], model.lengths)
-        from spidersym.pose import zyz_to_matrix
-
-        T4 = Tb @ out["F4"]
+        T4 = Tb @ model.leg_fk(2, q[0] + x[6:10])  # (the forward kinematics: another path than the kernel's)
         return T4[:3, 3], T4[:3, :3] @ zyz_to_matrix(*(sph[0] + x[10:13]))
 
     h = 1e-6

@@ -53,7 +53,13 @@ def test_leg_lookup(model):
         ({"nominal_q": (0.0, 2.0, -1.0, 0.0)}, "nominal_q theta2 = 2.0 rad lies outside"),
         ({"nominal_q": (0.0, 0.5, -1.0)}, r"shape \(4,\)"),
         ({"nominal_q": (0.0, float("nan"), -1.0, 0.0)}, "finite"),
-        ({"mount_angles": (0.0,) * 7}, r"shape \(8,\)"),
+        ({"mount_angles": (0.0,) * 7}, "n_legs must be an even integer in 4..32, got 7"),
+        ({"mount_angles": (0.0,) * 6, "n_legs": 8}, r"shape \(8,\)"),
+        ({"mount_angles": (0.0,) * 8}, "hips 0 mm apart"),
+        ({"n_legs": 5}, "n_legs must be an even integer"),
+        ({"n_legs": 34}, "n_legs must be an even integer in 4..32"),
+        ({"body_mass_fraction": 1.5}, r"body_mass_fraction must be in \[0, 1\]"),
+        ({"torque_limits": (0.2, 0.2, 0.0, 0.2)}, "torque_limits must be > 0"),
         ({"leg_names": ("a",) * 8}, "distinct"),
     ],
 )
@@ -94,8 +100,8 @@ def test_from_dict_rejects_unknown_fields_and_files(tmp_path):
 @pytest.mark.parametrize(
     "q, message",
     [
-        (np.zeros(3), r"shape \(4,\) or \(N, 4\)"),
-        (np.zeros((2, 5)), r"shape \(4,\) or \(N, 4\)"),
+        (np.zeros(3), r"shape \(4,\) or \(\.\.\., 4\)"),
+        (np.zeros((2, 5)), r"shape \(4,\) or \(\.\.\., 4\)"),
         (np.array([0.0, np.nan, 0, 0]), "finite; entry \\(1,\\) is nan"),
         (np.array([[0.0, 0, 0, 0], [0, 0, np.inf, 0]]), "finite; entry \\(1, 2\\) is inf"),
         ("abcd", "numeric"),

@@ -4,7 +4,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spidersym import ValidationError
-from spidersym.plane import Plane, plane_rotation
 from spidersym.pose import (
     as_transform,
     difference,
@@ -19,6 +18,7 @@ from spidersym.pose import (
     transform_to_pose,
     zyz_to_matrix,
 )
+from spidersym.surfaces import Plane, plane_rotation
 
 angles = st.floats(-np.pi, np.pi)
 

@@ -1,41 +1,48 @@
-"""What the URDF and MJCF exporters share: link names, DH-derived joint placements, masses.
+"""What the URDF and MJCF exporters share: link names, the DH rows' placements, the model's masses, XML escaping.
 
-Mapping to the DH frames of ``docs/conventions.md``: every revolute joint ``<leg>_theta<i>`` sits at the
-origin of DH frame i-1 and turns about its z axis; the fixed part of row i (``Tz(d) Tx(a) Rx(alpha)``) is
-the placement of joint i+1 in the link that joint i moves. So the link after ``theta_i`` has the frame
-``Rz(theta_i)`` in DH frame i-1, the placement of the next joint is DH frame i, and the ``<leg>_foot``
-frame (a fixed frame in URDF, a site in MJCF) is DH frame 4: its x axis is the approach vector. The body
-link is the body frame B. The hip's universal joint is two revolute joints through a massless link
-(``<leg>_coxa``; MuJoCo needs a positive mass, so it gets 1e-9 kg there).
+Mapping to the DH frames of ``docs/conventions.md``: every revolute joint ``<leg>_theta<i>`` sits at the origin of
+DH frame i-1 and turns about its z axis; the fixed part of row i (``Tz(d) Tx(a) Rx(alpha)``, from
+:meth:`spidersym.dh.DHRow.fixed_part`) is the placement of joint i+1 in the link that joint i moves. So the link
+after ``theta_i`` has the frame ``Rz(theta_i)`` in DH frame i-1, the next joint sits at DH frame i, and the
+``<leg>_foot`` frame (a fixed frame in URDF, a site in MJCF) is DH frame 4: its x axis is the approach vector. The
+body link is the body frame B. The hip's universal joint is two revolute joints through a massless link
+(``<leg>_coxa``; MuJoCo needs a positive mass, so it gets 1e-9 kg there). Masses are the model's one distribution
+(:attr:`spidersym.SpiderModel.link_masses`, :attr:`~spidersym.SpiderModel.body_mass`), the statics' too.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..model import SpiderModel
+from ..dh import FREE_FLIGHT_TABLE, LENGTH_NAMES
+from ..model import LINK_RADIUS, SpiderModel
 
-__all__ = ["SEGMENTS", "LegPlacement", "leg_placements", "segment_masses", "BODY_MASS_FRACTION", "RADIUS"]
+__all__ = ["SEGMENTS", "LegPlacement", "leg_placements", "segment_masses", "RADIUS", "BODY_HALF_THICKNESS", "attr"]
 
-#: Links moved by theta1..theta4 and the segment each carries (None: the massless coxa).
+#: Links moved by theta1..theta4 and the length each carries (None: the massless coxa).
 SEGMENTS = (("coxa", None), ("femur", "len_f"), ("tibia", "len_t"), ("metatarsus", "len_m"))
-#: Share of the total mass in the body plate; the rest is split over the legs by segment length.
-BODY_MASS_FRACTION = 0.5
-#: Capsule radius of the leg segments [m] and the body plate's half-thickness.
-RADIUS = 0.004
+#: Capsule radius of the leg segments [m] and the body plate's half-thickness [m].
+RADIUS = LINK_RADIUS
 BODY_HALF_THICKNESS = 0.005
+
+
+def attr(value: str) -> str:
+    """A string as a quoted XML attribute value (``<``, ``&`` and quotes escaped)."""
+    return quoteattr(str(value))
 
 
 @dataclass(frozen=True)
 class LegPlacement:
-    """A leg's fixed placements (rotation, translation) as xyz / rpy and matrices.
+    """A leg's fixed placements as 4x4 matrices.
 
     Attributes:
-        mount: body frame -> DH frame 0 (the hip): ``Rz(theta0) Tx(len_hip)``.
-        joints: for theta2..theta4 and the foot, the placement in the previous link:
-            ``Tx(a) Rx(alpha)`` of the DH row before it.
+        mount: body frame -> DH frame 0 (the hip): ``Rz(theta0)`` then row B->0's fixed part.
+        joints: for theta2..theta4 and the foot, the placement in the previous link: the fixed part of the DH row
+            before it.
     """
 
     mount: np.ndarray
@@ -43,38 +50,21 @@ class LegPlacement:
 
 
 def _rz(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
 
 
-def _tx_rx(a: float, alpha: float) -> np.ndarray:
-    c, s = np.cos(alpha), np.sin(alpha)
-    return np.array([[1, 0, 0, a], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
 def leg_placements(model: SpiderModel, leg: int) -> LegPlacement:
-    """Fixed placements of one leg's joints, from the DH table (Table II)."""
-    from .. import dh
-
-    rows = dh.FREE_FLIGHT_TABLE
-    lengths = dh.length_values(*model.lengths)
-    vals = [(float(r.a.subs(lengths)), float(r.alpha)) for r in rows]
-    mount = _rz(model.mount_angles[leg]) @ _tx_rx(*vals[0])
-    # joint theta_{i+1} sits at DH frame i: placement in the link moved by theta_i = rest of row i
-    joints = tuple(_tx_rx(*vals[i]) for i in (1, 2, 3, 4))  # -> theta2, theta3, theta4, foot
-    return LegPlacement(mount, joints)
+    """Fixed placements of one leg's joints, from the DH rows of :mod:`spidersym.dh` (Table II)."""
+    lengths = dict(zip(LENGTH_NAMES, model.lengths))
+    fixed = [np.array(row.fixed_part(lengths)) for row in FREE_FLIGHT_TABLE]
+    return LegPlacement(_rz(model.mount_angles[leg]) @ fixed[0], tuple(fixed[1:]))
 
 
 def segment_masses(model: SpiderModel) -> dict[str, float]:
-    """Mass of the body and of each leg segment [kg]."""
-    legs = (1.0 - BODY_MASS_FRACTION) * model.mass / 8.0
-    total = model.len_f + model.len_t + model.len_m
-    return {
-        "body": BODY_MASS_FRACTION * model.mass,
-        "femur": legs * model.len_f / total,
-        "tibia": legs * model.len_t / total,
-        "metatarsus": legs * model.len_m / total,
-    }
+    """Mass of the body and of each leg segment [kg] (the model's distribution)."""
+    femur, tibia, metatarsus = model.link_masses
+    return {"body": model.body_mass, "femur": femur, "tibia": tibia, "metatarsus": metatarsus}
 
 
 def rpy(R: np.ndarray) -> tuple[float, float, float]:

@@ -1,26 +1,27 @@
-"""Free-flight inverse kinematics of one leg (paper IV-A-2), on top of the symbolic program.
+"""Free-flight inverse kinematics of one leg (paper IV-A-2), and the approach angle.
 
-The closed form lives in :mod:`spidersym.symbolic.ik`; this module validates input, evaluates
-it through :mod:`spidersym.numeric`, and turns its ``valid`` flags into solutions or errors.
+The closed form is a symbolic program (:mod:`spidersym.symbolic.ik`) that the model's backend evaluates;
+this module validates input and turns the backend's ``valid`` flags into solutions or errors.
 """
 
 from __future__ import annotations
 
+import math
 from enum import Enum
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import numeric
-from .._validate import scalar, unit_vector, vector
-from ..errors import UnreachableError, ValidationError
-from ..symbolic.ik import C3_SNAP
+from .._validate import joints, scalar, unit_vector, vector
+from ..backends.base import ModelLike
+from ..errors import JointLimitError, UnreachableError, ValidationError
+from ..kernels import kernel
+from ..pose import as_transform
 
-if TYPE_CHECKING:
-    from ..model import Leg, SpiderModel
+__all__ = ["Branch", "Pitch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle", "C3_SNAP"]
 
-__all__ = ["Branch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle"]
+#: |cos(theta3)| within this of 1 counts as a stretched or folded knee (one solution per side).
+C3_SNAP = 1e-12
 
 
 class Branch(Enum):
@@ -37,13 +38,19 @@ class Branch(Enum):
         return self.value
 
 
-def _target(p_body: ArrayLike, batch: bool) -> NDArray[np.float64]:
-    return vector(p_body, "p_body", 3, batch=batch)
+class Pitch(Enum):
+    """The two metatarsus pitches that give an approach angle in the facing leg plane."""
+
+    OUT = 0  #: the metatarsus pointing further out from the hip (larger cos(phi)); the documented first choice
+    IN = 1  #: the other one
+
+    @property
+    def index(self) -> int:
+        """0 (out) or 1 (in)."""
+        return self.value
 
 
-def leg_ik_branches(
-    model: SpiderModel, leg: Leg, p_body: ArrayLike, phi: ArrayLike
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def leg_ik_branches(model: ModelLike, leg, p_body: ArrayLike, phi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """All four IK branches, batched, as the generated C computes them.
 
     Args:
@@ -57,51 +64,59 @@ def leg_ik_branches(
         where the branch reaches the target (geometry only, limits not checked). An unreachable
         target gives the nearest stretched or folded configuration with ``valid`` False.
     """
-    theta0 = model.mount_angles[model.leg_index(leg)]
-    p = _target(p_body, batch=True)
+    k = model.leg_index(leg)
+    p = vector(p_body, "p_body", 3, batch=True)
     ph = scalar(phi, "phi", batch=True)
-    out = numeric.leg_ik_fn()(theta0, p, ph, model.lengths)
-    return np.swapaxes(out["q"], -1, -2), out["valid"] > 0.5
+    try:
+        np.broadcast_shapes(p.shape[:-1], np.shape(ph))
+    except ValueError:
+        raise ValidationError(
+            f"p_body {p.shape} and phi {np.shape(ph)} do not broadcast: give p_body (..., 3) and phi (...) with the same leading shape"
+        ) from None
+    return model.backend.leg_ik(k, p, ph)
 
 
 def pitch_for_approach(
-    model: SpiderModel, leg: Leg, p_body: ArrayLike, beta: float, normal_body: ArrayLike = (0.0, 0.0, 1.0)
+    model: ModelLike, leg, p_body: ArrayLike, beta: float, normal_body: ArrayLike = (0.0, 0.0, 1.0), *, pitch: Pitch = Pitch.OUT
 ) -> float:
-    """The metatarsus pitch (facing leg plane) that gives approach angle ``beta`` [rad] on a
-    substrate of outward unit normal ``normal_body`` (body frame); level floor: ``-beta``.
+    """The metatarsus pitch (facing leg plane) that gives approach angle ``beta`` [rad] on a substrate of
+    outward unit normal ``normal_body`` (body frame); of the two, ``pitch`` (default the one pointing
+    further out; level floor: ``-beta``).
 
     Raises:
-        UnreachableError: no pitch in the facing leg plane gives ``beta`` (the plane is too
-            oblique to the substrate); ``distance`` is the excess of ``|beta|`` [rad].
+        UnreachableError: no pitch in the facing leg plane gives ``beta`` (the plane is too oblique to the
+            substrate); ``distance`` is the excess of ``|beta|`` [rad].
     """
     name = model.leg_name(leg)
-    p = _target(p_body, batch=False)
+    k = model.leg_index(leg)
+    p = vector(p_body, "p_body", 3)
     b = scalar(beta, "beta")
     n = unit_vector(normal_body, "normal_body")
-    out = numeric.pitch_fn()(model.mount_angles[model.leg_index(leg)], p, b, n, model.lengths)
-    if out["valid"][0] < 0.5:
-        theta1 = np.arctan2(*(_hip_xy(model, leg, p)[::-1]))
-        yaw = model.mount_angles[model.leg_index(leg)] + theta1
-        reach = float(np.hypot(np.cos(yaw) * n[0] + np.sin(yaw) * n[1], n[2]))
-        best = float(np.arcsin(min(reach, 1.0)))
+    phi, valid = model.backend.pitch(k, p, b, n)
+    if not valid:
+        best = _best_beta(model, k, p, n)
         raise UnreachableError(
             f"leg {name}: approach angle beta = {np.degrees(b):.4g} deg is not reachable in the leg plane facing "
             f"p_body = {np.round(p, 6).tolist()}: |beta| must be <= {np.degrees(best):.4g} deg there",
             distance=abs(b) - best,
             leg=name,
         )
-    return float(out["phi"][0])
+    return float(phi[pitch.index])
 
 
-def _hip_xy(model: SpiderModel, leg: Leg, p: NDArray[np.float64]) -> NDArray[np.float64]:
-    t0 = model.mount_angles[model.leg_index(leg)]
+def _best_beta(model: ModelLike, k: int, p: NDArray[np.float64], n: NDArray[np.float64]) -> float:
+    """The largest |beta| [rad] the leg plane facing ``p`` (body frame) allows on a substrate of normal ``n``."""
+    t0 = model.mount_angles[k]
     c, s = np.cos(t0), np.sin(t0)
-    return np.array([c * p[0] + s * p[1] - model.len_hip, -s * p[0] + c * p[1]])
+    x, y = c * p[0] + s * p[1] - model.lengths[0], -s * p[0] + c * p[1]
+    yaw = t0 + np.arctan2(y, x)
+    reach = float(np.hypot(np.cos(yaw) * n[0] + np.sin(yaw) * n[1], n[2]))
+    return float(np.arcsin(min(reach, 1.0)))
 
 
 def leg_ik(
-    model: SpiderModel,
-    leg: Leg,
+    model: ModelLike,
+    leg,
     p_body: ArrayLike,
     phi: float | None = None,
     *,
@@ -116,57 +131,69 @@ def leg_ik(
         leg: index or name.
         p_body: foot tip target in the body frame [m], shape ``(3,)``.
         phi: metatarsus pitch [rad], measured in the leg plane that faces the target.
-        beta: instead of ``phi``, the approach angle [rad] to a substrate of unit normal
-            ``normal_body`` (body frame, default the body's +z).
+        beta: instead of ``phi``, the approach angle [rad] to a substrate of unit normal ``normal_body`` (body
+            frame, default the body's +z); the pitch pointing further out (:class:`Pitch`) is used.
         normal_body: see ``beta``.
         within_limits: keep only solutions inside the joint limits.
 
     Returns:
-        ``(m, 4)`` joints (theta1…theta4) [rad] wrapped to (-pi, pi], in the order facing/knee up,
-        facing/knee down, folded/knee up, folded/knee down; a stretched or fully folded knee
-        (sin theta3 = 0) gives each side's solution once. ``m`` may be 0 with ``within_limits``.
+        ``(m, 4)`` joints (theta1…theta4) [rad] wrapped to (-pi, pi], ``m >= 1``, in the order facing/knee up,
+        facing/knee down, folded/knee up, folded/knee down; a stretched or fully folded knee (sin theta3 = 0)
+        gives each side's solution once.
 
     Raises:
-        UnreachableError: the target is outside the reachable annulus (``distance`` says by how
-            far [m]) or the approach angle cannot be produced.
+        UnreachableError: the target is outside the reachable annulus (``distance`` says by how far [m]) or the
+            approach angle cannot be produced.
+        JointLimitError: with ``within_limits``, every solution leaves the joint limits (the message says by how
+            much the nearest misses).
         ValidationError: bad shapes, NaN/inf, both or neither of ``phi`` and ``beta``.
     """
-    name = model.leg_name(leg)
-    p = _target(p_body, batch=False)
+    k = model.leg_index(leg)
+    p = vector(p_body, "p_body", 3)
     if (phi is None) == (beta is None):
         raise ValidationError("give exactly one of phi (metatarsus pitch) and beta (approach angle)")
-    ph = pitch_for_approach(model, leg, p, beta, normal_body) if phi is None else scalar(phi, "phi")
-    out = numeric.leg_ik_fn()(model.mount_angles[model.leg_index(leg)], p, ph, model.lengths)
-    if out["valid"][0] < 0.5:
-        lo, hi = model.reach
-        radius = float(out["ankle_radius"][0])
-        distance = radius - hi if radius > hi else lo - radius
-        raise UnreachableError(
-            f"leg {name}: target p_body = {np.round(p, 6).tolist()} m with phi = {np.degrees(ph):.4g} deg is out of reach: "
-            f"the ankle P4 would be {radius:.6g} m from the hip, {distance:.3g} m outside the reachable annulus "
-            f"[{lo:.6g}, {hi:.6g}] m",
-            distance=distance,
-            leg=name,
-        )
-    q = out["q"].T  # row j = branch j
-    if abs(float(out["c3"][0])) >= 1.0 - C3_SNAP:
-        # sin(theta3) = 0 (stretched or folded knee): knee up and knee down coincide
+    ph = pitch_for_approach(model, k, p, beta, normal_body) if phi is None else scalar(phi, "phi")
+    q, valid = model.backend.leg_ik(k, p, ph)
+    if not valid[0]:
+        raise _out_of_reach(model, k, p, ph)
+    c3 = math.cos(q[0, 2])
+    if abs(abs(c3) - 1.0) <= C3_SNAP:  # sin(theta3) = 0 (stretched or folded knee): knee up and down coincide
         q = q[[Branch.FACING_KNEE_UP.index, Branch.FOLDED_KNEE_UP.index]]
     if within_limits:
-        q = q[model.within_limits(q)]
+        name = model.leg_names[k]
+        inside = model.within_limits(q, checked=False)
+        if not inside.any():
+            margin = np.minimum(q - model.lower, model.upper - q)
+            worst = margin.min(axis=1)
+            best = int(np.argmax(worst))
+            j = int(np.argmin(margin[best]))
+            raise JointLimitError(
+                f"leg {name}: no IK solution for p_body = {np.round(p, 6).tolist()} m lies inside the joint limits "
+                f"(the nearest misses theta{j + 1}'s by {np.degrees(-worst[best]):.3g} deg)"
+            )
+        q = q[inside]
     return q
 
 
-def approach_angle(
-    model: SpiderModel, leg: Leg, q: ArrayLike, T_world_body: ArrayLike, normal: ArrayLike
-) -> NDArray[np.float64] | float:
-    """Approach angle ``beta = asin(-a · n)`` [rad] of a leg's metatarsus to a substrate of unit
-    outward normal ``normal`` (world frame), for joints ``q`` ``(..., 4)`` and the body pose."""
-    from ..pose import as_transform
+def _out_of_reach(model: ModelLike, k: int, p: NDArray[np.float64], phi: float) -> UnreachableError:
+    """The free-flight target ``p`` (body frame) with pitch ``phi`` puts the ankle outside its annulus: by how far [m]."""
+    lo, hi = model.reach
+    radius = float(kernel("leg_ik")(model.mount_angles[k], p, phi, model.lengths)["ankle_radius"][0])
+    distance = radius - hi if radius > hi else lo - radius
+    name = model.leg_names[k]
+    return UnreachableError(
+        f"leg {name}: target p_body = {np.round(p, 6).tolist()} m with phi = {np.degrees(phi):.4g} deg is out of reach: "
+        f"the ankle P4 would be {radius:.6g} m from the hip, {distance:.3g} m outside the reachable annulus "
+        f"[{lo:.6g}, {hi:.6g}] m",
+        distance=distance,
+        leg=name,
+    )
 
+
+def approach_angle(model: ModelLike, leg, q: ArrayLike, T_world_body: ArrayLike, normal: ArrayLike) -> NDArray[np.float64] | float:
+    """Approach angle ``beta = asin(-a · n)`` [rad] of a leg's metatarsus to a substrate of unit outward normal
+    ``normal`` (world frame), for joints ``q (..., 4)`` and the body pose (the symbolic program's formula)."""
     T = as_transform(T_world_body, "T_world_body")
     n = unit_vector(normal, "normal")
-    a_body = model.leg_fk(leg, q)[..., :3, 0]
-    a_world = a_body @ T[:3, :3].T
-    value = np.arcsin(np.clip(-(a_world @ n), -1.0, 1.0))
-    return float(value) if np.ndim(value) == 0 else value
+    beta = model.backend.leg_approach(model.leg_index(leg), joints(q), T[:3, :3].T @ n)[0]
+    return float(beta) if np.ndim(beta) == 0 else beta

@@ -1,9 +1,8 @@
-"""Workspace of one leg: which foot positions the leg reaches, in its leg plane."""
+"""A leg's reach: which foot positions it reaches in its mount plane, and inside its joint limits."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,9 +10,7 @@ from numpy.typing import NDArray
 from ._validate import scalar
 from .errors import ValidationError
 from .kinematics.ik import leg_ik_branches
-
-if TYPE_CHECKING:
-    from .model import Leg, SpiderModel
+from .model import Leg, SpiderModel
 
 __all__ = ["WorkspaceSlice", "workspace_slice"]
 

@@ -1,4 +1,4 @@
-"""Substrate planes."""
+"""Flat substrates: planes and the inclines of the conventions."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import numeric
-from ._validate import scalar, unit_vector, vector
-from .errors import ValidationError
+from .._validate import scalar, unit_vector, vector
+from ..errors import ValidationError
+from .base import Surface, contact_rotation
 
 __all__ = ["Plane", "plane_rotation"]
 
@@ -19,8 +19,7 @@ __all__ = ["Plane", "plane_rotation"]
 def plane_rotation(normal: ArrayLike) -> NDArray[np.float64]:
     """``R_world_contact`` of a substrate of outward unit ``normal``: z along the normal, x the
     "uphill" reference ``normalize(y_W × n)`` (``normalize(n × x_W)`` where n ∥ y_W)."""
-    n = unit_vector(normal, "normal")
-    return numeric.plane_frame_fn()(n)["R"]
+    return contact_rotation(unit_vector(normal, "normal"))
 
 
 def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -29,7 +28,7 @@ def _frozen(arr: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 @dataclass(frozen=True)
-class Plane:
+class Plane(Surface):
     """A flat substrate: the points ``x`` with ``n · (x - point) = 0``, outward normal ``n``.
 
     Attributes:
@@ -75,13 +74,38 @@ class Plane:
 
     def signed_distance(self, x: ArrayLike) -> NDArray[np.float64] | float:
         """``n · (x - point)`` [m] for points ``(..., 3)``."""
-        arr = vector(x, "x", 3, batch=True)
-        return (arr - np.array(self.point)) @ self.n
+        return self.distances(vector(x, "x", 3, batch=True))
+
+    def distances(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """See :meth:`Surface.distances`."""
+        return points @ self.n - self._offset
+
+    def distances_from(self, T: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """See :meth:`Surface.distances_from`: the normal taken into the body frame."""
+        n = self.n
+        return points @ (n @ T[:3, :3]) + (float(n @ T[:3, 3]) - self._offset)
+
+    @cached_property
+    def _offset(self) -> float:
+        return float(np.dot(self.point, self.normal))
 
     def project(self, x: ArrayLike) -> NDArray[np.float64]:
         """Orthogonal projection of points ``(..., 3)`` onto the plane [m]."""
         arr = vector(x, "x", 3, batch=True)
         return arr - np.asarray(self.signed_distance(arr))[..., None] * self.n
+
+    def nearest(self, x: ArrayLike) -> NDArray[np.float64]:
+        """See :meth:`Surface.nearest`: the orthogonal projection."""
+        return self.project(x)
+
+    def normal_at(self, x: ArrayLike) -> NDArray[np.float64]:
+        """See :meth:`Surface.normal_at`: ``n`` everywhere."""
+        arr = vector(x, "x", 3, batch=True)
+        return np.broadcast_to(self.n, arr.shape).copy()
+
+    def describe(self) -> dict:
+        """See :meth:`Surface.describe`."""
+        return {"type": "Plane", "point": list(self.point), "normal": list(self.normal)}
 
     def frame(self, origin: ArrayLike | None = None) -> NDArray[np.float64]:
         """``T_world_plane`` at ``origin`` (default: the plane's point)."""
