@@ -1,166 +1,170 @@
-"""One QP of the sequential-QP body-pose solver, built apart from its solve (as pink does).
+"""The QPs as the sums of their terms, built apart from their solve (as pink does), and solved by what they are.
 
-Variables ``x = (xi, dq)``: the body's tangent increment ``xi = (v, w)`` (see
-:func:`spidersym.pose.retract`; never Euler angles) and the joint increments ``dq`` of all eight
-legs, ``x[6 + 4 k : 10 + 4 k]`` for leg k. Objective ``1/2 x^T P x + c^T x``; constraints:
-
-- stance feet stay on their contact points (equality, linearised),
-- stance approach angles inside the window (inequality, linearised),
-- joints inside their limits, tightened by ``margin`` (bounds),
-- a trust region on ``xi`` and ``dq`` (bounds); hard target components as equalities.
+:func:`build_qp` sums every term's piece of the full QP into a ``qpsolvers.Problem`` (inspect it, or hand it to
+any qpsolvers backend); :func:`build_held_qp` sums the held QP, which with the default terms is separable (a
+diagonal Hessian and bounds only) and :func:`solve_held_qp` then solves exactly in closed form,
+``clip(-c / p, lb, ub)``; a coupled held QP (a term with a full Hessian) goes to a QP solver.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cache
+import warnings
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import qpsolvers
 from numpy.typing import NDArray
-from scipy import sparse
 
-from ..model import N_LEGS
-from ..pose import difference
-from .problem import BodyPoseProblem, Linearization
+from ..errors import SolverError
+from .terms import Box, Constraint, Objective
 
-__all__ = ["N_VARS", "LIMIT_MARGIN", "TRUST", "TrustRegion", "build_qp"]
+if TYPE_CHECKING:
+    import qpsolvers
 
-#: Number of QP variables: 6 body + 8 x 4 joints.
-N_VARS = 6 + 4 * N_LEGS
+    from .linearization import HeldState, Linearization
+    from .problem import BodyPoseProblem
 
+__all__ = ["build_qp", "HeldQP", "build_held_qp", "check_solver", "solve_held_qp", "solve_qp"]
 
-#: Joint limits are tightened by this in every QP [rad], so that rounding keeps the exact joints inside.
-LIMIT_MARGIN = 1e-7
-
-
-@dataclass(frozen=True)
-class TrustRegion:
-    """Bounds on one step: translation [m], rotation [rad], joints [rad]."""
-
-    translation: float = 0.02
-    rotation: float = 0.1
-    joints: float = 0.3
-
-    def scaled(self, factor: float) -> TrustRegion:
-        """The region scaled by ``factor``."""
-        return TrustRegion(self.translation * factor, self.rotation * factor, self.joints * factor)
+Array = NDArray[np.float64]
 
 
-#: The trust region every SQP starts from.
-TRUST = TrustRegion()
+def _add(P: Array, c: Array, obj: Objective) -> None:
+    if obj.H.ndim == 1:
+        P[np.diag_indices(len(c))] += obj.H
+    else:
+        P += obj.H
+    c += obj.c
 
 
-_EYE = np.eye(N_VARS)
-
-
-@cache
-def _base_hessian(w) -> NDArray[np.float64]:
-    """The weights' constant part of P: the pose weights and the joint-step regularisation."""
-    P = np.zeros((N_VARS, N_VARS))
-    P[:6, :6] = 2 * np.diag(w.pose) + 2e-9 * np.eye(6)
-    P[6:, 6:] = 2 * w.step * np.eye(4 * N_LEGS)
-    P.setflags(write=False)
-    return P
-
-
-@cache
-def _tiled_limits(model) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    return np.tile(model.lower, N_LEGS), np.tile(model.upper, N_LEGS)
-
-
-def _cols(k: int) -> slice:
-    return slice(6 + 4 * k, 10 + 4 * k)
-
-
-def _full(row: NDArray[np.float64], k: int) -> NDArray[np.float64]:
-    """A (m, 10) block on (xi, q_k) as (m, N_VARS)."""
-    out = np.zeros((row.shape[0], N_VARS))
-    out[:, :6] = row[:, :6]
-    out[:, _cols(k)] = row[:, 6:]
-    return out
-
-
-def build_qp(
-    problem: BodyPoseProblem,
-    T: NDArray[np.float64],
-    Q: NDArray[np.float64],
-    lin: Linearization,
-    trust: TrustRegion,
-    *,
-    margin: float = LIMIT_MARGIN,
-    sparse_matrices: bool = True,
-) -> qpsolvers.Problem:
-    """The QP at iterate ``(T, Q)`` with linearisation ``lin``.
+def build_qp(problem: BodyPoseProblem, lin: Linearization, *, sparse_matrices: bool = True) -> qpsolvers.Problem:
+    """The full QP at the linearisation ``lin``: ``min 1/2 x^T P x + q^T x`` s.t. ``G x <= h``, ``A x = b``,
+    ``lb <= x <= ub``, with ``x = (xi, dq)`` (see :mod:`spidersym.optimize.terms.base`).
 
     Args:
-        problem: the validated problem.
-        T: the body pose of the iterate.
-        Q: (8, 4) joints of the iterate [rad].
-        lin: the kinematics linearised at ``(T, Q)``.
-        trust: the trust region of this step.
-        margin: joint limits are tightened by this [rad] in the QP.
+        problem: the problem (its terms and limits).
+        lin: the kinematics at the iterate.
         sparse_matrices: CSC matrices (for OSQP and other sparse backends) or dense arrays.
     """
-    w = problem.weights
-    model = problem.model
-    n = problem.substrate.n
-    P = _base_hessian(w).copy()
-    c = np.zeros(N_VARS)
-    # body towards the target: sum_i w_i (xi_i - e_i)^2
-    e = difference(problem.T_target, T)
-    c[:6] += -2 * np.asarray(w.pose) * e
-    A_rows, b_rows, G_rows, h_rows = [], [], [], []
-    lo_b, hi_b = problem.beta_window
-    st = np.array(problem.stance, dtype=int)
-    g = len(st)
-    if g:
-        rows = np.arange(g)[:, None]
-        cols = 6 + 4 * st[:, None] + np.arange(4)  # (g, 4): each stance leg's joint columns
-        A_st = np.zeros((g, 3, N_VARS))
-        A_st[:, :, :6] = lin.J[st, :, :6]
-        A_st[rows[:, :, None], np.arange(3)[None, :, None], cols[:, None, :]] = lin.J[st, :, 6:]
-        A_rows.append(A_st.reshape(3 * g, N_VARS))
-        b_rows.append((problem.contacts - lin.foot[st]).reshape(-1))
-        beta = lin.beta[st]
-        grad = -(n @ lin.Ja[st]) / np.maximum(np.cos(beta), 1e-9)[:, None]  # d beta / d (xi, q_k)
-        Gb = np.zeros((g, N_VARS))
-        Gb[:, :6] = grad[:, :6]
-        Gb[rows, cols] = grad[:, 6:]
-        G_rows += [Gb, -Gb]
-        h_rows += [hi_b - beta, beta - lo_b]
-        P += 2 * w.approach * Gb.T @ Gb
-        c += 2 * w.approach * (beta - problem.beta_opt) @ Gb
-    for k in problem.swing:
-        cols = _cols(k)
-        if k in problem.swing_targets:
-            Jf = _full(lin.J[k], k)
-            r = lin.foot[k] - problem.swing_targets[k]
-            P += 2 * w.swing_target * Jf.T @ Jf
-            c += 2 * w.swing_target * Jf.T @ r
-        else:
-            P[cols, cols] += 2 * w.swing_posture * np.eye(4)
-            c[cols] += 2 * w.swing_posture * (Q[k] - problem.swing_posture[k])
-    if problem.hard.any():
-        A_rows.append(_EYE[:6][problem.hard])
-        b_rows.append(e[problem.hard])
-    lb = np.empty(N_VARS)
-    ub = np.empty(N_VARS)
-    box = np.array([trust.translation] * 3 + [trust.rotation] * 3)
-    lb[:6], ub[:6] = -box, box
-    lb[:6][problem.hard] = -np.inf
-    ub[:6][problem.hard] = np.inf
-    q = Q.reshape(-1)
-    lo_all, hi_all = _tiled_limits(model)
-    lo, hi = lo_all + margin, hi_all - margin
-    lb[6:] = np.maximum(lo - q, -trust.joints)
-    ub[6:] = np.minimum(hi - q, trust.joints)
-    # an iterate a hair outside a tightened bound must not make the QP infeasible
-    lb[6:] = np.minimum(lb[6:], 0.0)
-    ub[6:] = np.maximum(ub[6:], 0.0)
+    n = lin.n_vars
+    P, c = np.zeros((n, n)), np.zeros(n)
+    for term in problem.terms:
+        obj = term.objective(lin)
+        if obj is not None:
+            _add(P, c, obj)
+    G, h, A, b = [], [], [], []
+    lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
+    for limit in problem.limits:
+        con = limit.constraint(lin)
+        if isinstance(con, Box):
+            lb, ub = np.maximum(lb, con.lb), np.minimum(ub, con.ub)
+        elif isinstance(con, Constraint):
+            if con.G is not None:
+                G.append(con.G)
+                h.append(con.h)
+            if con.A is not None:
+                A.append(con.A)
+                b.append(con.b)
+    import qpsolvers
+    from scipy import sparse
+
     fmt = sparse.csc_matrix if sparse_matrices else np.asarray
-    A = fmt(np.vstack(A_rows)) if A_rows else None
-    b = np.concatenate(b_rows) if b_rows else None
-    G = fmt(np.vstack(G_rows)) if G_rows else None
-    h = np.concatenate(h_rows) if h_rows else None
-    return qpsolvers.Problem(fmt(0.5 * (P + P.T)), c, G, h, A, b, lb, ub)
+    return qpsolvers.Problem(
+        fmt(0.5 * (P + P.T)), c,
+        fmt(np.vstack(G)) if G else None, np.concatenate(h) if h else None,
+        fmt(np.vstack(A)) if A else None, np.concatenate(b) if b else None,
+        lb, ub,
+    )
+
+
+def check_solver(solver: str) -> None:
+    """Raise :class:`~spidersym.errors.SolverError` where ``solver`` is no installed qpsolvers backend (``"osqp"``
+    is taken on trust until a QP needs it: a solve that needs none imports no QP library)."""
+    if solver == "osqp":
+        return
+    import qpsolvers
+
+    if solver not in qpsolvers.available_solvers:
+        raise SolverError(f"QP solver {solver!r} is not available; installed: {', '.join(qpsolvers.available_solvers)}")
+
+
+def solve_qp(qp: qpsolvers.Problem, solver: str, options: dict) -> Array | None:
+    """``x`` of a full QP by a qpsolvers backend, ``None`` where it finds no (accurate) solution.
+
+    Raises:
+        SolverError: the backend failed (its error, re-raised as spidersym's, carrying the problem).
+    """
+    import qpsolvers
+
+    try:
+        with warnings.catch_warnings():  # an inaccurate solution is a None, handled by the caller
+            warnings.simplefilter("ignore")
+            sol = qpsolvers.solve_problem(qp, solver=solver, **options)
+    except Exception as exc:  # noqa: BLE001 - any backend error becomes ours, with the problem
+        raise SolverError(f"QP solver {solver} failed: {exc}", problem=qp) from exc
+    if not sol.found or sol.x is None or not np.isfinite(sol.x).all():
+        return None
+    return sol.x
+
+
+class HeldQP(NamedTuple):
+    """The held QP ``min 1/2 d^T H d + c^T d``, ``lb <= d <= ub`` over the stance approach-angle increments;
+    ``H`` is ``(g,)`` where it is diagonal (separable)."""
+
+    H: Array
+    c: Array
+    lb: Array
+    ub: Array
+
+    @property
+    def separable(self) -> bool:
+        """A diagonal Hessian: solved exactly in closed form."""
+        return self.H.ndim == 1
+
+
+def build_held_qp(problem: BodyPoseProblem, state: HeldState) -> HeldQP:
+    """The held QP of ``state`` (every term's and limit's held form, summed)."""
+    g = len(state.beta)
+    H = c = lb = ub = None
+    for term in problem.terms:
+        obj = term.held_objective(state)
+        if obj is None:
+            continue
+        if H is None:
+            H, c = obj.H, obj.c
+            continue
+        if obj.H.ndim != H.ndim:  # a coupled term: the sum is coupled
+            H = (np.diag(H) if H.ndim == 1 else H) + (np.diag(obj.H) if obj.H.ndim == 1 else obj.H)
+        else:
+            H = H + obj.H
+        c = c + obj.c
+    for limit in problem.limits:
+        box = limit.held_box(state)
+        if box is None:
+            continue
+        if lb is None:
+            lb, ub = box.lb, box.ub
+        else:
+            lb, ub = np.maximum(lb, box.lb), np.minimum(ub, box.ub)
+    if H is None:
+        H, c = np.zeros(g), np.zeros(g)
+    if lb is None:
+        lb, ub = np.full(g, -np.inf), np.full(g, np.inf)
+    return HeldQP(H, c, lb, ub)
+
+
+def solve_held_qp(qp: HeldQP, solver: str = "osqp", options: dict | None = None) -> Array | None:
+    """The held QP's solution ``delta (g,)``: separable, exactly ``clip(-c / H, lb, ub)`` (a zero curvature goes to
+    the bound ``c`` points away from, or stays at 0); coupled, by a qpsolvers backend. ``None`` where the QP is
+    unbounded or the backend finds no solution."""
+    if qp.separable:
+        if qp.H.min() > 0:  # (the usual case)
+            free = -qp.c / qp.H
+        else:  # a zero curvature goes to a bound
+            free = np.where(qp.c > 0, -np.inf, np.where(qp.c < 0, np.inf, 0.0))
+            np.divide(-qp.c, qp.H, out=free, where=qp.H > 0)
+        delta = np.minimum(np.maximum(free, qp.lb), qp.ub)
+        return delta if np.isfinite(delta).all() else None
+    import qpsolvers
+
+    problem = qpsolvers.Problem(0.5 * (qp.H + qp.H.T), qp.c, lb=qp.lb, ub=qp.ub)
+    return solve_qp(problem, solver, options or {})

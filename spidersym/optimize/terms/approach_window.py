@@ -1,0 +1,55 @@
+"""The adhesion window of the stance approach angle (25–35° by default), held exactly."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..._validate import scalar
+from ...errors import ValidationError
+from .base import Box, Constraint, Limit, check_fields
+
+__all__ = ["ApproachWindow"]
+
+
+@dataclass(frozen=True)
+class ApproachWindow(Limit):
+    """``low <= beta_k <= high`` for every stance leg (linearised rows in the full QP, bounds in the held one); the
+    exact steps put the legs at angles clipped ``eps`` inside it, so every iterate is inside.
+
+    Attributes:
+        low, high: the window [rad], ``-pi/2 < low < high < pi/2``.
+        eps: the clip's distance inside the window [rad].
+    """
+
+    low: float = math.radians(25.0)
+    high: float = math.radians(35.0)
+    eps: float = 1e-12
+
+    def __post_init__(self) -> None:
+        lo = scalar(self.low, "ApproachWindow.low")
+        hi = scalar(self.high, "ApproachWindow.high")
+        if not -math.pi / 2 < lo < hi < math.pi / 2:
+            raise ValidationError(f"the approach window must satisfy -pi/2 < low < high < pi/2 rad, got ({lo}, {hi})")
+        object.__setattr__(self, "low", lo)
+        object.__setattr__(self, "high", hi)
+        check_fields(self, "eps")
+
+    def constraint(self, lin) -> Constraint | None:
+        """See :class:`~spidersym.optimize.terms.base.Limit`."""
+        if not len(lin.beta):
+            return None
+        G = lin.expand(lin.dbeta, lin.problem.stance.legs)
+        return Constraint(G=np.vstack([G, -G]), h=np.concatenate([self.high - lin.beta, lin.beta - self.low]))
+
+    def held_box(self, state) -> Box:
+        """See :class:`~spidersym.optimize.terms.base.Limit` (an iterate a hair outside keeps 0 feasible)."""
+        lb = np.minimum(self.low + self.eps - state.beta, 0.0)
+        ub = np.maximum(self.high - self.eps - state.beta, 0.0)
+        return Box(lb, ub)
+
+    def admissible_beta(self, beta):
+        """Clipped ``eps`` inside the window."""
+        return np.minimum(np.maximum(beta, self.low + self.eps), self.high - self.eps)
