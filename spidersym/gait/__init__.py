@@ -1,27 +1,33 @@
-"""Gait simulator: the alternate-tetrapod gait on an inclined plane, with adhesion control."""
+"""The gait simulator: contact schedules (tetrapod, tripod, wave, ripple) walked over a body path, with the
+statics of every tick (:func:`simulate`), and its summaries, figures and files (:mod:`spidersym.gait.outputs`)."""
 
-from .adhesion import E_ARCUATA, GRAVITY, SAFETY_FACTOR, AdhesionModel
-from .output import animate, leg_clearance, plot_adhesion, plot_angles, plot_gait, summary, write_outputs
-from .plan import GaitError, GaitParams, GaitPlan, Phase
-from .simulate import Trajectory, simulate, text_progress
+from .params import GaitParams
+from .paths import BodyPath, CylinderPath, PlanePath, ProfilePath
+from .plan import GaitError, GaitPlan, PlanSamples
+from .posture import POSTURES, Posture, best_posture
+from .schedule import GAITS, ContactSchedule, Phase, schedule
+from .trajectory import Trajectory
+from .walk import default_gait, estimate_bytes, max_bytes, simulate
 
 __all__ = [
-    "E_ARCUATA",
-    "GRAVITY",
-    "SAFETY_FACTOR",
-    "AdhesionModel",
+    "GAITS",
+    "POSTURES",
+    "Posture",
+    "best_posture",
+    "CylinderPath",
+    "ProfilePath",
+    "BodyPath",
+    "ContactSchedule",
     "GaitError",
     "GaitParams",
     "GaitPlan",
     "Phase",
+    "PlanePath",
+    "PlanSamples",
     "Trajectory",
-    "animate",
-    "leg_clearance",
-    "plot_adhesion",
-    "plot_angles",
-    "plot_gait",
+    "default_gait",
+    "estimate_bytes",
+    "max_bytes",
+    "schedule",
     "simulate",
-    "summary",
-    "text_progress",
-    "write_outputs",
 ]

@@ -1,304 +1,217 @@
-"""The alternate-tetrapod gait: its timing, the body's path, the footholds and the swing paths.
+"""The plan of a walk: the schedule's timing over a body path, the footholds, the swing paths and ramps.
 
-A *fundamental step* (``step_time``) is two half-steps. In half-step h, one group supports (A for even
-h, B for odd h) while the other is in its motion phase: it first *detaches* (feet still on their
-points, the metatarsus turning until the approach angle passes 70°) during the ``transition`` at the
-start of the half-step, when all eight feet are in contact; then it *returns* (lift, retract towards the
-body, swing about theta1, extend) and *attaches* (the foot comes down on its next foothold at the support
-approach angle) by the half-step's end, when it starts to support.
-
-The body moves at constant velocity, parallel to the substrate at a set height. The foothold of a leg
-lies along its mount direction at ``stance_radius`` from the body centre, relative to the body pose at
-the middle of its coming support interval, so
-that front legs go from extended to retracted, back legs push from retracted to extended, and the
-lateral legs row.
+The body follows its path (:mod:`~spidersym.gait.paths`). A leg's foothold lies along its mount direction at
+``stance_radius`` from the body centre, relative to the body pose at the middle of its coming support interval,
+on the surface (its nearest point): front legs go from extended to retracted, back legs push from retracted to
+extended, lateral legs row. A swing runs along the surface from foothold to foothold, lifted, pulled towards the
+body early and extended late; with the paper's attachment (``drag > 0`` or ``preload_time > 0``) it comes down
+``drag`` further out, presses (preload), then slides onto its foothold (drag) before it supports.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import scalar
-from ..errors import SpiderSymError, ValidationError
-from ..model import GROUP_A, GROUP_B, SpiderModel
-from ..plane import Plane
-from ..pose import make_transform
+from ..backends import Backend
+from ..errors import SpiderSymError
+from ..model import SpiderModel
+from .footholds import reachable, settle, stance_points, touchdown
+from .params import STANCE_FRACTION, GaitParams
+from .paths import BodyPath
+from .schedule import ContactSchedule, Phase, phases
 
-__all__ = ["Phase", "GaitParams", "GaitPlan", "GaitError", "PlanSamples"]
+__all__ = ["GaitError", "GaitPlan", "PlanSamples", "smooth", "stance_radius"]
+
+Array = NDArray[np.float64]
 
 
 class GaitError(SpiderSymError):
     """The gait cannot be carried out as planned (a foothold or swing path out of reach)."""
 
 
-class Phase(Enum):
-    """A leg's phase; ``code`` is the integer stored in trajectories."""
-
-    SUPPORT = 0
-    DETACH = 1
-    RETURN = 2
-    ATTACH = 3
-
-    @property
-    def code(self) -> int:
-        """The integer code of the phase."""
-        return self.value
-
-
-@dataclass(frozen=True)
-class GaitParams:
-    """Gait parameters (SI units).
-
-    Attributes:
-        stride: body advance per fundamental step [m].
-        step_time: duration of a fundamental step [s].
-        transition: all-eight-in-contact overlap at the start of each half-step [s].
-        height: body height above the substrate [m] (default: the nominal posture's).
-        lift: swing foot clearance above the substrate [m].
-        retract: how far the swing foot is pulled towards the body mid-swing [m].
-        support_beta: approach angle at touch-down [rad] (30°).
-        detach_beta: approach angle reached before lift-off [rad] (72°, past 70°).
-        attach_fraction: last part of the swing counted as attaching.
-        stance_radius: distance of the footholds from the body centre, in the substrate plane [m];
-            default ``len_hip + 0.923 (r_nominal - len_hip)`` with ``r_nominal`` the nominal posture's
-            foot distance (0.1735 m for the default model: a little inside the nominal foot leaves
-            room to detach at 72°).
-    """
-
-    stride: float = 0.03
-    step_time: float = 2.0
-    transition: float = 0.2
-    height: float | None = None
-    lift: float = 0.02
-    retract: float = 0.015
-    support_beta: float = float(np.radians(30.0))
-    detach_beta: float = float(np.radians(72.0))
-    attach_fraction: float = 0.3
-    stance_radius: float | None = None
-
-    def __post_init__(self) -> None:
-        for name in ("stride", "step_time", "transition", "lift", "retract", "support_beta", "detach_beta", "attach_fraction"):
-            value = scalar(getattr(self, name), name)
-            if value < 0 or (name in ("step_time",) and value == 0):
-                raise ValidationError(f"{name} must be {'> 0' if name == 'step_time' else '>= 0'}, got {value}")
-        if self.transition >= self.step_time / 2:
-            raise ValidationError(f"transition ({self.transition} s) must be shorter than a half-step ({self.step_time / 2} s)")
-        if self.stance_radius is not None and scalar(self.stance_radius, "stance_radius") <= 0:
-            raise ValidationError(f"stance_radius must be > 0 m, got {self.stance_radius}")
-        if self.height is not None and scalar(self.height, "height") <= 0:
-            raise ValidationError(f"height must be > 0 m, got {self.height}")
-        if not 0 < self.attach_fraction < 1:
-            raise ValidationError(f"attach_fraction must be in (0, 1), got {self.attach_fraction}")
-
-
-#: Default footholds: this fraction of the nominal foot's distance from the hip (see GaitParams).
-STANCE_FRACTION = 0.923
-
-
-def _smooth(s: NDArray[np.float64]) -> NDArray[np.float64]:
+def smooth(s: Array) -> Array:
     """Smoothstep of ``s`` clipped to [0, 1]."""
     s = np.clip(s, 0.0, 1.0)
     return s * s * (3.0 - 2.0 * s)
 
 
+def stance_radius(model: SpiderModel, params: GaitParams, backend: Backend) -> float:
+    """The footholds' distance from the body centre [m]: ``params.stance_radius``, or ``len_hip + 0.923
+    (r_nominal - len_hip)`` with ``r_nominal`` the nominal posture's foot distance."""
+    if params.stance_radius is not None:
+        return params.stance_radius
+    nominal = float(np.hypot(*backend.leg_fk(0, model.nominal)[:2, 3]))
+    return model.len_hip + STANCE_FRACTION * (nominal - model.len_hip)
+
+
+#: Approach-angle offsets from ``support_beta`` tried for a touch-down, nearest first [rad].
+_LANDING_OFFSETS = np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
+
+
 @dataclass(frozen=True)
 class PlanSamples:
-    """The plan sampled at T times (:meth:`GaitPlan.sample`); NaN where an entry does not apply.
+    """The plan at T times (:meth:`GaitPlan.sample`); NaN where an entry does not apply.
 
     Attributes:
-        t: (T,) times [s]; body: (T, 4, 4) planned ``T_world_body``; half_step: (T,) half-step index;
-        phase: (T, 8) phase codes (:class:`Phase`); landing: (T, 8) the boundary index of each leg's
-        last touch-down (its foothold's index); contact: (T, 8, 3) the contact point of each leg in
-        contact (support or detach) [m]; swing: (T, 8, 3) the swing target of each leg in return or
-        attach [m]; swing_beta: (T, 8) its approach angle [rad]; detach_ramp: (T,) the fraction (0…1)
-        of the detach ramp reached (see :meth:`GaitPlan.detach_beta`).
+        t: (T,) times [s]; body: (T, 4, 4) planned ``T_world_body``; slot: (T,) slot index; phase: (T, n) phase
+        codes (:class:`~spidersym.gait.Phase`); landing: (T, n) the boundary index of each leg's foothold in use;
+        contact: (T, n, 3) the foothold of each leg in contact (support or detach) [m]; swing: (T, n, 3) the foot
+        target of each leg off its foothold (return, attach, preload, drag) [m]; swing_beta: (T, n) its approach
+        angle [rad]; normal: (T, n, 3) the surface's normal at each foot's point; detach_ramp: (T,) the fraction
+        (0…1) of the detach ramp reached.
     """
 
-    t: NDArray[np.float64]
-    body: NDArray[np.float64]
-    half_step: NDArray[np.int64]
+    t: Array
+    body: Array
+    slot: NDArray[np.int64]
     phase: NDArray[np.int64]
     landing: NDArray[np.int64]
-    contact: NDArray[np.float64]
-    swing: NDArray[np.float64]
-    swing_beta: NDArray[np.float64]
-    detach_ramp: NDArray[np.float64]
+    contact: Array
+    swing: Array
+    swing_beta: Array
+    normal: Array
+    surface: NDArray[np.int64]
+    detach_ramp: Array
 
 
 class GaitPlan:
-    """Timing, body path, footholds and swing paths of an alternate-tetrapod walk.
+    """Timing, body path, footholds and swing paths of a walk.
 
     Args:
         model: the robot model.
-        plane: the substrate.
-        direction: direction of motion in the substrate plane, from its x axis ("uphill") towards its
-            y axis [rad].
-        half_steps: number of half-steps (two per fundamental step).
+        path: the body's path (its surface, duration and height).
+        schedule: the contact schedule.
+        n_slots: slots of the run.
         params: gait parameters.
-        last_stride_fraction: the last fundamental step's stride as a fraction of ``stride`` (to stop
-            exactly on a target point).
-        origin: the body's start in the world (default: over the plane's point).
+        backend: the kinematics backend (default the model's).
     """
 
-    def __init__(
-        self,
-        model: SpiderModel,
-        plane: Plane,
-        direction: float,
-        half_steps: int,
-        params: GaitParams,
-        *,
-        last_stride_fraction: float = 1.0,
-        origin: NDArray[np.float64] | None = None,
-    ):
+    def __init__(self, model: SpiderModel, path: BodyPath, schedule: ContactSchedule, n_slots: int, params: GaitParams,
+                 backend: Backend | None = None):
         self.model = model
-        self.plane = plane
+        self.path = path
+        self.surface = path.surface
+        self.schedule = schedule
         self.params = params
-        self.half_steps = int(half_steps)
-        self.half = params.step_time / 2.0
-        self.duration = self.half_steps * self.half
-        R = plane.rotation
-        self.R = R
-        height = params.height if params.height is not None else model.nominal_height
-        start = np.array(plane.point) if origin is None else plane.project(origin)
-        self.origin = start + plane.n * height
-        self.direction_world = math.cos(direction) * R[:, 0] + math.sin(direction) * R[:, 1]
-        self.speed = params.stride / params.step_time
-        self.last_fraction = float(last_stride_fraction)
-        self.groups = (tuple(model.leg_index(n) for n in GROUP_A), tuple(model.leg_index(n) for n in GROUP_B))
-        theta0 = model.mount_angles_array
-        radius = params.stance_radius
-        if radius is None:
-            nominal = float(np.hypot(*model.leg_fk(0, model.nominal)[:2, 3]))
-            radius = model.len_hip + STANCE_FRACTION * (nominal - model.len_hip)
-        self.stance_radius = radius
-        self._stance_feet = np.stack([radius * np.cos(theta0), radius * np.sin(theta0), np.full(8, -height)], axis=1)
-        self._footholds: dict[tuple[int, int], NDArray[np.float64]] = {}
+        self.n_slots = int(n_slots)
+        self.backend = backend or model.backend
+        self.duration = self.n_slots * params.slot_time
+        self.stance_radius = stance_radius(model, params, self.backend)
+        self._moves = [[j for j in range(self.n_slots) if k in schedule.moving(j)] for k in range(model.n_legs)]
+        self._footholds = self._all_footholds()
+        self._normals = {k: self.surface.normal_at(f) for k, f in self._footholds.items()}
         self._landing_beta: dict[tuple[int, int], float] = {}
+        self._touchdowns: dict[tuple[int, int], Array] = {}
 
-    # ---------------------------------------------------------------- body path
-    # Every quantity of the plan is computed for arrays of times (``sample`` takes them all at once);
-    # the methods of one time are those at a single time.
-    def distance(self, t: float) -> float:
-        """Body advance along the direction at time ``t`` [m]."""
-        return float(self._distances(np.array([t], dtype=np.float64))[0])
+    def bodies(self, t: Array) -> Array:
+        """The body's planned poses ``(T, 4, 4)`` at times ``t``: the path's, shifted by ``params.body_offset`` in the
+        body's own x and y (the footholds stay where the path's poses put them)."""
+        T = self.path.poses(np.asarray(t, dtype=np.float64))
+        ox, oy = self.params.body_offset
+        if ox or oy:
+            T[:, :3, 3] += ox * T[:, :3, 0] + oy * T[:, :3, 1]
+        return T
 
-    def _distances(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
-        tc = np.clip(t, 0.0, self.duration)
-        last_start = self.duration - self.params.step_time if self.half_steps >= 2 else 0.0
-        if self.last_fraction == 1.0:
-            return self.speed * tc
-        return np.where(tc <= last_start, self.speed * tc, self.speed * last_start + self.speed * self.last_fraction * (tc - last_start))
+    # ---------------------------------------------------------------- footholds
+    def _all_footholds(self) -> dict[int, Array]:
+        """Each leg's footholds ``(n_slots + 1, 3)`` by boundary index (rows of boundaries it never lands on unused):
+        the rule's point for the body at the middle of the support interval, or the nearest one held through it and
+        its detach (:mod:`~spidersym.gait.footholds`)."""
+        p = self.params
+        betas = p.support_beta + _LANDING_OFFSETS
+        f = np.array([0.25, 0.5, 0.75, 1.0, 4.0 / 3.0])  # of the ramp (3/4 of the transition), then held to lift-off
+        ramp = p.support_beta + (p.detach_beta - p.support_beta) * smooth(f)
+        out = {}
+        for k in range(self.model.n_legs):
+            used = [0] + [j + 1 for j in self._moves[k]]
+            support, detach = self._support_times(k, used, f)
+            T = self.bodies(support.reshape(-1)).reshape(len(used), -1, 4, 4)
+            D = np.full(detach.shape + (4, 4), np.nan)
+            lifts = ~np.isnan(detach[:, 0])
+            if lifts.any():
+                D[lifts] = self.bodies(detach[lifts].reshape(-1)).reshape(int(lifts.sum()), -1, 4, 4)
+            rule = stance_points(self.model, self.surface, self.stance_radius, k, self.path.poses(support[:, 2]))
+            centres = self.path.centre(support[:, 0])
+            centres[0] = np.nan  # (the start's footholds: stood on, not come down on)
+            a = p.attach_time
+            down = np.clip(support[:, :1] - a + np.array([0.0, p.preload_time, p.preload_time + 0.5 * p.drag_time]), 0.0, None)
+            A = self.bodies(down.reshape(-1)).reshape(len(used), 3, 4, 4)
+            held = settle(self.model, self.backend, self.surface, k, rule, T, betas, D, ramp, p.drag, centres, A)
+            # (a boundary the leg does not land on keeps the foothold it stands on)
+            out[k] = held[np.searchsorted(used, np.arange(self.n_slots + 1), side="right") - 1]
+        return out
 
-    def body(self, t: float) -> NDArray[np.float64]:
-        """Planned ``T_world_body`` at time ``t``."""
-        return make_transform(self.R, self.origin + self.distance(t) * self.direction_world)
+    def _support_times(self, leg: int, used: list[int], f: Array) -> tuple[Array, Array]:
+        """For each boundary of ``used``: five times through the leg's support interval (touch-down to the start of
+        its next detach) and the times of fractions ``f`` of the detach ramp after it (3/4 of the transition; NaN
+        where none follows) [s]."""
+        p = self.params
+        slot = p.slot_time
+        support = np.empty((len(used), 5))
+        detach = np.full((len(used), len(f)), np.nan)
+        for row, b in enumerate(used):
+            touch = min(b * slot, self.duration)
+            nxt = next((j for j in self._moves[leg] if j >= b), None)
+            lift = self.duration if nxt is None else min(nxt * slot, self.duration)
+            support[row] = touch + (lift - touch) * np.linspace(0.0, 1.0, 5)
+            if nxt is not None:
+                detach[row] = np.minimum(lift + 0.75 * p.transition * f, self.duration)
+        return support, detach
 
-    # ---------------------------------------------------------------- timing
-    def half_step(self, t: float) -> int:
-        """Index of the half-step at time ``t`` (the last one at the very end)."""
-        return int(self._half_steps(np.array([t], dtype=np.float64))[0])
+    def foothold(self, leg: int, b: int) -> Array:
+        """Where ``leg`` stands from boundary ``b`` on (``b = 0``: the start) [m]."""
+        return self._footholds[leg][b]
 
-    def _half_steps(self, t: NDArray[np.float64]) -> NDArray[np.int64]:
-        return np.minimum((t // self.half).astype(np.int64), self.half_steps - 1)
-
-    def support_group(self, h: int) -> tuple[int, ...]:
-        """Legs supporting during half-step ``h``."""
-        return self.groups[h % 2]
-
-    def moving_group(self, h: int) -> tuple[int, ...]:
-        """Legs in their motion phase during half-step ``h``."""
-        return self.groups[(h + 1) % 2]
-
-    def phase(self, t: float, leg: int) -> Phase:
-        """Phase of ``leg`` at time ``t``."""
-        return Phase(int(self._phases(leg, np.array([t], dtype=np.float64))[0]))
-
-    def _phases(self, leg: int, t: NDArray[np.float64]) -> NDArray[np.int64]:
-        h = self._half_steps(t)
-        local = t - h * self.half
-        s = (local - self.params.transition) / (self.half - self.params.transition)
-        supporting = (h % 2 == (0 if leg in self.groups[0] else 1)) | (t >= self.duration)
-        moving = np.where(
-            local < self.params.transition, Phase.DETACH.code,
-            np.where(s >= 1.0 - self.params.attach_fraction, Phase.ATTACH.code, Phase.RETURN.code),
-        )
-        return np.where(supporting, Phase.SUPPORT.code, moving)
-
-    # ---------------------------------------------------------------- footholds and swings
-    def foothold(self, leg: int, h: int) -> NDArray[np.float64]:
-        """Where ``leg`` stands from the end of half-step ``h - 1`` on (``h = 0``: the start) [m]."""
-        key = (leg, h)
-        if key not in self._footholds:
-            if h <= 0:
-                # the first supporting group stands for a whole support interval from the start; the other
-                # group detaches at once
-                first = leg in self.support_group(0)
-                T = self.body((self.half + self.params.transition) / 2.0 if first else 0.0)
-            else:
-                land = h * self.half
-                T = self.body(min(land + (self.half + self.params.transition) / 2.0, self.duration))
-            p = T[:3, :3] @ self._stance_feet[leg] + T[:3, 3]
-            self._footholds[key] = self.plane.project(p)
-        return self._footholds[key]
-
-    def landing(self, leg: int, t: float) -> int:
-        """The boundary index b of the leg's last touch-down at or before ``t`` (0: the start)."""
-        return int(self._landings(leg, np.array([t], dtype=np.float64))[0])
-
-    def _landings(self, leg: int, t: NDArray[np.float64]) -> NDArray[np.int64]:
-        bounds = np.array([h + 1 for h in range(self.half_steps) if leg in self.moving_group(h)], dtype=np.int64)
+    def landings(self, leg: int, t: Array) -> NDArray[np.int64]:
+        """The boundary index of the leg's last touch-down at or before each time (0: the start)."""
+        bounds = np.array([j + 1 for j in self._moves[leg]], dtype=np.int64)
         if len(bounds) == 0:
             return np.zeros(len(t), dtype=np.int64)
-        count = np.searchsorted(bounds * self.half, t + 1e-12, side="right")  # touch-downs at or before t
+        count = np.searchsorted(bounds * self.params.slot_time, t + 1e-12, side="right")
         return np.where(count > 0, bounds[np.maximum(count - 1, 0)], 0)
 
-    def contact_point(self, leg: int, t: float) -> NDArray[np.float64]:
-        """Where a leg in contact at time ``t`` stands [m]."""
-        return self.foothold(leg, self.landing(leg, t))
-
-    def landing_beta(self, leg: int, b: int) -> float:
-        """Approach angle at touch-down on foothold ``b``: the one in the support window (25–35°)
-        closest to ``support_beta`` for which the leg is inside its joint limits there."""
+    def touchdown(self, leg: int, b: int) -> Array:
+        """Where the foot first touches its surface before foothold ``b``: ``drag`` further out from the body's
+        centre, in the surface's plane at the foothold (the foothold itself without drag)."""
         key = (leg, b)
-        if key not in self._landing_beta:
-            self._landing_betas([key])
-        return self._landing_beta[key]
+        if key not in self._touchdowns:
+            p = self.foothold(leg, b)
+            if self.params.drag == 0.0:
+                self._touchdowns[key] = p
+            else:
+                centre = self.path.centre(np.array([min(b * self.params.slot_time, self.duration)]))[0]
+                self._touchdowns[key] = touchdown(self.surface, p, self.params.drag, centre)
+        return self._touchdowns[key]
+
+    # ---------------------------------------------------------------- approach angles
+    def landing_beta(self, leg: int, b: int) -> float:
+        """Approach angle at touch-down on foothold ``b``: the one in the support window (25–35°) closest to
+        ``support_beta`` at which the leg is inside its joint limits there."""
+        if (leg, b) not in self._landing_beta:
+            self._landing_betas([(leg, b)])
+        return self._landing_beta[(leg, b)]
 
     def _landing_betas(self, keys: list[tuple[int, int]]) -> None:
-        """:meth:`landing_beta` of every ``(leg, b)`` of ``keys`` at once (cached): every candidate
-        angle of every foothold through one batched pitch and free-flight IK."""
-        from ..optimize.problem import engine
-
+        """:meth:`landing_beta` of every ``(leg, b)`` of ``keys`` at once: every candidate angle of every foothold
+        through one batched pitch and free-flight IK per leg."""
         keys = [k for k in dict.fromkeys(keys) if k not in self._landing_beta]
         if not keys:
             return
-        kin = engine(self.model)
-        offsets = np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
-        m = len(offsets)
-        n_body = self.R.T @ self.plane.n
-        ok = np.zeros((len(keys), m), dtype=bool)
-        p_body = np.array([self.R.T @ (self.foothold(leg, b) - self.body(min(b * self.half, self.duration))[:3, 3]) for leg, b in keys])
+        offsets = _LANDING_OFFSETS
+        ok = np.zeros((len(keys), len(offsets)), dtype=bool)
+        bodies = self.bodies(np.array([min(b * self.params.slot_time, self.duration) for _, b in keys]))
+        points = np.array([self.touchdown(leg, b) for leg, b in keys])
         legs = np.array([leg for leg, _ in keys])
+        betas = self.params.support_beta + offsets
         for leg in np.unique(legs).tolist():
             rows = np.flatnonzero(legs == leg)
-            # the first candidate (the usual one) of every foothold of this leg, then the others where it fails
-            for cand in (slice(0, 1), slice(1, m)):
-                todo = rows[~ok[rows].any(axis=1)]
-                if len(todo) == 0:
-                    break
-                c = len(offsets[cand])
-                P = np.repeat(p_body[todo], c, axis=0)
-                beta = np.tile(self.params.support_beta + offsets[cand], len(todo))
-                phi, reached = kin.pitch(leg, P, beta, n_body)
-                q, valid = kin.leg_ik(leg, P, phi)  # (., branch, joint)
-                inside = self.model.within_limits(q, checked=False).any(axis=-1)
-                ok[todo, cand] = (reached & valid[:, 0] & inside).reshape(len(todo), c)
+            ok[rows, :1] = reachable(self.model, self.backend, leg, bodies[rows], points[rows], betas[:1], self.surface)
+            rest = rows[~ok[rows, 0]]  # the usual first angle, then the others where it fails
+            if len(rest):
+                ok[rest, 1:] = reachable(self.model, self.backend, leg, bodies[rest], points[rest], betas[1:], self.surface)
         for i, (leg, b) in enumerate(keys):
             if not ok[i].any():
                 raise GaitError(
@@ -308,73 +221,94 @@ class GaitPlan:
                 )
             self._landing_beta[(leg, b)] = float(self.params.support_beta + offsets[int(np.argmax(ok[i]))])
 
-    def detach_beta(self, t: float, start_beta: float) -> float:
-        """Approach angle of a detaching leg at time ``t``, from ``start_beta`` to ``detach_beta``
-        (reached at 3/4 of the transition, then held)."""
-        ramp = float(self._detach_ramps(np.array([t], dtype=np.float64))[0])
-        return start_beta + (self.params.detach_beta - start_beta) * ramp
-
-    def _detach_ramps(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
-        # the ramp ends at 3/4 of the transition and holds: past 70 deg before lift-off at any tick
-        if self.params.transition <= 0:
+    def detach_ramps(self, t: Array) -> Array:
+        """The fraction (0…1) of the detach ramp reached at times ``t``: ``support -> detach_beta`` over the first 3/4
+        of the transition, then held (past 70° before lift-off at any tick)."""
+        p = self.params
+        if p.transition <= 0:
             return np.ones(len(t))
-        return _smooth((t - self._half_steps(t) * self.half) / (0.75 * self.params.transition))
+        slot = np.minimum((t // p.slot_time).astype(np.int64), self.n_slots - 1)
+        return smooth((t - slot * p.slot_time) / (0.75 * p.transition))
 
-    def swing(self, leg: int, t: float) -> tuple[NDArray[np.float64], float]:
-        """Swing foot target (world) [m] and approach angle [rad] of a leg in RETURN or ATTACH."""
-        p, beta = self._swings(leg, np.array([t], dtype=np.float64))
-        return p[0], float(beta[0])
+    # ---------------------------------------------------------------- swings
+    def swings(self, leg: int, t: Array) -> tuple[Array, Array, Array]:
+        """Foot targets ``(n, 3)`` [m], approach angles ``(n,)`` [rad] and the normals ``(n, 3)`` they are measured
+        against, of ``leg`` at times ``t`` of its return, attach, preload or drag.
 
-    def _swings(self, leg: int, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Swing targets ``(n, 3)`` [m] and approach angles ``(n,)`` [rad] of ``leg`` at times ``t`` of its
-        return or attach: along the ground from foothold to foothold, lifted, pulled towards the body
-        early and extended late."""
-        params = self.params
-        h = self._half_steps(t)
-        s = (t - h * self.half - params.transition) / (self.half - params.transition)
-        footholds = np.array([self.foothold(leg, b) for b in range(self.half_steps + 1)])
-        start = footholds[self._landings(leg, h * self.half + params.transition)]
-        end = footholds[h + 1]
-        n = self.plane.n
-        body = self.origin + self._distances(t)[:, None] * self.direction_world
-        centre = body - np.outer((body - np.array(self.plane.point)) @ n, n)
-        p = start + (end - start) * _smooth(s)[:, None]
-        radial = p - centre
-        radial -= np.outer(radial @ n, n)
+        In the air the foot runs along the chord between its footholds, lifted along the normal blended from the
+        lift-off foothold's to the touch-down's (so a swing across an edge turns smoothly), pulled towards the body
+        early and extended late, and never closer to the surface than its lift (over a convex edge the chord cuts
+        through the solid: the foot is put back out). On the surface it preloads and drags.
+        """
+        p = self.params
+        slot = np.minimum((t // p.slot_time).astype(np.int64), self.n_slots - 1)
+        local = t - slot * p.slot_time - p.transition
+        flight = p.swing_time - p.attach_time  # the part in the air
+        s = local / flight
+        lift_off = self.landings(leg, slot * p.slot_time + p.transition)
+        start = self._footholds[leg][lift_off]
+        foothold = self._footholds[leg][slot + 1]
+        boundaries, where = np.unique(slot + 1, return_inverse=True)
+        end = np.array([self.touchdown(leg, int(b)) for b in boundaries]).reshape(-1, 3)[where.reshape(-1)]
+        centre = self.path.centre(t)
+        w = smooth(s)[:, None]
+        out = start + (end - start) * w
+        n = (1.0 - w) * self.surface.normal_at(start) + w * self.surface.normal_at(end)
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        radial = out - centre
+        radial -= np.einsum("ij,ij->i", radial, n)[:, None] * n
         u = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-12)[:, None]
-        s = np.clip(s, 0.0, 1.0)
-        lift = np.sin(np.pi * s)
-        pull = lift * (1.0 - s) * 2.0  # retract early, extend to the foothold late
-        p = p + np.outer(lift * params.lift, n) - u * (params.retract * pull)[:, None]
-        boundaries, where = np.unique(h + 1, return_inverse=True)
-        landing = np.array([self.landing_beta(leg, int(b)) for b in boundaries])[where]
-        ramp = _smooth(np.minimum(1.0, s / (1.0 - params.attach_fraction / 2)))
-        return p, params.detach_beta + (landing - params.detach_beta) * ramp
+        sc = np.clip(s, 0.0, 1.0)
+        lift = np.sin(np.pi * sc)
+        pull = lift * (1.0 - sc) * 2.0  # retract early, extend to the foothold late
+        clear = lift * p.lift
+        out = out + clear[:, None] * n - u * (p.retract * pull)[:, None]
+        low = (local < flight) & (self.surface.distances(out) < clear - 1e-9)
+        if low.any():  # (a chord through the solid, over a convex edge)
+            out[low] = self.surface.nearest(out[low]) + clear[low, None] * self.surface.normal_at(out[low])
+        # on the surface: the preload holds the touch-down point, the drag slides onto the foothold
+        on = local >= flight
+        if on.any():
+            drag = smooth((local[on] - flight - p.preload_time) / max(p.drag_time, 1e-12)) if p.drag_time > 0 else np.zeros(on.sum())
+            out[on] = self.surface.nearest(end[on] + (foothold[on] - end[on]) * drag[:, None])
+            n[on] = self.surface.normal_at(out[on])
+        landing = np.array([self.landing_beta(leg, int(b)) for b in boundaries])[where.reshape(-1)]
+        ramp = smooth(np.minimum(1.0, s / (1.0 - p.attach_fraction / 2)))
+        return out, p.detach_beta + (landing - p.detach_beta) * ramp, n
+
+    def _attach_phases(self, phase: NDArray[np.int64], t: Array) -> NDArray[np.int64]:
+        """Phase codes with the preload and drag carved out of the end of each attach."""
+        p = self.params
+        if p.attach_time == 0.0:
+            return phase
+        slot = np.minimum((t // p.slot_time).astype(np.int64), self.n_slots - 1)
+        local = (t - slot * p.slot_time - p.transition)[:, None]
+        flight = p.swing_time - p.attach_time
+        attach = phase == Phase.ATTACH.code
+        out = np.where(attach & (local >= flight), Phase.PRELOAD.code, phase)
+        return np.where(attach & (local >= flight + p.preload_time), Phase.DRAG.code, out)
 
     # ---------------------------------------------------------------- the whole plan at once
-    def sample(self, times: NDArray[np.float64]) -> PlanSamples:
-        """Everything the simulator needs of the plan at ``times`` [s], computed at once (the numbers of
-        :meth:`body`, :meth:`phase`, :meth:`landing`, :meth:`contact_point`, :meth:`swing` and
-        :meth:`detach_beta`)."""
+    def sample(self, times: Array) -> PlanSamples:
+        """Everything the simulator needs of the plan at ``times`` [s], computed at once."""
         t = np.asarray(times, dtype=np.float64)
-        T = len(t)
-        body = np.zeros((T, 4, 4))
-        body[:, :3, :3] = self.R
-        body[:, :3, 3] = self.origin + self._distances(t)[:, None] * self.direction_world
-        body[:, 3, 3] = 1.0
-        phase = np.empty((T, 8), dtype=np.int64)
-        landing = np.empty((T, 8), dtype=np.int64)
-        contact = np.full((T, 8, 3), np.nan)
-        swing = np.full((T, 8, 3), np.nan)
-        swing_beta = np.full((T, 8), np.nan)
-        h = self._half_steps(t)
-        self._landing_betas([(leg, int(b) + 1) for leg in range(8) for b in np.unique(h) if leg in self.moving_group(int(b))])
-        for leg in range(8):
-            phase[:, leg] = self._phases(leg, t)
-            landing[:, leg] = self._landings(leg, t)
-            touching = phase[:, leg] <= Phase.DETACH.code
-            footholds = np.array([self.foothold(leg, b) for b in range(self.half_steps + 1)])
-            contact[touching, leg] = footholds[landing[touching, leg]]
+        n = self.model.n_legs
+        body = self.bodies(t)
+        phase, slot = phases(self.schedule, t, self.params.slot_time, self.params.transition, self.params.attach_fraction, self.n_slots)
+        phase = self._attach_phases(phase, t)
+        landing = np.empty((len(t), n), dtype=np.int64)
+        contact = np.full((len(t), n, 3), np.nan)
+        swing = np.full((len(t), n, 3), np.nan)
+        swing_beta = np.full((len(t), n), np.nan)
+        self._landing_betas([(k, int(b) + 1) for k in range(n) for b in np.unique(slot) if k in self.schedule.moving(int(b))])
+        normal = np.full((len(t), n, 3), np.nan)
+        for k in range(n):
+            landing[:, k] = self.landings(k, t)
+            touching = phase[:, k] <= Phase.DETACH.code
+            contact[touching, k] = self._footholds[k][landing[touching, k]]
+            normal[touching, k] = self._normals[k][landing[touching, k]]
             if not touching.all():
-                swing[~touching, leg], swing_beta[~touching, leg] = self._swings(leg, t[~touching])
-        return PlanSamples(t, body, h, phase, landing, contact, swing, swing_beta, self._detach_ramps(t))
+                swing[~touching, k], swing_beta[~touching, k], normal[~touching, k] = self.swings(k, t[~touching])
+        points = np.where(np.isnan(contact), swing, contact)
+        surface = self.surface.face_at(points.reshape(-1, 3)).reshape(points.shape[:2])
+        return PlanSamples(t, body, slot, phase, landing, contact, swing, swing_beta, normal, surface, self.detach_ramps(t))

@@ -1,0 +1,20 @@
+"""What a walk leaves: its summary, figures, animation and files."""
+
+from .animation import animate
+from .clearance import leg_clearance
+from .figures import plot_angles, plot_forces, plot_gait, plot_torques
+from .files import OUTPUTS, save_trajectory, write_outputs
+from .summary import summary
+
+__all__ = [
+    "OUTPUTS",
+    "animate",
+    "leg_clearance",
+    "plot_angles",
+    "plot_forces",
+    "plot_gait",
+    "plot_torques",
+    "save_trajectory",
+    "summary",
+    "write_outputs",
+]

@@ -1,0 +1,103 @@
+"""The figures of a walk, as a JSON-ready summary (SI units; angles in degrees where the key says so)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...statics import Pad
+from ...surfaces import Plane
+from ..schedule import Phase
+from ..swing import true_runs
+from ..trajectory import Trajectory
+from .clearance import leg_clearance
+
+__all__ = ["summary"]
+
+
+def _finite(x: float) -> float | None:
+    return None if math.isinf(x) or math.isnan(x) else float(x)
+
+
+def _statics(traj: Trajectory) -> dict:
+    model = traj.model
+    lf, i = traj.min_load_factor
+    bind = traj.binding[i]
+    peak = {}
+    for j in range(4):
+        tau = np.abs(traj.torque[:, :, j])
+        t, k = np.unravel_index(int(np.argmax(tau)), tau.shape)
+        peak[f"theta{j + 1}"] = {"torque_nm": float(traj.torque[t, k, j]), "leg": model.leg_names[k], "tick": int(t),
+                                 "t_s": float(traj.t[t]), "limit_nm": model.torque_limits[j]}
+    u = traj.utilisation
+    t_u, k_u = np.unravel_index(int(np.argmax(u)), u.shape)
+    pads = traj.pads
+    return {
+        "min_load_factor": _finite(lf), "min_load_factor_unlimited": math.isinf(lf), "min_load_factor_tick": i,
+        "min_load_factor_t_s": float(traj.t[i]), "binding": None if bind is None else {"leg": bind[0], "limit": bind[1]},
+        "holds": bool(lf >= 1.0), "peak_torque": peak,
+        "peak_torque_nm": float(np.abs(traj.torque).max()),
+        "max_torque_utilisation": float((np.abs(traj.torque) / np.array(model.torque_limits)).max()),
+        "max_utilisation": _finite(float(u.max())), "max_utilisation_leg": model.leg_names[k_u], "max_utilisation_t_s": float(traj.t[t_u]),
+        "pad": vars(pads) if isinstance(pads, Pad) else {model.leg_name(k): vars(v) for k, v in pads.items()},
+        "slip_events": traj.slip_events(),
+    }
+
+
+def summary(traj: Trajectory) -> dict:
+    """Figures of a walk: motion, approach angles, joint margins, clearance, contact sets, statics."""
+    model, plan = traj.model, traj.plan
+    start, end = traj.pose[0, :3], traj.pose[-1, :3]
+    support = traj.phase == Phase.SUPPORT.code
+    beta_support = np.degrees(traj.approach[support])
+    lift = []
+    for k in range(model.n_legs):  # approach angle just before each lift-off (last tick of each detaching run)
+        det = traj.phase[:, k] == Phase.DETACH.code
+        lift += np.degrees(traj.approach[np.flatnonzero(det[:-1] & ~det[1:]), k]).tolist()
+    slip = 0.0  # how far a foot moves while in contact
+    for k in range(model.n_legs):
+        for i, j in true_runs(traj.contact[:, k]):
+            seg = traj.foot[i : j + 1, k]
+            slip = max(slip, float(np.max(np.linalg.norm(seg - seg[0], axis=1))))
+    cycle = plan.schedule.n_slots * plan.params.slot_time
+    per_cycle = []
+    for c in range(plan.n_slots // plan.schedule.n_slots):
+        i0 = int(np.searchsorted(traj.t, c * cycle - 1e-9))
+        i1 = min(int(np.searchsorted(traj.t, (c + 1) * cycle - 1e-9)), len(traj.t) - 1)
+        per_cycle.append(float(np.linalg.norm(traj.pose[i1, :3] - traj.pose[i0, :3])))
+    expected = {frozenset(range(model.n_legs))} | {frozenset(set(range(model.n_legs)) - set(s)) for s in plan.schedule.slots}
+    plane = isinstance(traj.surface, Plane)
+    return {
+        "gait": plan.schedule.name,
+        "gait_schedule": [[model.leg_names[k] for k in slot] for slot in plan.schedule.slots],
+        "n_legs": model.n_legs,
+        "surface": type(traj.surface).__name__,
+        "terrain": traj.surface.describe(),
+        "slope_deg": math.degrees(math.acos(max(-1.0, min(1.0, float(traj.surface.normal[2]))))) if plane else None,
+        "faces_under_feet_at_end": [int(f) for f in traj.surface_id[-1]],
+        "posture": _posture(traj),
+        "duration_s": traj.duration,
+        "ticks": int(len(traj.t)),
+        "distance_travelled_m": float(np.linalg.norm(end - start)),
+        "advance_per_cycle_m": per_cycle,
+        "mean_speed_m_s": traj.speed(),
+        "support_approach_deg": [float(beta_support.min()), float(beta_support.max())] if beta_support.size else None,
+        "liftoff_approach_deg_min": float(min(lift)) if lift else None,
+        "min_joint_limit_margin_rad": float(model.limit_margin(traj.q).min()),
+        "min_leg_clearance_m": float(leg_clearance(traj).min()),
+        "max_foot_slip_m": slip,
+        "contact_sets_follow_the_schedule": all(frozenset(np.flatnonzero(row)) in expected for row in traj.contact),
+        "body_solver_status": {s: traj.solver_status.count(s) for s in sorted(set(traj.solver_status))},
+        "statics": _statics(traj),
+        "phase_codes": {p.name.lower(): p.code for p in Phase},
+    }
+
+
+def _posture(traj: Trajectory) -> dict:
+    """The body's posture: nominal, or the one chosen to hold on with its probes' worst load factors."""
+    p = traj.posture
+    if p is None:
+        return {"kind": "nominal", "height_m": traj.plan.path.height, "offset_m": list(traj.plan.params.body_offset)}
+    return {"kind": "hold", "height_m": p.height, "offset_m": list(p.offset), "probe_min_load_factor": p.min_load_factor,
+            "probe_min_load_factor_nominal": p.nominal_min_load_factor, "probes": p.probes}

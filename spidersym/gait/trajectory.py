@@ -1,0 +1,110 @@
+"""A simulated walk: every tick's pose, joints, contacts, feet and statics."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model import SpiderModel
+from ..statics import Pad
+from ..surfaces import Surface
+from .plan import GaitPlan
+from .posture import Posture
+from .swing import true_runs
+
+__all__ = ["Trajectory"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class Trajectory:
+    """A walk sampled at every tick (T ticks, n legs).
+
+    Attributes:
+        t: (T,) time [s]; T_world_body: (T, 4, 4); pose: (T, 6) ZYZ pose [m, rad]; q: (T, n, 4) [rad].
+        contact: (T, n) the supporting feet (support or detach; a foot preloading or dragging is on its surface
+            but not supporting); foot: (T, n, 3) world foot positions [m]; approach: (T, n) approach angles to the
+            surface under each foot [rad]; phase: (T, n) phase codes (:class:`~spidersym.gait.Phase`); normal:
+            (T, n, 3) the surface's normal at each foot; surface_id: (T, n) the surface id under each foot;
+            solver_status: (T,) the body solver's status per tick.
+        force: (T, n, 3) the surface's force on each foot, world frame [N]; torque: (T, n, 4) motor torques [N m]
+            (:mod:`spidersym.statics`); utilisation: (T, n); load_factor: (T,) (inf where nothing limits it);
+            com: (T, 3) centre of mass, world [m]; binding: (T,) the binding ``(leg, limit)`` or ``None``.
+        surface: the surface walked on; model: the model; pads: the pad(s); plan: the plan; posture: the posture
+            chosen to hold on (``simulate(posture="hold")``), ``None`` for the nominal one.
+    """
+
+    t: Array
+    T_world_body: Array
+    pose: Array
+    q: Array
+    contact: NDArray[np.bool_]
+    foot: Array
+    approach: Array
+    phase: NDArray[np.int64]
+    normal: Array
+    surface_id: NDArray[np.int64]
+    solver_status: list[str]
+    force: Array
+    torque: Array
+    utilisation: Array
+    load_factor: Array
+    com: Array
+    binding: list
+    surface: Surface
+    model: SpiderModel
+    pads: Pad | dict
+    plan: GaitPlan = field(repr=False)
+    posture: Posture | None = None
+
+    def slip_events(self) -> list[dict]:
+        """Intervals where the load factor drops below 1 (the pads cannot hold): start, end [s], the smallest load
+        factor, the binding foot and limit at it, the legs in contact."""
+        events = []
+        for i, j in true_runs(self.load_factor < 1.0):
+            worst = i + int(np.argmin(self.load_factor[i : j + 1]))
+            legs = sorted({self.model.leg_names[k] for r in range(i, j + 1) for k in np.flatnonzero(self.contact[r])})
+            bind = self.binding[worst]
+            events.append({
+                "t_start": float(self.t[i]), "t_end": float(self.t[j]), "min_load_factor": float(self.load_factor[worst]),
+                "binding": None if bind is None else {"leg": bind[0], "limit": bind[1]}, "legs_in_contact": legs,
+            })
+        return events
+
+    @property
+    def force_normal(self) -> Array:
+        """(T, n) the forces' components along each foot's outward normal [N] (negative: pulling off)."""
+        return np.einsum("tki,tki->tk", self.force, self.normal)
+
+    @property
+    def force_shear(self) -> Array:
+        """(T, n) the forces' tangential magnitudes [N]."""
+        tangential = self.force - self.force_normal[..., None] * self.normal
+        return np.linalg.norm(tangential, axis=-1)
+
+    def pad_of(self, leg: int) -> Pad:
+        """The pad of ``leg``."""
+        if isinstance(self.pads, Pad):
+            return self.pads
+        by = {self.model.leg_index(k): v for k, v in self.pads.items()}
+        return by.get(leg, Pad.default())
+
+    @property
+    def min_load_factor(self) -> tuple[float, int]:
+        """The smallest load factor and its tick."""
+        i = int(np.argmin(self.load_factor))
+        return float(self.load_factor[i]), i
+
+    @property
+    def duration(self) -> float:
+        """[s]."""
+        return float(self.t[-1]) if len(self.t) else 0.0
+
+    def speed(self) -> float:
+        """Mean speed of the body [m/s] (distance from start to end over the duration)."""
+        d = float(np.linalg.norm(self.pose[-1, :3] - self.pose[0, :3]))
+        return d / self.duration if self.duration > 0 and math.isfinite(d) else 0.0

@@ -1,0 +1,243 @@
+"""Kinematic simulation of a gait, with the statics of every tick.
+
+At every tick (default 100 Hz) the body pose is solved with the optimisation API: a
+:class:`~spidersym.optimize.BodyPoseTracker` per set of footholds (validated once, warm-started from the
+previous tick: the held QP in the stance legs' redundant DOF) for the planned pose and the supporting feet.
+Detaching legs follow their approach-angle ramp by the closed-form contact IK (their feet stay on their points);
+legs off their footholds follow their swing paths by the free-flight IK, along their nearest branches. Every
+foot in contact is placed by the exact contact IK, so no stance foot slides.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..backends import Backend
+from ..errors import SpiderSymWarning
+from ..model import SpiderModel
+from ..optimize import BodyPoseTracker, QPWorkspace
+from ..pose import angle_difference
+from ..stance import Stance
+from .joint_swing import joint_swing
+from .plan import GaitError, GaitPlan, PlanSamples
+from .schedule import Phase
+from .swing import branches, follow_branches, swing_candidates, true_runs
+
+__all__ = ["run_plan", "Joints"]
+
+Array = NDArray[np.float64]
+
+#: Extra approach angle [rad] tried, in turn, for a detaching leg whose ramp would leave its limits.
+_DETACH_EXTRA = np.radians([0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
+
+
+@dataclass
+class Joints:
+    """The solved walk: ``T_world_body (T, 4, 4)``, ``q (T, n, 4)`` [rad], the body solver's status per tick."""
+
+    T_world_body: Array
+    q: Array
+    status: list[str]
+
+
+class _Walker:
+    """The per-tick state of :func:`run_plan`."""
+
+    def __init__(self, model: SpiderModel, plan: GaitPlan, samples: PlanSamples, backend: Backend):
+        self.model, self.plan, self.s, self.backend = model, plan, samples, backend
+        self.params = plan.params
+        self.workspace = QPWorkspace()
+        self.swing_q, self.swing_ok = swing_candidates(model, backend, samples)
+        self.tracker: BodyPoseTracker | None = None
+        self.key = None
+        self.prev_T = self.prev_q = None
+        n = model.n_legs
+        self.prev_beta = np.full(n, np.nan)
+        self.candidate = np.zeros(n, dtype=np.intc)
+        self.detach_start: dict[int, tuple[int, float]] = {}
+        self.last_beta: dict[int, float] = {}
+        self.run_end = {(a, k): b for k in range(n) for a, b in true_runs(samples.phase[:, k] >= Phase.RETURN.code)}
+        self.resolved: dict[int, tuple[int, Array]] = {}
+        self.dirty: set[int] = set()  # legs whose swing left the planned body pose: solved tick by tick
+        self.jointwise: set[int] = set()  # legs on a joint-space swing (kept where the body leaves its plan)
+        self.joint_runs: list[tuple[float, int]] = []  # (start time, leg) of every joint-space swing
+
+    def support(self, i: int, codes: list[int]):
+        """The body and the stance joints at tick ``i``: the tracker of this tick's footholds."""
+        s = self.s
+        support = [k for k, c in enumerate(codes) if c == Phase.SUPPORT.code]
+        key = tuple((k, int(s.landing[i, k])) for k in support)
+        if key != self.key:
+            stance = Stance(tuple(support), s.contact[i, support], s.normal[i, support], tuple(self.candidate[support].tolist()))
+            self.tracker = BodyPoseTracker(self.model, stance, q0=self.prev_q, T0=self.prev_T, workspace=self.workspace,
+                                           backend=self.backend)
+            self.key = key
+        res = self.tracker.solve(s.body[i], checked=False)  # (planned poses are rigid by construction)
+        self.candidate[list(res.problem.stance.legs)] = res.candidates
+        return res
+
+    def detach(self, i: int, codes: list[int], T: Array, Q: Array, beta_now: Array) -> None:
+        """The detaching legs at tick ``i``: their approach-angle ramp, feet on their points."""
+        s, p = self.s, self.params
+        legs = [k for k, c in enumerate(codes) if c == Phase.DETACH.code]
+        if not legs:
+            return
+        slot = int(s.slot[i])
+        for k in legs:
+            if k not in self.detach_start or self.detach_start[k][0] != slot:
+                self.last_beta.pop(k, None)
+                start = self.prev_beta[k] if not np.isnan(self.prev_beta[k]) else p.support_beta
+                self.detach_start[k] = (slot, float(start))
+        # the planned ramp, never below the angle already reached; where the joints would leave their limits (the
+        # body keeps moving), the metatarsus turns further, as detaching does anyway
+        ramp = float(s.detach_ramp[i])
+        betas = np.array([max(b0 + (p.detach_beta - b0) * ramp, self.last_beta.get(k, -np.inf)) for k, (_, b0) in
+                          ((k, self.detach_start[k]) for k in legs)])
+        qd, ok = self._contact(legs, T, i, betas)
+        for extra in _DETACH_EXTRA:
+            if ok.all():
+                break
+            trial = np.where(ok, betas, np.minimum(betas + extra, p.detach_beta + math.radians(5.0)))
+            qt, okt = self._contact(legs, T, i, trial)
+            take = ~ok & okt
+            betas, qd, ok = np.where(take, trial, betas), np.where(take[:, None], qt, qd), ok | okt
+        for k, b in zip(legs, betas.tolist()):
+            self.last_beta[k] = b
+        bad = [self.model.leg_names[k] for k, good in zip(legs, ok) if not good]
+        if bad:
+            raise GaitError(f"t = {s.t[i]:.3f} s: detaching leg(s) {bad} cannot reach their approach-angle ramp within the "
+                            f"joint limits; try a smaller stride (now {p.stride} m) or a lower detach angle")
+        Q[legs] = qd
+        beta_now[legs] = betas
+
+    def _contact(self, legs: list[int], T: Array, i: int, betas: Array) -> tuple[Array, NDArray[np.bool_]]:
+        out = self.backend.stance_legs(np.array(legs), self.candidate[legs], T, self.s.contact[i, legs], betas,
+                                       self.s.normal[i, legs], min_conditioning=-np.inf)
+        return out.q, out.ok
+
+    def swing(self, i: int, codes: list[int], T: Array, Q: Array) -> None:
+        """The legs off their footholds at tick ``i``: their precomputed branch runs, or a solve where the body left
+        its plan."""
+        s = self.s
+        legs = [k for k, c in enumerate(codes) if c >= Phase.RETURN.code]
+        if not legs:
+            return
+        previous = self.prev_q if self.prev_q is not None else Q
+        planned = np.array_equal(T, s.body[i])  # the body where planned: the precomputed solutions
+        for k in legs:
+            if (i, k) in self.run_end:  # a run starts: follow its nearest branches from the lift-off joints
+                b = self.run_end[(i, k)]
+                run = follow_branches(self.swing_q[i : b + 1, k], self.swing_ok[i : b + 1, k], previous[k])
+                self.jointwise.discard(k)
+                if np.isnan(run).any():
+                    run = self._joint_run(i, b, k, previous[k], run)
+                self.resolved[k] = (i, run)
+                self.dirty.discard(k)
+            if not planned and k not in self.jointwise:
+                self.dirty.add(k)
+        for k in legs:
+            qk = self._resolve(i, k, T, previous) if k in self.dirty else self.resolved[k][1][i - self.resolved[k][0]]
+            if np.isnan(qk[0]):
+                raise GaitError(f"t = {s.t[i]:.3f} s: the swing path of {self.model.leg_names[k]} leaves the reach or the joint "
+                                f"limits; try a smaller stride (now {self.params.stride} m) or lift (now {self.params.lift} m)")
+            Q[k] = qk
+
+    def _joint_run(self, i: int, b: int, k: int, start: Array, run: Array) -> Array:
+        """A swing run ``i..b`` whose planned foot path leaves the reach: its flight in joint space
+        (:func:`~spidersym.gait.joint_swing.joint_swing`) to the touch-down joints nearest ``start``; the part on
+        the surface (preload, drag) as planned."""
+        s = self.s
+        phase = s.phase[i : b + 1, k]
+        m = int(np.count_nonzero(phase <= Phase.ATTACH.code))  # the flight comes first
+        land = i + m  # the first tick on the surface (preload, drag or support)
+        if land >= len(s.t):
+            return run
+        T = s.body[land]
+        R, p = T[:3, :3], T[:3, 3]
+        on = s.phase[land, k] >= Phase.RETURN.code
+        point = s.swing[land, k] if on else s.contact[land, k]
+        beta = s.swing_beta[land, k] if on else self.plan.landing_beta(k, int(s.landing[land, k]))
+        q, ok = branches(self.model, self.backend, k, ((point - p) @ R)[None], np.array([beta]), (s.normal[land, k] @ R)[None])
+        if not ok[0].any():
+            return run
+        gap = np.abs(angle_difference(q[0], start)).max(axis=1)
+        end = q[0, int(np.argmin(np.where(ok[0], gap, np.inf)))]
+        flight = self._descent(i, m, k, point, beta, start, end)
+        if flight is None:
+            return run
+        out = run.copy()
+        out[:m] = flight
+        if m < len(out):  # on the surface: its branches from the touch-down joints
+            out[m:] = follow_branches(self.swing_q[land : b + 1, k], self.swing_ok[land : b + 1, k], end)
+        self.jointwise.add(k)
+        self.joint_runs.append((float(s.t[i]), k))
+        return out
+
+    def _descent(self, i: int, m: int, k: int, point: Array, beta: float, start: Array, end: Array) -> Array | None:
+        """The flight ``i .. i + m - 1`` of a joint-space swing: a straight descent along the normal onto ``point``
+        over its last quarter (from the lift height, at the landing angle ``beta``, its IK branches followed back
+        from ``end``) reached in joint space from ``start``; the whole flight in joint space where that descent is
+        out of reach."""
+        s = self.s
+        n_down = max(2, m // 4) if m >= 8 else 0
+        if n_down:
+            u = np.arange(1, n_down + 1) / n_down  # towards the touch-down
+            ticks = np.arange(i + m - n_down, i + m)
+            normal = self.plan.surface.normal_at(point)
+            pts = point + np.outer(self.params.lift * (1.0 - u), normal)
+            T = s.body[ticks]
+            p_body = np.einsum("tji,tj->ti", T[:, :3, :3], pts - T[:, :3, 3])
+            n_body = np.einsum("tji,j->ti", T[:, :3, :3], normal)
+            q, ok = branches(self.model, self.backend, k, p_body, np.full(n_down, beta), n_body)
+            down = follow_branches(q[::-1], ok[::-1], end)[::-1]
+            if not np.isnan(down).any():
+                head = joint_swing(self.model, self.backend, self.plan.surface, k, s.body[i : i + m - n_down], start, down[0])
+                if head is not None:
+                    return np.vstack([head, down])
+        return joint_swing(self.model, self.backend, self.plan.surface, k, s.body[i : i + m], start, end)
+
+    def _resolve(self, i: int, k: int, T: Array, previous: Array) -> Array:
+        """One swing leg at one tick for the body where it is: the valid branch nearest the previous joints."""
+        s = self.s
+        R, p = T[:3, :3], T[:3, 3]
+        p_body = ((s.swing[i, k] - p) @ R)[None]
+        q, ok = branches(self.model, self.backend, k, p_body, s.swing_beta[i, k : k + 1], (s.normal[i, k] @ R)[None])
+        return follow_branches(q, ok, previous[k])[0]
+
+
+def run_plan(model: SpiderModel, plan: GaitPlan, times: Array, *, backend: Backend | None = None,
+             progress: Callable[[int, int], None] | None = None) -> tuple[PlanSamples, Joints]:
+    """Solve a plan at ``times``: the samples of the plan and the body and joints of every tick."""
+    backend = backend or model.backend
+    samples = plan.sample(times)
+    walker = _Walker(model, plan, samples, backend)
+    ticks = len(times)
+    out_T, out_q = np.empty((ticks, 4, 4)), np.empty((ticks, model.n_legs, 4))
+    statuses: list[str] = []
+    codes_list = samples.phase.tolist()
+    contact = samples.phase <= Phase.DETACH.code
+    for i in range(ticks):
+        codes = codes_list[i]
+        res = walker.support(i, codes)
+        statuses.append(res.status.value)
+        T, Q, beta_now = res.T_world_body, res.q.copy(), res.approach.copy()
+        walker.detach(i, codes, T, Q, beta_now)
+        walker.swing(i, codes, T, Q)
+        out_T[i], out_q[i] = T, Q
+        walker.prev_T, walker.prev_q = T, Q
+        walker.prev_beta = np.where(contact[i], beta_now, np.nan)
+        if progress is not None:
+            progress(i + 1, ticks)
+    if walker.joint_runs:
+        t0, k0 = walker.joint_runs[0]
+        legs = sorted({model.leg_names[k] for _, k in walker.joint_runs})
+        warnings.warn(f"{len(walker.joint_runs)} swing(s) of {', '.join(legs)} (the first of {model.leg_names[k0]} at "
+                      f"t = {t0:.2f} s) left the reach along their planned foot path: they ran in joint space from "
+                      f"lift-off to touch-down instead, clear of the surface", SpiderSymWarning, stacklevel=3)
+    return samples, Joints(out_T, out_q, statuses)

@@ -1,0 +1,196 @@
+"""Beyond one plane: cylinders and terrain profiles, walked with every tick checked."""
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+from gait_checks import check_contact_sets, check_kinematics, check_statics
+
+from spidersym import SpiderModel, ValidationError
+from spidersym.cli import main
+from spidersym.gait import GaitError, GaitParams, ProfilePath, simulate
+from spidersym.surfaces import Cylinder, Plane, Terrain, contact_rotation, load_surface, surface_from_json
+
+MODEL = SpiderModel.default()
+#: Wider joint limits: corners of 30..60 deg, which the default model's limits do not allow.
+WIDE = SpiderModel(joint_limits=((-0.8, 0.8), (-1.2, 1.8), (-2.8, 0.2), (-2.3, 0.9)))
+
+
+# ---------------------------------------------------------------- geometry, by hand
+def test_corner_geometry():
+    t = Terrain.corner(0.3)  # floor z = 0 up to x = 0.3, then the wall x = 0.3 (normal -x)
+    x = np.array([[0.0, 0.1, 0.05], [0.25, 0.0, 0.2], [0.35, 0.0, -0.1], [1.0, 0.0, 1.0]])
+    np.testing.assert_allclose(t.nearest(x), [[0, 0.1, 0], [0.3, 0, 0.2], [0.3, 0, 0], [0.3, 0, 1.0]], atol=1e-15)
+    np.testing.assert_allclose(t.normal_at(x[:2]), [[0, 0, 1], [-1, 0, 0]], atol=1e-15)
+    np.testing.assert_allclose(t.signed_distance(x), [0.05, 0.05, -math.hypot(0.05, 0.1), -0.7], atol=1e-15)
+    assert t.face_at(x).tolist() == [0, 1, 1, 1]
+    assert t.turns[0] == pytest.approx(math.pi / 2)  # concave
+
+
+def test_convex_edge_is_rounded():
+    t = Terrain.ledge(0.3, 0.2)  # the wall's top edge at (0.3, 0.2): convex
+    assert t.turns.tolist() == pytest.approx([math.pi / 2, -math.pi / 2])
+    p = np.array([0.3 - 0.03, 0.0, 0.2 + 0.04])  # beyond the edge, outside both faces' slabs
+    np.testing.assert_allclose(t.nearest(p), [0.3, 0.0, 0.2], atol=1e-15)
+    np.testing.assert_allclose(t.normal_at(p), [-0.6, 0.0, 0.8], atol=1e-15)
+    assert t.signed_distance(p) == pytest.approx(0.05)
+
+
+def test_cylinder_geometry_and_contact_frame():
+    c = Cylinder.pole(0.1)  # vertical, through the origin; the climbing side faces -x
+    np.testing.assert_allclose(c.side, [-1, 0, 0], atol=1e-15)
+    x = np.array([[-0.3, 0.0, 0.5], [0.0, 0.2, -1.0]])
+    np.testing.assert_allclose(c.nearest(x), [[-0.1, 0, 0.5], [0, 0.1, -1.0]], atol=1e-15)
+    np.testing.assert_allclose(c.signed_distance(x), [0.2, 0.1], atol=1e-15)
+    R = c.frame_at(x[:1])[0]  # on the climbing side: z out, x up the pole (uphill)
+    np.testing.assert_allclose(R, [[0, 0, -1], [0, 1, 0], [1, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(contact_rotation(np.array([-1.0, 0, 0])), Plane.incline(math.pi / 2).rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: Cylinder.pole(0.0), r"radius must be > 0"),
+        (lambda: Cylinder.pole(-0.1), r"radius must be > 0"),
+        (lambda: Cylinder.pole(0.1, math.radians(100)), r"axis slope must be in \[0, 90\] deg"),
+        (lambda: Terrain.corner(0.0), "ahead of the robot"),
+        (lambda: Terrain.corner(-0.2), "ahead of the robot"),
+        (lambda: Terrain.corner(0.3, math.radians(185)), r"corner angle must be in \[1, 179\] deg"),
+        (lambda: Terrain(((0, 0), (0, 0))), "zero length"),
+        (lambda: Terrain(((0, 0), (1, 0), (0, 0.001))), r"turns by .* at most 179 deg"),
+        (lambda: Terrain(((0, 0), (1, 0), (1, 1), (0.5, -1), (3, -1))), "cross each other"),
+        (lambda: surface_from_json({"type": "pyramid"}), "unknown terrain type 'pyramid'"),
+        (lambda: surface_from_json({"type": "cylinder"}), r"needs \['radius'\]"),
+        (lambda: surface_from_json({"type": "corner", "distance": 0.3, "height": 2}), r"unknown key\(s\) \['height'\]"),
+        (lambda: surface_from_json({"type": "corner", "distance": "far"}), "must be a number"),
+    ],
+)
+def test_bad_terrain_is_a_clear_error(make, message):
+    with pytest.raises(ValidationError, match=message):
+        make()
+
+
+def test_terrain_files(tmp_path):
+    f = tmp_path / "t.json"
+    f.write_text(json.dumps({"type": "terrain", "profile": [[-2, 0], [0.3, 0], [0.3, 0.25], [2, 0.25]]}))
+    t = load_surface(f)
+    assert isinstance(t, Terrain) and t.n_faces == 3
+    assert t == surface_from_json(t.describe() | {"type": "terrain"})
+    f.write_bytes(b"\xff\xfe")
+    with pytest.raises(ValidationError, match="not UTF-8"):
+        load_surface(f)
+    f.write_text("{")
+    with pytest.raises(ValidationError, match="not valid JSON"):
+        load_surface(f)
+    with pytest.raises(ValidationError, match="does not exist"):
+        load_surface(tmp_path / "none.json")
+
+
+def test_the_body_pitches_across_a_corner_along_its_arc():
+    t = Terrain.corner(0.5)
+    h = 0.04
+    path = ProfilePath(t, 0.01, h, 100.0, fillet=0.09)
+    (s0, s1), = path.edges()
+    assert s1 - s0 == pytest.approx(0.09 * math.pi / 2)  # the documented pitch interval: fillet x turn
+    s = np.linspace(0.0, s1 + 0.3, 400)
+    T = path.poses((s - path.start) / path.speed)
+    pitch = np.degrees(np.arctan2(T[:, 2, 0], T[:, 0, 0]))  # the body's x axis from the floor towards the wall
+    assert np.all(np.diff(pitch) >= -1e-9) and pitch[0] == 0.0 and pitch[-1] == pytest.approx(90.0)
+    inside = (s > s0 + 1e-9) & (s < s1 - 1e-9)
+    assert np.all((pitch[inside] > 0) & (pitch[inside] < 90))
+    d = t.signed_distance(T[:, :3, 3])
+    assert d.min() >= h - 1e-12  # never nearer than its height to a face
+    away = (s < s0 - 1e-9) | (s > s1 + 0.1)
+    np.testing.assert_allclose(d[away], h, atol=1e-12)  # off the arc, at its height along the local normal
+    np.testing.assert_allclose(np.einsum("ti,ti->t", T[away, :3, 2], t.normal_at(T[away, :3, 3])), 1.0, atol=1e-12)
+
+
+# ---------------------------------------------------------------- walks, every tick checked
+def _walk(model, terrain, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (a joint-space swing is announced; tested in test_gait)
+        traj = simulate(model, terrain=terrain, dt=0.02, **kwargs)
+    check_kinematics(traj)
+    check_contact_sets(traj)
+    check_statics(traj)
+    return traj
+
+
+@pytest.mark.parametrize("slope", [90.0, 0.0], ids=["vertical-pole", "horizontal-branch"])
+def test_a_pole_climb(slope):
+    pole = Cylinder.pole(0.15, math.radians(slope))
+    traj = _walk(MODEL, pole, cycles=2)
+    d = traj.T_world_body[-1, :3, 3] - traj.T_world_body[0, :3, 3]
+    np.testing.assert_allclose(d, 2 * 0.03 * pole.a, atol=1e-9)  # up the axis, a stride per cycle
+    feet = traj.foot[traj.contact]
+    radial = feet - (feet @ pole.a)[:, None] * pole.a
+    np.testing.assert_allclose(traj.normal[traj.contact], radial / np.linalg.norm(radial, axis=1)[:, None], atol=1e-9)
+
+
+def test_a_corner_climb_ends_with_every_foot_on_the_last_face():
+    corner = Terrain.corner(0.6, math.radians(10))
+    traj = _walk(MODEL, corner, gait="tetrapod")
+    assert traj.surface_id[0].tolist() == [0] * 8 and traj.surface_id[-1].tolist() == [1] * 8
+    assert set(traj.surface_id[traj.contact].tolist()) == {0, 1}  # feet on both faces at once on the way
+
+
+def test_a_steep_corner_with_wider_joint_limits():
+    traj = _walk(WIDE, Terrain.corner(0.6, math.radians(45)))
+    assert traj.surface_id[-1].tolist() == [1] * 8
+    body_z = traj.T_world_body[-1, :3, 2]
+    np.testing.assert_allclose(body_z, [-math.sin(math.radians(45)), 0, math.cos(math.radians(45))], atol=1e-9)
+
+
+def test_a_transition_the_model_cannot_make_is_a_clear_error(tmp_path, capsys):
+    with pytest.raises(GaitError, match="cannot be reached inside the joint limits"):
+        simulate(MODEL, terrain=Terrain.corner(0.6), dt=0.02)
+    out = tmp_path / "run"
+    assert main(["simulate", "--terrain", "corner", "--corner-distance", "0.6", "--dt", "0.02", "--out", str(out), "--quiet"]) == 2
+    assert "spidersym: error:" in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--terrain", "corner", "--corner-distance", "0.1"], "behind or under the robot"),
+        (["--terrain", "corner", "--corner-distance", "-1"], "ahead of the robot"),
+        (["--terrain", "cylinder"], "needs --radius"),
+        (["--terrain", "cylinder", "--radius", "0"], "radius must be > 0"),
+        (["--terrain", "corner", "--slope-deg", "30"], "not both"),
+        (["--radius", "0.1"], "apply with --terrain"),
+        (["--terrain", "cylinder", "--radius", "0.15", "--turn-deg", "10"], "walks along it"),
+    ],
+)
+def test_bad_terrain_options(args, message, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", *args, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("spidersym: error:") and message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_terrain_outputs(tmp_path):
+    out = tmp_path / "pole"
+    assert main(["simulate", "--terrain", "cylinder", "--radius", "0.15", "--cycles", "1", "--dt", "0.02", "--out", str(out),
+                 "--quiet"]) == 0
+    data = np.load(out / "trajectory.npz")
+    assert data["surface"].shape == data["contact"].shape and data["normal"].shape == data["foot"].shape
+    s = json.loads((out / "summary.json").read_text())
+    assert s["terrain"] == {"type": "Cylinder", "point": [0.0, 0.0, 0.0], "axis": pytest.approx([0.0, 0.0, 1.0], abs=1e-15),
+                            "radius": 0.15}
+    assert s["gait"] == "tetrapod" and s["slope_deg"] is None
+
+
+def test_a_plane_from_a_terrain_file_walks_like_the_incline(tmp_path):
+    f = tmp_path / "wall.json"
+    f.write_text(json.dumps({"type": "plane", "slope_deg": 90}))
+    a = simulate(MODEL, terrain=load_surface(f), cycles=1, dt=0.02)
+    b = simulate(MODEL, slope=math.pi / 2, cycles=1, dt=0.02)
+    np.testing.assert_array_equal(a.q, b.q)
+
+
+def test_the_gait_params_corner_radius_is_validated():
+    with pytest.raises(ValidationError, match="corner_radius must be > 0"):
+        GaitParams(corner_radius=0.0)
