@@ -1,0 +1,67 @@
+"""``spidersym codegen``: the C bundle (kernels, plain C API, manifest, Makefile) for a model, into a folder."""
+
+from __future__ import annotations
+
+HELP = "emit the C of the kinematics and statics (CasADi kernels, a plain C API, manifest, Makefile) into a folder"
+
+
+def add(sub, formatter) -> None:
+    """The subcommand's arguments."""
+    p = sub.add_parser("codegen", help=HELP, description=HELP + ". Parametric by default (the model is a run-time parameter "
+                       "block: one build serves every design); --specialise folds one model in.", formatter_class=formatter)
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created; each file replaced atomically, others kept)")
+    from .common import MODEL_HELP
+
+    p.add_argument("--model", metavar="FILE", help="the model folded in (--specialise) or of spidersym_default_params(): " + MODEL_HELP)
+    p.add_argument("--prefix", default="", help="prefix of every exported C symbol and file name (a C identifier)")
+    p.add_argument("--specialise", action="store_true", help="fold the model's lengths and masses into the kernels (firmware)")
+    p.add_argument("--check", action="store_true", help="write nothing; exit 1 with a diff when DIR is stale")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    """Run the subcommand."""
+    import sys
+    import time
+
+    from ..codegen import c_sources, check_sources, write_sources
+    from .common import load_model
+
+    _check_out(args.out, args.check)  # (before generating: a bad folder fails at once)
+    model = load_model(args.model)
+    start = time.perf_counter()
+    files = c_sources(model, specialise=args.specialise, prefix=args.prefix)
+    if args.check:
+        diff = check_sources(args.out, files)
+        if diff:
+            sys.stdout.write(diff)
+            print(f"spidersym: {args.out} is stale; run `spidersym codegen --out {args.out}` with the same options to update it",
+                  file=sys.stderr)
+            return 1
+        print(f"{args.out}: up to date ({len(files)} files)")
+        return 0
+    out = write_sources(args.out, files)
+    print(f"wrote {len(files)} files to {out} in {time.perf_counter() - start:.2f} s: {', '.join(files)}")
+    return 0
+
+
+def _check_out(path: str, check: bool) -> None:
+    """``--out``: a name, not the filesystem's root, not the current folder or one holding it (the bundle's files
+    would mix with others there), not under a file."""
+    from pathlib import Path
+
+    from ..errors import ValidationError
+
+    if not path.strip():
+        raise ValidationError("--out must name a folder, got an empty string")
+    if check:
+        return
+    resolved = Path(path).expanduser().resolve()
+    if resolved == Path(resolved.anchor):
+        raise ValidationError(f"--out {path!r} is the filesystem's root; name a folder of its own")
+    cwd = Path.cwd().resolve()
+    if resolved == cwd or resolved in cwd.parents:
+        raise ValidationError(f"--out {path!r} is the current folder or holds it; name a folder of its own (e.g. generated)")
+    base = next((p for p in resolved.parents if p.exists()), None)
+    if base is not None and not base.is_dir():
+        raise ValidationError(f"--out {path!r}: {str(base)!r} is a file, not a folder")

@@ -1,0 +1,205 @@
+"""What several subcommands share: the model option, the slope, the pad options, the progress display."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+
+__all__ = ["add_model", "load_model", "add_pad", "pad_from", "slope", "Progress"]
+
+MODEL_HELP = ("a model as JSON (SI units, radians; the fields of SpiderModel.to_dict, any left out take their "
+              "defaults; `spidersym model --out FILE` writes the default one); default: SpiderModel.default()")
+
+
+def add_model(p) -> None:
+    """``--model FILE``."""
+    p.add_argument("--model", metavar="FILE", help=MODEL_HELP)
+
+
+def load_model(path: str | None):
+    """The model of ``--model`` (the default model without it)."""
+    from ..model import SpiderModel
+
+    return SpiderModel.default() if path is None else SpiderModel.from_json(path)
+
+
+def add_pad(p) -> None:
+    """``--pad-pull-off``, ``--pad-shear``, ``--pad-friction`` (the default pad's for any left out)."""
+    p.add_argument("--pad-pull-off", type=float, metavar="N", help="each pad's pull-off capacity [N] (default pad: 2)")
+    p.add_argument("--pad-shear", type=float, metavar="N", help="each pad's shear capacity [N] (default pad: 10)")
+    p.add_argument("--pad-friction", type=float, metavar="MU", help="each pad's friction coefficient (default pad: 0.3)")
+
+
+def pad_from(args):
+    """The pad of the pad options."""
+    from ..statics import Pad
+
+    d = Pad.default()
+    return Pad(
+        d.pull_off if args.pad_pull_off is None else args.pad_pull_off,
+        d.shear if args.pad_shear is None else args.pad_shear,
+        d.friction if args.pad_friction is None else args.pad_friction,
+    )
+
+
+def slope(degrees: float, name: str = "--slope-deg") -> float:
+    """A slope in degrees, checked, in radians."""
+    from ..errors import ValidationError
+
+    if not (math.isfinite(degrees) and 0.0 <= degrees <= 180.0):
+        raise ValidationError(f"{name} must be in 0..180 (0 floor, 90 wall, 180 ceiling), got {degrees}")
+    return math.radians(degrees)
+
+
+#: The progress display whose terminal line is open (messages end it first: see :func:`end_progress_line`).
+_OPEN: Progress | None = None
+
+
+def end_progress_line() -> None:
+    """End an open progress line on the terminal, so that a warning or an error starts a line of its own."""
+    if _OPEN is not None:
+        _OPEN.break_line()
+
+
+class Progress:
+    """A progress display: on a terminal a bar with rate and ETA; elsewhere (a log, a pipe) a start and an end line.
+
+    Called as ``progress(step, steps)``. With ``then`` (what follows the last step, e.g. "statics and files"),
+    the display stays open after the last step and :meth:`close` ends it; without, the last step ends it. Use it
+    as a context manager: on success it is closed, on an error a terminal's bar line is ended (so the error
+    starts a line of its own) and no end line is written.
+    """
+
+    def __init__(self, what: str, stream=None, *, every: float = 0.2, then: str | None = None):
+        self.what = what
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.every = every
+        self.then = then
+        self.start = time.perf_counter()
+        self.first: tuple[int, float] | None = None  # (step, time) of the first call: the rate counts from there
+        self.last = -1.0
+        self.n = 0
+        self.open = False  # a terminal line without its newline yet
+        self.closed = False
+        self.width = 0
+
+    def _line(self, text: str, end: str = "") -> None:
+        global _OPEN
+        pad = " " * max(0, self.width - len(text))
+        self.stream.write(f"\r{text}{pad}{end}")
+        self.width = 0 if end else len(text)
+        self.open = not end
+        _OPEN = self if self.open else None
+        self.stream.flush()
+
+    def break_line(self) -> None:
+        """End the open terminal line so that a message can be printed (the bar goes on below it)."""
+        global _OPEN
+        if self.open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open, self.width, self.last = False, 0, -1.0
+        _OPEN = None
+
+    def begin(self) -> None:
+        """Show at once that the work has begun (a terminal only; a log's start line names the steps)."""
+        if self.tty and self.first is None:
+            self._line(f"{self.what}: preparing ...")
+
+    def __call__(self, i: int, n: int) -> None:
+        """Step ``i`` of ``n`` is done."""
+        now = time.perf_counter()
+        self.n = n
+        if self.first is None:
+            self.first = (i - 1, now) if i > 0 else (0, now)
+            if not self.tty:
+                self.stream.write(f"{self.what}: {n:,} steps\n")
+                self.stream.flush()
+        if self.tty:
+            if now - self.last >= self.every or i == n:
+                self.last = now
+                i0, t0 = self.first
+                rate = (i - i0) / (now - t0) if now > t0 and i > i0 else 0.0
+                eta = f"ETA {(n - i) / rate:5.1f} s" if rate > 0 else "ETA   ?"
+                done = int(30 * i / n) if n > 0 else 30
+                bar = f"{self.what} [{'#' * done}{'.' * (30 - done)}] {i:,}/{n:,} {rate:,.0f}/s {eta}"
+                if i == n and self.then:
+                    bar += f"; {self.then} ..."
+                self._line(bar, "" if i < n or self.then else "\n")
+                if i == n and not self.then:
+                    self.closed = True
+        elif i == n and not self.then:
+            self._end(now)
+
+    def _end(self, now: float) -> None:
+        text = f"{self.what}: done, {self.n:,} steps in {now - self.start:.2f} s"
+        if self.tty:
+            self._line(text, "\n")
+        else:
+            self.stream.write(text + "\n")
+            self.stream.flush()
+        self.closed = True
+
+    def close(self) -> None:
+        """The end line (once; nothing when no step was reported)."""
+        if not self.closed and self.first is not None:
+            self._end(time.perf_counter())
+        else:
+            self._clear()
+        self.closed = True
+
+    def _clear(self) -> None:
+        if self.open:
+            self.stream.write("\r" + " " * self.width + "\r")
+            self.stream.flush()
+            self.open, self.width = False, 0
+        _release(self)
+
+    def abort(self) -> None:
+        """End a terminal's open line, without an end line: a bar stays (how far it got), "preparing" goes."""
+        if self.open and self.first is None:
+            self._clear()
+        elif self.open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open = False
+        _release(self)
+        self.closed = True
+
+    def __enter__(self) -> Progress:
+        self.begin()
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+def _release(progress: Progress) -> None:
+    global _OPEN
+    if _OPEN is progress:
+        _OPEN = None
+
+
+def progress_or_none(quiet: bool, what: str, then: str | None = None) -> Progress | None:
+    """A :class:`Progress`, or ``None`` with ``--quiet``."""
+    return None if quiet else Progress(what, then=then)
+
+
+def contacts_file(path: str) -> dict:
+    """The contact points of a ``--contacts`` JSON file: leg -> [x, y, z] [m]."""
+    from ..errors import ValidationError
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            feet = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValidationError(f"cannot read the contacts file {path!r}: {exc}") from exc
+    if not isinstance(feet, dict):
+        raise ValidationError("the contacts file must be a JSON object: leg name -> [x, y, z] in metres")
+    return feet

@@ -1,0 +1,150 @@
+"""``spidersym simulate``: walk a gait on an incline; write the trajectory, its statics, a summary and figures."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from .common import add_model, add_pad, load_model, pad_from, progress_or_none, slope
+
+HELP = "walk a gait on an incline, a corner or a pole: trajectory, statics (forces, load factor, torques), summary and figures"
+
+TERRAIN_HELP = ("the surface instead of the incline: 'corner' (the floor, then a wall --corner-distance ahead; the run ends "
+                "when every foot is on the wall), 'cylinder' (a pole of --radius, its axis at --axis-slope-deg), or a JSON "
+                "terrain file (docs/terrain.md: {\"type\": \"corner\", \"distance\": 0.3, \"angle_deg\": 90}, a profile, ...)")
+
+
+def add(sub, formatter) -> None:
+    """The subcommand's arguments."""
+    p = sub.add_parser("simulate", help=HELP, description=HELP + ".", formatter_class=formatter)
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder: trajectory.npz, summary.json, gait.png, angles.png, "
+                   "forces.png, torques.png, with --animate animation.gif (new, empty, or a previous run's: replaced whole)")
+    p.add_argument("--slope-deg", type=float, help="the incline: 0 floor, 90 wall, 180 ceiling; default 30 (not with --terrain)")
+    p.add_argument("--terrain", metavar="corner|cylinder|FILE", help=TERRAIN_HELP)
+    p.add_argument("--corner-distance", type=float, default=0.3, metavar="M", help="with --terrain corner: the wall's distance "
+                   "ahead of the body centre [m]")
+    p.add_argument("--corner-angle-deg", type=float, default=90.0, help="with --terrain corner: the face's angle from the "
+                   "floor [deg] (90 a wall; the default model manages small angles only: docs/terrain.md)")
+    p.add_argument("--radius", type=float, metavar="M", help="with --terrain cylinder: the pole's radius [m]")
+    p.add_argument("--axis-slope-deg", type=float, default=90.0, help="with --terrain cylinder: the axis' slope [deg] (90 vertical)")
+    p.add_argument("--gait", help="tetrapod (8 legs), tripod (6), alternating, wave, ripple; default the model's alternating gait")
+    p.add_argument("--cycles", type=int, help="cycles of the gait (a tetrapod's fundamental steps); default 3, on a corner as many as "
+                   "bring every foot onto the wall (not with --target or --waypoints)")
+    p.add_argument("--direction-deg", type=float, help="direction of motion in the incline's plane, from uphill towards y_W; default 0 "
+                   "(not with --target or --waypoints)")
+    p.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"), help="walk to this point of the incline's plane (x uphill, "
+                   "y = y_W) [m] by the shortest path: sets the direction and the number of cycles")
+    p.add_argument("--waypoints", metavar="FILE", help="walk through the points of a JSON list [[x, y], ...] of the incline's plane [m]")
+    p.add_argument("--turn-deg", type=float, default=0.0, help="turn about the surface's normal over the run [deg] (with --stride 0: in place)")
+    p.add_argument("--dt", type=float, default=0.01, help="tick [s] (1e-4 .. 0.1)")
+    p.add_argument("--stride", type=float, default=0.03, help="body advance per cycle [m]")
+    p.add_argument("--slot-time", type=float, default=1.0, help="duration of one group's detach, return and attach [s]")
+    p.add_argument("--height", type=float, help="body height over the surface [m]; default the nominal posture's")
+    p.add_argument("--posture", choices=("nominal", "hold"), default="nominal", help="the body's posture: nominal (its "
+                   "height and no offset), or hold: the height and offset that maximise the worst tick's load factor, "
+                   "searched by some tens of probe walks first (a few seconds)")
+    p.add_argument("--preload-time", type=float, default=0.05, help="attachment (the paper's section V): how long a foot "
+                   "presses along the normal at touch-down [s]")
+    p.add_argument("--drag", type=float, default=0.005, metavar="M", help="attachment: how far it then slides towards the "
+                   "body before it supports [m] (0: none)")
+    p.add_argument("--drag-time", type=float, default=0.05, help="attachment: how long that slide takes [s] (0 with --drag 0)")
+    add_pad(p)
+    add_model(p)
+    p.add_argument("--animate", action="store_true", help="also write animation.gif")
+    p.add_argument("--no-figures", action="store_true", help="write no PNG figures (trajectory.npz and summary.json "
+                   "only: most of a short run's time is drawing them)")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(run=run)
+
+
+def _waypoints(path: str):
+    from ..errors import ValidationError
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValidationError(f"cannot read the waypoints file {path!r}: {exc}") from exc
+    return data
+
+
+def _terrain(args):
+    """The ``--terrain`` surface, or ``None`` for the incline."""
+    from ..errors import ValidationError
+
+    corner_set = args.corner_distance != 0.3 or args.corner_angle_deg != 90.0
+    pole_set = args.radius is not None or args.axis_slope_deg != 90.0
+    kind = args.terrain
+    if kind is None:
+        if corner_set or pole_set:
+            raise ValidationError("--corner-* and --radius/--axis-slope-deg apply with --terrain corner / --terrain cylinder")
+        return None
+    if args.slope_deg is not None:
+        raise ValidationError("give --slope-deg or --terrain, not both (a terrain sets its own faces)")
+    from ..surfaces import Cylinder, Terrain, load_surface
+
+    if kind == "corner":
+        if pole_set:
+            raise ValidationError("--radius and --axis-slope-deg apply with --terrain cylinder, not corner")
+        return Terrain.corner(args.corner_distance, math.radians(args.corner_angle_deg))
+    if kind == "cylinder":
+        if corner_set:
+            raise ValidationError("--corner-distance and --corner-angle-deg apply with --terrain corner, not cylinder")
+        if args.radius is None:
+            raise ValidationError("--terrain cylinder needs --radius [m] (e.g. 0.15)")
+        return Cylinder.pole(args.radius, math.radians(args.axis_slope_deg))
+    if corner_set or pole_set:
+        raise ValidationError("a terrain file sets its own geometry: no --corner-* or --radius options with it")
+    return load_surface(kind)
+
+
+def _cycles(args, terrain) -> int | None:
+    from ..surfaces import Terrain
+
+    if args.cycles is not None:
+        return args.cycles
+    return None if isinstance(terrain, Terrain) else 3
+
+
+def run(args) -> int:
+    """Run the subcommand."""
+    import contextlib
+
+    from ..errors import ValidationError
+    from ..output_folder import check_output_folder
+
+    path_given = args.target is not None or args.waypoints is not None
+    if path_given and (args.cycles is not None or args.direction_deg is not None):
+        raise ValidationError("--target and --waypoints set the direction and the cycles: give them without --cycles and --direction-deg")
+    if args.target is not None and args.waypoints is not None:
+        raise ValidationError("give --target or --waypoints, not both")
+    terrain = _terrain(args)
+    sigma = slope(30.0 if args.slope_deg is None else args.slope_deg) if terrain is None else 0.0
+    check_output_folder(args.out)  # (before the run: a bad folder fails at once)
+    model = load_model(args.model)
+    waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
+    progress = progress_or_none(args.quiet, "simulating", then="statics and files")
+    with progress if progress is not None else contextlib.nullcontext():
+        from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
+
+        params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height, preload_time=args.preload_time,
+                            drag=args.drag, drag_time=args.drag_time)
+        traj = simulate(
+            model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
+            dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg), gait=args.gait,
+            pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
+        )
+        from ..gait.outputs import summary, write_outputs
+
+        write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures)
+        s = summary(traj)
+    st = s["statics"]
+    lf = "unlimited (level floor)" if st["min_load_factor_unlimited"] else f"{st['min_load_factor']:.3g} at t = {st['min_load_factor_t_s']:.2f} s"
+    bind = "" if st["binding"] is None else f" ({st['binding']['leg']} {st['binding']['limit'].replace('_', '-')})"
+    peak = max(st["peak_torque"].values(), key=lambda v: abs(v["torque_nm"]))
+    print(
+        f"wrote {args.out}: {s['gait']}, {s['ticks']} ticks over {s['duration_s']:.2f} s, travelled {s['distance_travelled_m']:.4f} m "
+        f"({s['mean_speed_m_s'] * 100:.2f} cm/s); support approach {s['support_approach_deg'][0]:.2f}..{s['support_approach_deg'][1]:.2f} deg; "
+        f"min load factor {lf}{bind}; peak torque {abs(peak['torque_nm']):.3f} N m ({peak['leg']}); slip events {len(st['slip_events'])}"
+    )
+    return 0
