@@ -1,5 +1,8 @@
-/* C micro-benchmark of the generated kinematics, run by benchmarks/run.py.
- * Build: cc -O2 -std=c99 -I<generated> bench_c.c <generated>/spidersym_kinematics.c <generated>/spidersym.c -lm
+/* C micro-benchmark of the generated kinematics, run by benchmarks/kinematics.py: the parametric build
+ * (spidersym/backends/c/src, -DPARAMETRIC: every call takes the model's parameter block) and the specialised one
+ * (generated/: the default model folded in).
+ * Build: cc -O2 -std=c99 [-DPARAMETRIC] -I<dir> bench_c.c <dir>/spidersym_kinematics.c <dir>/spidersym.c
+ *        <dir>/spidersym_statics.c -lm
  * Prints one line per function: "name ns_per_call". Inputs are seeded pseudo-random. */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -8,7 +11,13 @@
 #include <time.h>
 
 #include "spidersym.h"
-#include "spidersym_kinematics.h"
+
+#ifdef PARAMETRIC
+static spidersym_params P;
+#define ARGS(...) &P, __VA_ARGS__
+#else
+#define ARGS(...) __VA_ARGS__
+#endif
 
 #define N 4096
 #define REPS 200
@@ -25,20 +34,8 @@ static double uniform(double lo, double hi) {
   return lo + (hi - lo) * ((state >> 11) * (1.0 / 9007199254740992.0));
 }
 
-/* A hand-written closed-form FK of the same chain (row-major T), for comparison. */
-static void hand_fk(double theta0, const double q[4], double T[16]) {
-  const double lh = SPIDERSYM_LEN_HIP, lf = SPIDERSYM_LEN_F, lt = SPIDERSYM_LEN_T, lm = SPIDERSYM_LEN_M;
-  double y = theta0 + q[0], a2 = q[1], a23 = a2 + q[2], a234 = a23 + q[3];
-  double cy = cos(y), sy = sin(y), c2 = cos(a2), s2 = sin(a2), c23 = cos(a23), s23 = sin(a23);
-  double c234 = cos(a234), s234 = sin(a234);
-  double r = lf * c2 + lt * c23 + lm * c234;
-  T[0] = cy * c234; T[1] = -cy * s234; T[2] = sy; T[3] = lh * cos(theta0) + r * cy;
-  T[4] = sy * c234; T[5] = -sy * s234; T[6] = -cy; T[7] = lh * sin(theta0) + r * sy;
-  T[8] = s234; T[9] = c234; T[10] = 0.0; T[11] = lf * s2 + lt * s23 + lm * s234;
-  T[12] = 0.0; T[13] = 0.0; T[14] = 0.0; T[15] = 1.0;
-}
-
 static double q[N][4], p[N][3], phi[N], Tw[N][16], pw[N][3], beta[N], nrm[N][3], Q[N / 8][32];
+static double ps[N][3], betas[N]; /* in-limit stance targets: their first candidate holds */
 static volatile double sink;
 
 #define TIME(label, count, body)                                   \
@@ -52,14 +49,17 @@ static volatile double sink;
   } while (0)
 
 int main(void) {
-  int i, k;
-  double T[16], J[12], qs[16], sph[3], qo[4], feet[24];
+  int i, k, cand;
+  double T[16], J[12], Ja[12], qs[16], sph[3], qo[4], feet[24];
   int valid[4];
+#ifdef PARAMETRIC
+  spidersym_default_params(&P);
+#endif
   for (i = 0; i < N; ++i) {
     double T4[16];
     for (k = 0; k < 4; ++k) q[i][k] = uniform(-1.0, 1.0);
     q[i][2] = uniform(-2.5, -0.2);
-    spidersym_leg_fk(i % 8, q[i], T4);
+    spidersym_leg_fk(ARGS(i % 8, q[i], T4));
     p[i][0] = T4[3]; p[i][1] = T4[7]; p[i][2] = T4[11];
     phi[i] = q[i][1] + q[i][2] + q[i][3];
     for (k = 0; k < 16; ++k) Tw[i][k] = (k % 5 == 0) ? 1.0 : 0.0;
@@ -70,21 +70,25 @@ int main(void) {
   }
   for (i = 0; i < N / 8; ++i)
     for (k = 0; k < 32; ++k) Q[i][k] = q[(8 * i + k / 4) % N][k % 4];
-
-  TIME("hand_fk", N, hand_fk(spidersym_mount_angle(i % 8), q[i], T); s += T[3]);
-  TIME("leg_fk", N, spidersym_leg_fk(i % 8, q[i], T); s += T[3]);
   {
-    const casadi_real *arg[2];
-    casadi_real *res[1], w[16];
-    casadi_int iw[1];
-    double th0;
-    res[0] = T;
-    TIME("casadi_leg_fk", N, th0 = spidersym_mount_angle(i % 8); arg[0] = &th0; arg[1] = q[i]; leg_fk(arg, res, iw, w, 0); s += T[12]);
+    spidersym_params D;
+    double lo[4], hi[4], qs4[4], T4[16];
+    spidersym_default_params(&D);
+    for (k = 0; k < 4; ++k) { lo[k] = D.lower[k]; hi[k] = D.upper[k]; }
+    for (i = 0; i < N; ++i) {
+      for (k = 0; k < 4; ++k) qs4[k] = uniform(lo[k] + 0.05, hi[k] - 0.05);
+      spidersym_leg_fk(ARGS(i % 8, qs4, T4));
+      ps[i][0] = T4[3]; ps[i][1] = T4[7]; ps[i][2] = T4[11] + 0.04;
+      betas[i] = asin(-T4[8]); /* the approach angle of qs4 to a level floor under the body */
+    }
   }
-  TIME("leg_jacobian", N, spidersym_leg_jacobian(i % 8, q[i], J); s += J[0]);
-  TIME("leg_ik", N, spidersym_leg_ik(i % 8, p[i], phi[i], qs, valid); s += qs[1]);
-  TIME("contact_ik", N, spidersym_contact_ik(i % 8, Tw[i], pw[i], beta[i], nrm[i], qo, sph); s += qo[1]);
-  TIME("robot_fk", N / 8, spidersym_robot_fk(Q[i], feet); s += feet[0]);
+
+  TIME("leg_fk", N, spidersym_leg_fk(ARGS(i % 8, q[i], T)); s += T[3]);
+  TIME("leg_jacobian", N, spidersym_leg_jacobian(ARGS(i % 8, q[i], J, Ja)); s += J[0]);
+  TIME("leg_ik", N, spidersym_leg_ik(ARGS(i % 8, p[i], phi[i], qs, valid)); s += qs[1]);
+  TIME("contact_ik", N, spidersym_contact_ik(ARGS(i % 8, Tw[i], pw[i], beta[i], nrm[i], qo, sph, &cand)); s += qo[1]);
+  TIME("contact_ik_stance", N, spidersym_contact_ik(ARGS(i % 8, Tw[i], ps[i], betas[i], nrm[i], qo, sph, &cand)); s += qo[1]);
+  TIME("robot_fk", N / 8, spidersym_robot_fk(ARGS(Q[i], feet)); s += feet[0]);
   (void)sink;
   return 0;
 }

@@ -1,7 +1,9 @@
 """spidersym against Pinocchio, ikpy and the Robotics Toolbox, on the same leg and the same targets.
 
 Run:  python -m pip install -e ".[bench]" && python benchmarks/peers.py
-A peer that fails to import is skipped with its reason. Every figure is measured in this run.
+A peer that fails to import is skipped with its reason. Every figure is measured in this run. The first table
+runs each library on the same FK inputs and IK targets; the second is one call from Python (the public model
+methods, ``benchmarks/one_call.py``) beside Pinocchio's.
 """
 
 from __future__ import annotations
@@ -14,17 +16,18 @@ import time
 import warnings
 
 import numpy as np
+import one_call
 
 from spidersym import SpiderModel
 from spidersym.export import to_urdf
-from spidersym.fast import fast_kinematics
 
 LEG = 0  # L1
 N_BATCH = 100_000
 N_TARGETS = 1000
 TOL = 1e-6  # IK success: position [m] and approach vector (where the peer supports it)
 
-MODEL = SpiderModel.default()
+MODEL = SpiderModel.default()  # the default backend: compiled C where a compiler works
+NUMPY_MODEL = one_call.numpy_model()
 RNG = np.random.default_rng(2008)
 Q_TARGETS = RNG.uniform(MODEL.lower, MODEL.upper, (N_TARGETS, 4))
 T_TARGETS = MODEL.leg_fk(LEG, Q_TARGETS)
@@ -67,31 +70,28 @@ def ik_stats(solve, fk, use_approach: bool):
 
 
 # ----------------------------------------------------------------------------- spidersym
+def spidersym_row(label: str, model: SpiderModel, n_fk: int):
+    """The public model methods: ``leg_fk`` one call at a time and batched, ``leg_ik`` (the pitch in the leg plane
+    facing the target from its approach vector, then all four branches; the first is taken)."""
+    fk1 = lambda q: model.leg_fk(LEG, q)  # noqa: E731
+
+    def ik(T):
+        return model.leg_ik(LEG, T[:3, 3], facing_pitch(T[:3, 3], T[:3, 0]))[0]
+
+    fk_us = per_call(fk1, Q_FK[:n_fk]) * 1e6
+    t = time.perf_counter()
+    model.leg_fk(LEG, Q_BATCH)
+    batch = time.perf_counter() - t
+    succ, ik_t = ik_stats(ik, fk1, True)
+    err = float(np.max(np.abs(model.leg_fk(LEG, Q_FK) - T_FK)))
+    return (label, fk_us, batch / N_BATCH * 1e9, succ, ik_t * 1e6, err)
+
+
 def spidersym_rows():
     rows = []
-    fk1 = lambda q: MODEL.leg_fk(LEG, q)  # noqa: E731
-    def ik_np(T):
-        sols = MODEL.leg_ik(LEG, T[:3, 3], facing_pitch(T[:3, 3], T[:3, 0]))
-        return sols[0]
-    fk_us = per_call(fk1, Q_FK[:300]) * 1e6
-    t = time.perf_counter()
-    MODEL.leg_fk(LEG, Q_BATCH)
-    batch = time.perf_counter() - t
-    succ, ik_t = ik_stats(ik_np, fk1, True)
-    rows.append(("spidersym NumPy", fk_us, batch / N_BATCH * 1e9, succ, ik_t * 1e6, 0.0))
-    kin = fast_kinematics(MODEL)
-    if kin.backend == "c":
-        fkc = lambda q: kin.leg_fk(LEG, q)  # noqa: E731
-        def ik_c(T):
-            q, valid = kin.leg_ik(LEG, T[:3, 3], facing_pitch(T[:3, 3], T[:3, 0]))
-            return q[0] if valid[0] else None
-        fk_us = per_call(fkc, Q_FK[:1000]) * 1e6
-        t = time.perf_counter()
-        kin.leg_fk(LEG, Q_BATCH)
-        batch = time.perf_counter() - t
-        succ, ik_t = ik_stats(ik_c, fkc, True)
-        err = float(np.max(np.abs(kin.leg_fk(LEG, Q_FK) - T_FK)))
-        rows.append(("spidersym C (fast path)", fk_us, batch / N_BATCH * 1e9, succ, ik_t * 1e6, err))
+    if MODEL.backend.kind == "c":
+        rows.append(spidersym_row("spidersym C backend (default)", MODEL, 2000))
+    rows.append(spidersym_row("spidersym NumPy backend", NUMPY_MODEL, 300))
     return rows
 
 
@@ -191,9 +191,13 @@ def rtb_row():
     def fk(q):
         return leg.fkine(q).A
 
+    q0 = np.array(MODEL.nominal)  # (its C function takes a writable float64 array: MODEL.nominal is read-only)
+    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+
     def ik(T):
-        sol = leg.ik_LM(SE3(T), q0=MODEL.nominal, mask=[1, 1, 1, 0, 0, 0], tol=1e-12)
-        return np.asarray(sol[0])
+        # joint_limits as an int, the type its C function (IK_LM_c, 1.5.0) declares: the bool default is refused
+        sol = leg.ik_LM(SE3(T), q0=q0, mask=mask, tol=1e-12, joint_limits=int(True))
+        return np.asarray(sol.q)  # (success is judged by its FK, as for every peer)
 
     fk_us = per_call(fk, Q_FK[:300]) * 1e6
     t = time.perf_counter()
@@ -220,18 +224,44 @@ def main() -> int:
         except Exception as exc:  # a peer that breaks is reported, not fatal
             print(f"skipped {name}: {type(exc).__name__}: {exc}")
     os.unlink(urdf)
-    ref_np = rows[0]
-    ref_c = rows[1] if len(rows) > 1 and rows[1][0].startswith("spidersym C") else None
+    by_kind = {("c" if "C backend" in r[0] else "numpy"): r for r in rows if r[0].startswith("spidersym")}
+    ref_c, ref_np = by_kind.get("c"), by_kind["numpy"]
     head = (f"{'implementation':44s} {'FK us/call':>10s} {'FK batch ns/item':>16s} {'IK success':>10s} {'IK median us':>12s} "
             f"{'FK max err':>10s} {'FK vs NumPy':>11s} {'FK vs C':>8s} {'IK vs NumPy':>11s} {'IK vs C':>8s}")
     print(head)
     print("-" * len(head))
+    nan = float("nan")
     for name, fk_us, batch_ns, succ, ik_us, err in rows:
-        r = [batch_ns / ref_np[2], (batch_ns / ref_c[2]) if ref_c else float("nan"), ik_us / ref_np[4], (ik_us / ref_c[4]) if ref_c else float("nan")]
+        r = [batch_ns / ref_np[2], batch_ns / ref_c[2] if ref_c else nan, ik_us / ref_np[4], ik_us / ref_c[4] if ref_c else nan]
         print(f"{name:44s} {fk_us:10.2f} {batch_ns:16.1f} {succ:10.1%} {ik_us:12.1f} {err:10.1e} {r[0]:10.2f}x {r[1]:7.1f}x {r[2]:10.2f}x {r[3]:7.1f}x")
-    print("\nratios: the peer's batch FK time per item and median IK time over spidersym's (NumPy path, C fast path)")
+    print("\nratios: the peer's batch FK time per item and median IK time over spidersym's (NumPy backend, C backend);\n"
+          "FK us/call loops over distinct inputs; spidersym's IK includes turning the approach vector into the pitch")
+    one_call_table()
     return 0
 
+
+def one_call_table(number: int = 2000, repeat: int = 31) -> None:
+    """One call from Python, the same input every time (``benchmarks/one_call.py``), beside Pinocchio's."""
+    x = one_call.inputs(MODEL)
+    print(f"\none call from Python, leg {MODEL.leg_names[LEG]}, nominal joints: median (best) of {repeat} x {number} calls [us]")
+    cols = ("leg_fk", "leg_jacobian", "leg_ik", "contact_ik")
+    print(f"{'implementation':44s} {'FK':>14s} {'Jacobian':>14s} {'IK (4 branches)':>16s} {'contact IK':>14s}")
+    models = [("spidersym C backend (default)", MODEL)] if MODEL.backend.kind == "c" else []
+    for label, model in models + [("spidersym NumPy backend", NUMPY_MODEL)]:
+        calls = one_call.calls(model, x)
+        n = number if model.backend.kind == "c" else max(number // 20, 20)
+        cells = [one_call.per_call(calls[c], n, repeat) for c in cols]
+        print(f"{label:44s} " + " ".join(f"{m:7.2f} ({b:5.2f})" for m, b in cells[:2]) + f" {cells[2][0]:8.2f} ({cells[2][1]:5.2f})"
+              f" {cells[3][0]:7.2f} ({cells[3][1]:5.2f})")
+    pin = one_call.pinocchio_calls(MODEL, x["q"])
+    if isinstance(pin, dict):
+        fk, jac = (one_call.per_call(pin[c], number, repeat) for c in ("leg_fk", "leg_jacobian"))
+        print(f"{'Pinocchio ' + pin['version'] + ' (FK + 4x4; frame Jacobian)':44s} {fk[0]:7.2f} ({fk[1]:5.2f}) {jac[0]:7.2f} ({jac[1]:5.2f})"
+              f" {'(no IK)':>16s} {'(no IK)':>14s}")
+    else:
+        print(f"Pinocchio skipped: {pin}")
+    print("the model methods check every input (shapes, NaN/inf, rigid transforms, unit normals, leg names); Pinocchio's "
+          "calls take its own types unchecked")
 
 if __name__ == "__main__":
     raise SystemExit(main())

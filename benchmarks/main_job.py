@@ -1,0 +1,87 @@
+"""The README's main job, timed as the user runs it: the whole command, wall clock.
+
+Run:  python benchmarks/main_job.py [--runs 5]
+
+- ``spidersym simulate --slope-deg 30 --cycles 3 --out DIR``: median of ``--runs`` runs with the compiled library
+  cached, and one run on a fresh cache (a new ``$SPIDERSYM_CACHE``: the C built first);
+- the same run in-process, split into its parts (imports, the walk with its statics, the files, the figures);
+- ``spidersym --help``: median of ten;
+- ``python -X importtime``: the slowest imports of the command's own modules.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+COMMAND = ["simulate", "--slope-deg", "30", "--cycles", "3", "--quiet"]
+
+
+def wall(args: list[str], env: dict | None = None) -> float:
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "spidersym", *args], check=True, capture_output=True, env=env)
+    return time.perf_counter() - t
+
+
+def parts(out: Path) -> None:
+    code = f"""
+import time
+t0 = time.perf_counter()
+import numpy as np
+from spidersym import SpiderModel
+from spidersym.gait import simulate
+from spidersym.gait.outputs import figures, summary
+from spidersym.gait.outputs.files import write_outputs
+t1 = time.perf_counter()
+traj = simulate(SpiderModel.default(), slope=np.radians(30), cycles=3)
+t2 = time.perf_counter()
+import matplotlib.figure
+t3 = time.perf_counter()
+write_outputs(traj, {str(out)!r})
+t4 = time.perf_counter()
+print(f"in-process: imports {{t1 - t0:.2f}} s, the walk with its statics {{t2 - t1:.2f}} s, Matplotlib's import {{t3 - t2:.2f}} s, "
+      f"files and figures {{t4 - t3:.2f}} s")
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def importtime() -> None:
+    done = subprocess.run([sys.executable, "-X", "importtime", "-c", "import spidersym.cli.simulate, spidersym.gait"],
+                          capture_output=True, text=True, check=True)
+    rows = []
+    for line in done.stderr.splitlines():
+        if line.startswith("import time:") and "|" in line:
+            _, cumulative, name = (part.strip() for part in line.split("|"))
+            if cumulative.isdigit():
+                rows.append((int(cumulative), name))
+    print("slowest imports of `spidersym simulate` (cumulative):")
+    for us, name in sorted(rows, reverse=True)[:8]:
+        print(f"    {us / 1e3:7.1f} ms  {name}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        wall([*COMMAND, "--out", str(tmp / "warm")])  # (the library built or found)
+        cached = [wall([*COMMAND, "--out", str(tmp / f"run{i}")]) for i in range(args.runs)]
+        fresh = wall([*COMMAND, "--out", str(tmp / "fresh")], env=dict(os.environ, SPIDERSYM_CACHE=str(tmp / "cache")))
+        helps = [wall(["--help"]) for _ in range(10)]
+        print(f"spidersym {' '.join(COMMAND)} --out DIR: {statistics.median(cached):.2f} s median of {args.runs} "
+              f"(range {min(cached):.2f}..{max(cached):.2f} s) with the library cached; {fresh:.2f} s on a fresh cache")
+        print(f"spidersym --help: {statistics.median(helps) * 1e3:.0f} ms median of 10")
+        parts(tmp / "parts")
+    importtime()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
