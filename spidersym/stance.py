@@ -105,6 +105,9 @@ class Stance:
         legs, points = _feet(feet)
         if isinstance(normals, Mapping):
             by = {(k.upper() if isinstance(k, str) else k): v for k, v in normals.items()}
+            missing = [leg for leg in legs if leg not in by]
+            if missing:
+                raise ValidationError(f"normals name no normal for stance leg(s) {missing}: give one per foot, or one for all")
             n = np.array([vector(by[leg], f"normals[{leg}]", 3) for leg in legs]).reshape(len(legs), 3)
         else:
             n = np.broadcast_to(vector(normals, "normals", 3), (len(legs), 3))
@@ -199,7 +202,13 @@ def _candidates(legs: tuple, candidates: Mapping | None) -> tuple[int, ...]:
     if candidates is None:
         return (0,) * len(legs)
     by = {(k.upper() if isinstance(k, str) else k): v for k, v in candidates.items()}
-    return tuple(int(by.get(leg, 0)) for leg in legs)
+    out = []
+    for leg in legs:
+        c = by.get(leg, 0)
+        if isinstance(c, bool) or not isinstance(c, (int, np.integer)):
+            raise ValidationError(f"the candidate of {leg} must be an integer in 0..7 (4 * pitch + branch), got {c!r}")
+        out.append(int(c))
+    return tuple(out)
 
 
 def as_stance(stance: Stance | Mapping, substrate: Surface | None) -> Stance:
@@ -212,4 +221,4 @@ def as_stance(stance: Stance | Mapping, substrate: Surface | None) -> Stance:
         if substrate is None:
             raise ValidationError("contact points given as a mapping need substrate= (the surface they are on)")
         return Stance.on(substrate, stance)
-    raise ValidationError(f"stance must be a spidersym.optimize.Stance or a mapping leg -> point, got {type(stance).__name__}")
+    raise ValidationError(f"stance must be a spidersym.stance.Stance or a mapping leg -> point, got {type(stance).__name__}")

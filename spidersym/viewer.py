@@ -84,8 +84,9 @@ def _mujoco_png(model: SpiderModel, slope: float, width: int, height: int) -> by
     job = {"xml": to_mjcf(model, substrate=plane, body_pose=T), "lookat": T[:3, 3].tolist(), "width": width, "height": height,
            "qpos": {f"{leg}_theta{j + 1}": float(model.nominal[j]) for leg in model.leg_names for j in range(4)}}
     try:
+        env = dict(os.environ) if "DISPLAY" in os.environ else {"MUJOCO_GL": "egl", **os.environ}  # (the child's only)
         done = subprocess.run([sys.executable, "-c", _RENDER], input=json.dumps(job).encode(), capture_output=True,
-                              timeout=120, env=dict(os.environ))
+                              timeout=120, env=env)
     except subprocess.TimeoutExpired as exc:
         raise RuntimeError(f"MuJoCo's renderer did not finish in {exc.timeout:g} s") from None
     if done.returncode != 0 or not done.stdout.startswith(b"\x89PNG"):
@@ -125,12 +126,12 @@ def render_png(model: SpiderModel, path: str | PathLike[str], *, slope: float = 
     if isinstance(width, bool) or not isinstance(width, int) or isinstance(height, bool) or not isinstance(height, int) \
             or not (1 <= width <= 8192 and 1 <= height <= 8192):
         raise ValidationError(f"width and height must be integers in 1..8192 pixels, got {width!r} x {height!r}")
-    if "DISPLAY" not in os.environ:
-        os.environ.setdefault("MUJOCO_GL", "egl")
     try:
-        return _write(path, _mujoco_png(model, slope, width, height), "mujoco")
+        png, used = _mujoco_png(model, slope, width, height), "mujoco"
     except (RuntimeError, OSError) as exc:  # MuJoCo missing, or no OpenGL context here
         why = f"{type(exc).__name__}: {exc}"
+    else:
+        return _write(path, png, used)  # (a file that cannot be written is an error, not a reason to change renderer)
     warnings.warn(f"MuJoCo cannot render here ({why}); drawing the scene with Matplotlib instead", SpiderSymWarning,
                   stacklevel=2)
     return _write(path, _matplotlib_png(model, slope, width, height, "no OpenGL for MuJoCo"), "matplotlib")

@@ -1,9 +1,6 @@
 """Checks of a simulated walk, tick by tick, written independently of the package's own helpers."""
 
-import math
-
 import numpy as np
-import pytest
 
 from spidersym.gait import Phase
 
@@ -50,16 +47,23 @@ def check_kinematics(traj):
 
 
 def check_contact_sets(traj):
-    sched = traj.plan.schedule
+    """The supporting feet at every tick, from the slot timing written out here: in slot j (each ``slot_time``
+    long) every foot supports during the first ``transition`` seconds (the moving legs detaching), then every leg
+    but those of the schedule's slot ``j mod slots``."""
+    sched, p = traj.plan.schedule, traj.plan.params
     n = traj.model.n_legs
-    expected = {frozenset(range(n))} | {frozenset(set(range(n)) - set(s)) for s in sched.slots}
-    seen = {frozenset(np.flatnonzero(row)) for row in traj.contact}
-    assert seen <= expected and len(seen) == len(expected)
+    slot = np.minimum(np.floor(traj.t / p.slot_time + 1e-9).astype(int), traj.plan.n_slots - 1)
+    local = traj.t - slot * p.slot_time
+    away = (np.abs(local - p.transition) > 1e-9) & (local > 1e-9) & (local < p.slot_time - 1e-9)
+    # (a tick on a boundary, the run's last among them, may fall either side of it)
+    for i in np.flatnonzero(away):
+        moving = set(sched.slots[slot[i] % len(sched.slots)]) if local[i] > p.transition else set()
+        assert set(np.flatnonzero(traj.contact[i]).tolist()) == set(range(n)) - moving, (float(traj.t[i]), moving)
 
 
 def check_statics(traj):
-    """Every tick's forces balance gravity's force and moment about the centre of mass; the load factor is the
-    inverse of the largest utilisation; swing feet carry nothing."""
+    """Every tick's forces balance gravity's force and moment about the centre of mass; swing feet carry nothing;
+    where the stance holds (load factor >= 1), every supporting foot's force lies inside its pad's cone."""
     weight = traj.model.mass * np.array([0.0, 0.0, -9.81])
     for i in range(len(traj.t)):
         f = traj.force[i]
@@ -67,6 +71,9 @@ def check_statics(traj):
         moment = np.cross(traj.foot[i] - traj.com[i], f).sum(axis=0)
         assert np.abs(moment).max() < 1e-9
         assert np.all(f[~traj.contact[i]] == 0.0)
-        u = traj.utilisation[i].max()
-        if math.isfinite(traj.load_factor[i]):
-            assert traj.load_factor[i] == pytest.approx(1.0 / u, rel=1e-9)
+        if traj.load_factor[i] >= 1.0:
+            for k in np.flatnonzero(traj.contact[i]):
+                pad, n = traj.pad_of(int(k)), traj.normal[i, k]
+                N = float(f[k] @ n)
+                T = float(np.linalg.norm(f[k] - N * n))
+                assert N >= -pad.pull_off - 1e-9 and T <= pad.shear + pad.friction * N + 1e-9

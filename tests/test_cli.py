@@ -26,7 +26,7 @@ from conftest import DATA
 
 import spidersym.output_folder as of
 from spidersym import JointLimitError, SpiderModel, UnreachableError, ValidationError, __version__
-from spidersym.cli import COMMANDS, EXIT, build_parser, main
+from spidersym.cli import COMMANDS, EXIT, main
 from spidersym.cli.common import Progress
 from spidersym.export import model_from_urdf
 from spidersym.kinematics import leg_ik_branches, nominal_stance
@@ -661,10 +661,6 @@ def test_progress_in_a_log_is_a_start_and_an_end_line():
     assert len(lines) == 2 and lines[1].startswith("simulating: done, 1,000 steps in ")
 
 
-def _defaulted(parser) -> list:
-    return [a for a in parser._actions if a.option_strings and a.nargs != 0 and a.default is not None]
-
-
 def _option_entries(help_text: str) -> dict[str, str]:
     """``--help``'s options section: each option's lines (its name, then its help) joined."""
     entries: dict[str, str] = {}
@@ -679,28 +675,51 @@ def _option_entries(help_text: str) -> dict[str, str]:
     return entries
 
 
+def _subcommand_parsers() -> dict:
+    """Each subcommand's parser, built by the command's own ``add`` into a recorder of the test's (argparse's public
+    API only)."""
+    import argparse
+    import importlib
+
+    from spidersym.cli.main import Formatter
+
+    built = {}
+
+    class Recorder:
+        def add_parser(self, name, **kwargs):
+            kwargs.pop("help", None)
+            built[name] = argparse.ArgumentParser(prog=f"spidersym {name}", **kwargs)
+            return built[name]
+
+    for name in COMMANDS:
+        importlib.import_module(f"spidersym.cli.{name}").add(Recorder(), Formatter)
+    return built
+
+
 def test_every_command_has_a_description_and_shows_its_defaults(capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "1000")  # one line per option
-    parser = build_parser()
-    subs = next(a for a in parser._actions if a.choices and set(COMMANDS) <= set(a.choices))
-    listed = {a.dest: a.help for a in subs._choices_actions}
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    top = capsys.readouterr().out
+    parsers = _subcommand_parsers()
     for name in COMMANDS:
-        assert listed[name] and "\n" not in listed[name], name  # a one-line description in `spidersym --help`
+        row = next(line.strip() for line in top.splitlines() if line.strip().split(" ", 1)[0] == name)
+        description = row[len(name):].strip()
+        assert description, name  # a one-line description in `spidersym --help` ...
         with pytest.raises(SystemExit) as info:
             main([name, "--help"])
         assert info.value.code == 0
         text = capsys.readouterr().out
-        assert listed[name] in " ".join(text.split()), name  # ... that opens its own help
-        defaulted = _defaulted(subs.choices[name])
+        assert description in " ".join(text.split()), name  # ... that opens its own help
         entries = _option_entries(text)
-        for action in defaulted:
-            entry = entries[action.option_strings[0]]
-            assert "(default:" in entry, (name, entry)
-        if defaulted:
-            assert "(default:" in text
-        for action in subs.choices[name]._actions:
-            if action.option_strings and action.dest != "help":
-                assert action.help, (name, action.dest)  # every option is explained
+        for option, entry in entries.items():
+            if option in ("-h", "--help"):
+                continue
+            words = [t for t in entry.split()[1:] if t.isalpha()]
+            assert any(t[0].islower() for t in words), (name, entry)  # every option is explained (not only its metavar)
+            default = parsers[name].get_default(option.lstrip("-").replace("-", "_"))
+            if default not in (None, False):
+                assert "(default:" in entry, (name, entry)
 
 
 def test_model_option_documents_its_json(capsys):
@@ -719,3 +738,28 @@ def test_no_command(capsys):
 def test_console_script_version():
     out = subprocess.run([sys.executable, "-m", "spidersym", "--version"], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == f"spidersym {__version__}"
+
+
+def test_out_on_a_mount_point_is_written_from_inside(tmp_path, monkeypatch):
+    """A mount point cannot be renamed (EXDEV): its files are replaced one by one, staged on its own filesystem
+    (inside it), and a previous run's files that the new one lacks are removed; nothing of the stage is left."""
+    out = tmp_path / "mnt"
+    out.mkdir()
+    (out / "animation.gif").write_text("old run")
+    (out / of.MARKER).write_text("")
+    real = os.path.ismount
+    monkeypatch.setattr(os.path, "ismount", lambda p: os.fspath(p) == os.fspath(out) or real(p))
+    renamed = []
+    real_rename = os.rename
+
+    def rename(src, dst, *args, **kwargs):
+        if os.fspath(src) == os.fspath(out):
+            raise OSError(errno.EXDEV, "Invalid cross-device link")  # (what renaming a mount point does)
+        renamed.append(dst)
+        return real_rename(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "rename", rename)
+    with of.output_folder(out) as stage:
+        assert stage.parent == out  # staged on the target's own filesystem
+        (stage / "summary.json").write_text("{}")
+    assert sorted(p.name for p in out.iterdir()) == sorted([of.MARKER, "summary.json"])

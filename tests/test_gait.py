@@ -235,3 +235,16 @@ def test_write_outputs_refuses_a_folder_of_other_files(tmp_path):
     with pytest.raises(ValidationError, match="holds other files"):
         write_outputs(traj, tmp_path)
     assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("slope", [90.0, 135.0])
+def test_the_posture_for_holding_on_holds_more_than_the_nominal(slope):
+    """Issue 11: on a wall and at 135 deg the chosen posture's worst tick must exceed the nominal posture's."""
+    nominal = simulate(MODEL, slope=math.radians(slope), cycles=1, dt=0.02)
+    hold = simulate(MODEL, slope=math.radians(slope), cycles=1, dt=0.02, posture="hold")
+    assert hold.load_factor.min() > nominal.load_factor.min()
+    assert hold.posture.nominal_min_load_factor == pytest.approx(nominal.load_factor.min(), rel=1e-9)
+    assert hold.posture.height >= 0.5 * MODEL.nominal_height - 1e-12  # (the search's floor)
+    check_kinematics(hold)
+    with pytest.raises(ValidationError, match="posture must be one of nominal, hold"):
+        simulate(MODEL, posture="crouch")

@@ -169,7 +169,7 @@ def test_tracker_falls_back_and_validates():
 @pytest.mark.parametrize("solver", ["osqp", "daqp"])
 def test_any_backend_reaches_the_held_optimum(solver):
     if solver not in qpsolvers.available_solvers:
-        pytest.skip(f"{solver} is not installed (the bench extra)")
+        pytest.skip(f"{solver} is not installed (the test extra has it)")
     for seed in range(40):
         plane, contacts, target = random_case(np.random.default_rng(seed))
         a = solve_body_pose(MODEL, target, contacts, substrate=plane, q0=MODEL.nominal_robot_q())

@@ -226,7 +226,7 @@ def test_a_stance_on_another_candidate_keeps_it():
         ({"solver": "nosuchsolver"}, SolverError, "not available"),
         ({"q0": np.zeros((7, 4))}, ValidationError, r"q0 must have shape \(8, 4\)"),
         ({"terms": ["heavy"]}, ValidationError, "terms must be spidersym.optimize.terms.Term objects"),
-        ({"contacts": [[0, 0, 0]]}, ValidationError, "stance must be a spidersym.optimize.Stance or a mapping"),
+        ({"contacts": [[0, 0, 0]]}, ValidationError, "stance must be a spidersym.stance.Stance or a mapping"),
     ],
 )
 def test_bad_input(kwargs, error, message):

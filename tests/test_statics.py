@@ -12,7 +12,7 @@ import qpsolvers
 from conftest import TOL_FD
 from scipy.optimize import linprog, lsq_linear
 
-from spidersym import ContactError, Plane, SolverError, ValidationError
+from spidersym import ContactError, Plane, SolverError, SpiderModel, ValidationError
 from spidersym.backends import NumpyBackend
 from spidersym.cli import main
 from spidersym.kinematics import nominal_stance, robot_ik
@@ -21,6 +21,8 @@ from spidersym.pose import retract, so3_exp
 from spidersym.stance import Stance
 from spidersym.statics import EPS, Pad, approach_factor, pyramid_gauge, solve_contact_forces
 from spidersym.surfaces import contact_rotation
+
+MODEL_HEIGHT = SpiderModel.default().nominal_height
 
 #: Gravity of the conventions [m/s^2] and the tetrapod R1, R3, L2, L4 by index.
 G = np.array([0.0, 0.0, -9.81])
@@ -665,3 +667,52 @@ def test_cli_statics_bad_leg(capsys):
     lines = captured.err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith("spidersym: error: ") and "X9" in lines[0]
     assert captured.out == ""
+
+
+def test_a_body_pose_result_gives_the_statics_of_its_pose(model):
+    """``BodyPoseResult.forces`` (default pad) and ``statics(pad=...)``: the forces balance the weight, and a
+    weaker pad scales the load factor down by its factor (both capacities halved, friction kept: exactly half
+    where pull-off binds)."""
+    plane = Plane.incline(np.radians(180))
+    T, feet = nominal_stance(model, plane)
+    stance = Stance.on(plane, {k: feet[k] for k in (7, 5, 1, 3)})
+    result = solve_body_pose(model, T, stance, q0=model.nominal_robot_q(), T0=T)
+    f = result.forces
+    np.testing.assert_allclose(f.forces.sum(axis=0), [0.0, 0.0, model.mass * 9.81], atol=1e-9)
+    weak = result.statics(pad=Pad.default().scaled(0.5))
+    assert f.binding[1] == "pull_off"
+    assert weak.load_factor == pytest.approx(0.5 * f.load_factor, rel=1e-6)
+
+
+def test_the_pad_options_reach_the_pads(tmp_path, capsys):
+    """``--pad-pull-off/--pad-shear`` at half the default pad's (friction kept): where pull-off binds (a wall), the
+    load factor halves exactly, in ``statics`` and in every tick of ``simulate``."""
+    def statics(*pad):
+        assert main(["statics", "--slope-deg", "90", "--legs", "R1,R3,L2,L4", "--format", "json", *pad]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    full, half = statics(), statics("--pad-pull-off", "1", "--pad-shear", "5")
+    assert full["binding"]["limit"] == "pull_off"
+    assert half["load_factor"] == pytest.approx(0.5 * full["load_factor"], rel=1e-6)
+    runs = {}
+    for name, pad in (("full", ()), ("half", ("--pad-pull-off", "1", "--pad-shear", "5"))):
+        out = tmp_path / name
+        assert main(["simulate", "--slope-deg", "90", "--cycles", "1", "--dt", "0.05", "--out", str(out), "--quiet",
+                     "--no-figures", *pad]) == 0
+        runs[name] = np.load(out / "trajectory.npz")["load_factor"]
+    np.testing.assert_allclose(runs["half"], 0.5 * runs["full"], rtol=1e-6)
+
+
+def test_statics_of_a_pose_given_in_the_substrate_frame(capsys):
+    """``--pose ... --frame substrate``: the body 5 mm higher over the wall than nominal holds less (the moment arm
+    of gravity grows); a pose out of reach is exit 3 with one line."""
+    args = ["statics", "--slope-deg", "90", "--legs", "R1,R3,L2,L4", "--format", "json", "--frame", "substrate"]
+    h = MODEL_HEIGHT
+    assert main([*args, "--pose", "0", "0", str(h), "0", "0", "0"]) == 0
+    nominal = json.loads(capsys.readouterr().out)["load_factor"]
+    assert main([*args, "--pose", "0", "0", str(h + 0.005), "0", "0", "0"]) == 0
+    higher = json.loads(capsys.readouterr().out)["load_factor"]
+    assert higher < nominal
+    assert main([*args, "--pose", "0", "0", "0.5", "0", "0", "0"]) == 3
+    err = capsys.readouterr().err
+    assert err.startswith("spidersym: error:") and "out of reach" in err

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 import math
 
+from ..defaults import CORNER_DISTANCE
 from .common import add_model, add_pad, load_model, pad_from, progress_or_none, slope
 
 HELP = "walk a gait on an incline, a corner or a pole: trajectory, statics (forces, load factor, torques), summary and figures"
 
-TERRAIN_HELP = ("the surface instead of the incline: 'corner' (the floor, then a wall --corner-distance ahead; the run ends "
-                "when every foot is on the wall), 'cylinder' (a pole of --radius, its axis at --axis-slope-deg), or a JSON "
+TERRAIN_HELP = ("the surface instead of the incline: 'corner' (the floor, then a face --corner-distance ahead; the run ends "
+                "when every foot is on the face), 'cylinder' (a pole of --radius, its axis at --axis-slope-deg), or a JSON "
                 "terrain file (docs/terrain.md: {\"type\": \"corner\", \"distance\": 0.3, \"angle_deg\": 90}, a profile, ...)")
 
 
@@ -21,12 +22,13 @@ def add(sub, formatter) -> None:
                    "forces.png, torques.png, with --animate animation.gif (new, empty, or a previous run's: replaced whole)")
     p.add_argument("--slope-deg", type=float, help="the incline: 0 floor, 90 wall, 180 ceiling; default 30 (not with --terrain)")
     p.add_argument("--terrain", metavar="corner|cylinder|FILE", help=TERRAIN_HELP)
-    p.add_argument("--corner-distance", type=float, default=0.3, metavar="M", help="with --terrain corner: the wall's distance "
-                   "ahead of the body centre [m]")
-    p.add_argument("--corner-angle-deg", type=float, default=90.0, help="with --terrain corner: the face's angle from the "
-                   "floor [deg] (90 a wall; the default model manages small angles only: docs/terrain.md)")
+    p.add_argument("--corner-distance", type=float, metavar="M", help=f"with --terrain corner: the face's distance ahead of "
+                   f"the body centre [m]; default {CORNER_DISTANCE:g}")
+    p.add_argument("--corner-angle-deg", type=float, metavar="DEG", help="with --terrain corner: the face's angle from the "
+                   "floor [deg]; default 90, a wall, which the default model cannot climb (it manages 15 deg: docs/terrain.md)")
     p.add_argument("--radius", type=float, metavar="M", help="with --terrain cylinder: the pole's radius [m]")
-    p.add_argument("--axis-slope-deg", type=float, default=90.0, help="with --terrain cylinder: the axis' slope [deg] (90 vertical)")
+    p.add_argument("--axis-slope-deg", type=float, metavar="DEG", help="with --terrain cylinder: the axis' slope [deg]; "
+                   "default 90 (vertical)")
     p.add_argument("--gait", help="tetrapod (8 legs), tripod (6), alternating, wave, ripple; default the model's alternating gait")
     p.add_argument("--cycles", type=int, help="cycles of the gait (a tetrapod's fundamental steps); default 3, on a corner as many as "
                    "bring every foot onto the wall (not with --target or --waypoints)")
@@ -72,8 +74,8 @@ def _terrain(args):
     """The ``--terrain`` surface, or ``None`` for the incline."""
     from ..errors import ValidationError
 
-    corner_set = args.corner_distance != 0.3 or args.corner_angle_deg != 90.0
-    pole_set = args.radius is not None or args.axis_slope_deg != 90.0
+    corner_set = args.corner_distance is not None or args.corner_angle_deg is not None
+    pole_set = args.radius is not None or args.axis_slope_deg is not None
     kind = args.terrain
     if kind is None:
         if corner_set or pole_set:
@@ -86,13 +88,14 @@ def _terrain(args):
     if kind == "corner":
         if pole_set:
             raise ValidationError("--radius and --axis-slope-deg apply with --terrain cylinder, not corner")
-        return Terrain.corner(args.corner_distance, math.radians(args.corner_angle_deg))
+        return Terrain.corner(CORNER_DISTANCE if args.corner_distance is None else args.corner_distance,
+                              math.radians(90.0 if args.corner_angle_deg is None else args.corner_angle_deg))
     if kind == "cylinder":
         if corner_set:
             raise ValidationError("--corner-distance and --corner-angle-deg apply with --terrain corner, not cylinder")
         if args.radius is None:
             raise ValidationError("--terrain cylinder needs --radius [m] (e.g. 0.15)")
-        return Cylinder.pole(args.radius, math.radians(args.axis_slope_deg))
+        return Cylinder.pole(args.radius, math.radians(90.0 if args.axis_slope_deg is None else args.axis_slope_deg))
     if corner_set or pole_set:
         raise ValidationError("a terrain file sets its own geometry: no --corner-* or --radius options with it")
     return load_surface(kind)

@@ -84,6 +84,11 @@ def run(args) -> int:
         if res.status is Status.INFEASIBLE:
             print(f"spidersym: error: no pose holds this stance: {res.reason}", file=sys.stderr)
             return EXIT["infeasible"]
+        if res.status is Status.TARGET_UNREACHABLE:
+            print(f"spidersym: error: the pose asked for is out of reach of this stance (the nearest one is off by "
+                  f"{res.residuals['target_position']:.3g} m, {res.residuals['target_orientation']:.3g} rad); give a pose "
+                  f"nearer the nominal one", file=sys.stderr)
+            return EXIT["unreachable"]
         T, Q = res.T_world_body, res.q
     r = solve_contact_forces(model, T, Q, contacts, substrate=plane, pad=pad_from(args), solver=args.solver)
     if args.format == "json":

@@ -5,9 +5,10 @@ from .params import GaitParams
 from .paths import BodyPath, CylinderPath, PlanePath, ProfilePath
 from .plan import GaitError, GaitPlan, PlanSamples
 from .posture import POSTURES, Posture, best_posture
+from .run import default_gait, estimate_bytes, max_bytes, walk
 from .schedule import GAITS, ContactSchedule, Phase, schedule
 from .trajectory import Trajectory
-from .walk import default_gait, estimate_bytes, max_bytes, simulate
+from .walk import simulate
 
 __all__ = [
     "GAITS",
@@ -30,4 +31,5 @@ __all__ = [
     "max_bytes",
     "schedule",
     "simulate",
+    "walk",
 ]

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import scalar
+from ..defaults import BODY_CLEARANCE, DETACH_BETA, LIFTOFF_BETA, LIFTOFF_BETA_DEG, SUPPORT_BETA
 from ..errors import ValidationError
 
 __all__ = ["GaitParams", "STANCE_FRACTION"]
@@ -49,8 +50,8 @@ class GaitParams:
     height: float | None = None
     lift: float = 0.02
     retract: float = 0.015
-    support_beta: float = float(np.radians(30.0))
-    detach_beta: float = float(np.radians(72.0))
+    support_beta: float = SUPPORT_BETA
+    detach_beta: float = DETACH_BETA
     attach_fraction: float = 0.3
     stance_radius: float | None = None
     preload_time: float = 0.05
@@ -84,6 +85,9 @@ class GaitParams:
                 if v <= 0:
                     raise ValidationError(f"{name} must be > 0 m, got {v}")
                 object.__setattr__(self, name, v)
+        if self.height is not None and self.height < BODY_CLEARANCE:
+            raise ValidationError(f"height must be at least {BODY_CLEARANCE:g} m (the body plate's half thickness over the "
+                                  f"surface), got {self.height!r}")
         try:
             off = tuple(float(v) for v in self.body_offset)
         except (TypeError, ValueError):
@@ -93,8 +97,10 @@ class GaitParams:
         object.__setattr__(self, "body_offset", off)
         if not 0 < self.attach_fraction < 1:
             raise ValidationError(f"attach_fraction must be in (0, 1), got {self.attach_fraction}")
-        if not 0 < self.detach_beta < np.pi / 2:
-            raise ValidationError(f"detach_beta must be in (0, 90) deg, got {np.degrees(self.detach_beta):.4g} deg")
+        if not LIFTOFF_BETA < self.detach_beta < np.pi / 2:
+            raise ValidationError(f"detach_beta must be in ({LIFTOFF_BETA_DEG:g}, 90) deg (a foot lifts off only past "
+                                  f"{LIFTOFF_BETA_DEG:g} deg), got "
+                                  f"{np.degrees(self.detach_beta):.4g} deg")
 
     @property
     def swing_time(self) -> float:

@@ -23,6 +23,7 @@ from ..model import SpiderModel
 from ..statics import Pad
 from ..surfaces import Surface
 from .params import GaitParams
+from .run import walk
 
 __all__ = ["Posture", "best_posture", "POSTURES"]
 
@@ -68,8 +69,6 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
         ValidationError: bad input.
         GaitError: the gait cannot walk even the starting posture.
     """
-    from .walk import simulate
-
     base = params or GaitParams()
     if not isinstance(base, GaitParams):
         raise ValidationError(f"params must be a spidersym.gait.GaitParams, got {type(base).__name__}")
@@ -85,8 +84,8 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (a probe's joint-space swings are the real run's to announce)
-                traj = simulate(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt,
-                                params=replace(base, height=h, body_offset=(ox, oy)))
+                traj = walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt,
+                            params=replace(base, height=h, body_offset=(ox, oy)))
         except SpiderSymError:
             return -math.inf  # (a posture the gait cannot walk)
         return float(traj.load_factor.min())
@@ -94,7 +93,7 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
     x = [h0, *base.body_offset]
     best = start = worst(*x)
     if start == -math.inf:
-        simulate(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, params=base)  # (its error)
+        walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, params=base)  # (its error)
     steps = [0.2 * h0, 0.01, 0.01]
     floor = [0.01 * h0, 0.0025, 0.0025]
     while math.isfinite(best) and any(s >= f for s, f in zip(steps, floor)):

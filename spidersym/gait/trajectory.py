@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,8 +13,10 @@ from ..model import SpiderModel
 from ..statics import Pad
 from ..surfaces import Surface
 from .plan import GaitPlan
-from .posture import Posture
 from .swing import true_runs
+
+if TYPE_CHECKING:
+    from .posture import Posture
 
 __all__ = ["Trajectory"]
 

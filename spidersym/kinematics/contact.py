@@ -21,11 +21,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import joints, scalar, unit_vector, vector
 from ..backends.base import ModelLike, Status
+from ..defaults import SUPPORT_BETA
 from ..errors import ContactError, JointLimitError, SpiderSymError, UnreachableError, ValidationError
 from ..kernels import kernel
 from ..pose import as_transform, compose, invert, so3_log
 from ..surfaces import Plane, contact_rotation
-from .ik import Branch, Pitch, _best_beta
+from .ik import Branch, Pitch, best_beta
 
 __all__ = [
     "ContactSolution",
@@ -43,7 +44,7 @@ __all__ = [
 ]
 
 #: The optimum approach angle, 30 deg [rad] (Gao's peel angle).
-DEFAULT_BETA = float(np.radians(30.0))
+DEFAULT_BETA = SUPPORT_BETA
 
 BetaSpec = Union[float, Mapping]
 
@@ -147,7 +148,7 @@ def _unreachable(model: ModelLike, k: int, T, p, b, n) -> UnreachableError:
     name = model.leg_names[k]
     R = T[:3, :3]
     p_body, n_body = R.T @ (p - T[:3, 3]), R.T @ n
-    best = _best_beta(model, k, p_body, n_body)
+    best = best_beta(model, k, p_body, n_body)
     if abs(np.sin(b)) > np.sin(best) + 1e-12:
         return UnreachableError(
             f"leg {name}: approach angle beta = {np.degrees(b):.4g} deg is not reachable in the leg plane facing "

@@ -18,7 +18,7 @@ from ..errors import JointLimitError, UnreachableError, ValidationError
 from ..kernels import kernel
 from ..pose import as_transform
 
-__all__ = ["Branch", "Pitch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle", "C3_SNAP"]
+__all__ = ["Branch", "Pitch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle", "best_beta", "C3_SNAP"]
 
 #: |cos(theta3)| within this of 1 counts as a stretched or folded knee (one solution per side).
 C3_SNAP = 1e-12
@@ -94,7 +94,7 @@ def pitch_for_approach(
     n = unit_vector(normal_body, "normal_body")
     phi, valid = model.backend.pitch(k, p, b, n)
     if not valid:
-        best = _best_beta(model, k, p, n)
+        best = best_beta(model, k, p, n)
         raise UnreachableError(
             f"leg {name}: approach angle beta = {np.degrees(b):.4g} deg is not reachable in the leg plane facing "
             f"p_body = {np.round(p, 6).tolist()}: |beta| must be <= {np.degrees(best):.4g} deg there",
@@ -104,7 +104,7 @@ def pitch_for_approach(
     return float(phi[pitch.index])
 
 
-def _best_beta(model: ModelLike, k: int, p: NDArray[np.float64], n: NDArray[np.float64]) -> float:
+def best_beta(model: ModelLike, k: int, p: NDArray[np.float64], n: NDArray[np.float64]) -> float:
     """The largest |beta| [rad] the leg plane facing ``p`` (body frame) allows on a substrate of normal ``n``."""
     t0 = model.mount_angles[k]
     c, s = np.cos(t0), np.sin(t0)

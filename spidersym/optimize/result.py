@@ -102,9 +102,15 @@ class BodyPoseResult:
 
     @cached_property
     def forces(self) -> ContactForces:
-        """The contact forces, load factor and joint torques of this pose (:func:`spidersym.statics.solve_contact_forces`
-        with the default pad)."""
-        return solve_contact_forces(self.problem.model, self.T_world_body, self.q, self.problem.stance.stance, backend=self.problem.backend)
+        """The contact forces, load factor and joint torques of this pose with the default pad and gravity
+        (:meth:`statics` for others)."""
+        return self.statics()
+
+    def statics(self, pad=None, **kwargs) -> ContactForces:
+        """The statics of this pose (:func:`spidersym.statics.solve_contact_forces`: ``pad`` one pad, a mapping leg
+        -> pad or ``None`` for the default; ``gravity``, ``facets``, ``solver``, ``eps`` as there)."""
+        return solve_contact_forces(self.problem.model, self.T_world_body, self.q, self.problem.stance.stance, pad=pad,
+                                    backend=self.problem.backend, **kwargs)
 
     @property
     def pose(self) -> NDArray[np.float64]:

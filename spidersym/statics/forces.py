@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import vector
+from .._validate import scalar, vector
 from ..backends import Backend
 from ..errors import ContactError, SolverError, ValidationError
 from ..model import SpiderModel
@@ -38,6 +38,8 @@ __all__ = ["ContactForces", "ContactForceSolver", "solve_contact_forces", "GRAVI
 
 #: Gravity in the world frame [m/s^2].
 GRAVITY = (0.0, 0.0, -9.81)
+#: Most facets of the pyramid (a larger one costs memory and time for no accuracy: its error falls as 1/K^2).
+MAX_FACETS = 1024
 #: Largest distance of a stance foot (the forward kinematics of ``q``) from its contact point [m].
 FOOT_TOL = 1e-6
 
@@ -140,13 +142,16 @@ class ContactForceSolver:
         self.gravity = vector(gravity, "gravity", 3)
         if not np.linalg.norm(self.gravity) > 0:
             raise ValidationError(f"gravity must be a non-zero vector [m/s^2], got {self.gravity.tolist()}")
-        if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or facets < 3:
-            raise ValidationError(f"facets must be an integer >= 3, got {facets!r}")
+        if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or not 3 <= facets <= MAX_FACETS:
+            raise ValidationError(f"facets must be an integer in 3..{MAX_FACETS}, got {facets!r}")
         self.facets = int(facets)
         if solver != "exact" and solver not in _available():
             raise SolverError(f"statics solver {solver!r} is not available; use 'exact' or one of {', '.join(_available())}")
         self.solver = solver
-        self.eps = float(eps)
+        e = scalar(eps, "eps")
+        if not 0.0 < e <= 1e-2:
+            raise ValidationError(f"eps (the distribution's regulariser) must be in (0, 1e-2], got {e!r}")
+        self.eps = e
         self.mass = model.mass
         self._limits = np.array(model.torque_limits)
 

@@ -12,7 +12,6 @@ force in ``s x set`` (1: at the limit).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -20,13 +19,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import scalar
+from ..defaults import LIFTOFF_BETA, SUPPORT_BETA
 from ..errors import ValidationError
 
 __all__ = ["Pad", "approach_factor", "pads_for", "OPTIMUM_BETA", "DETACH_BETA"]
 
 #: The approach angle of the largest adhesion (Gao's 30°) and the one where it vanishes (detachment, 70°) [rad].
-OPTIMUM_BETA = math.radians(30.0)
-DETACH_BETA = math.radians(70.0)
+OPTIMUM_BETA = SUPPORT_BETA
+DETACH_BETA = LIFTOFF_BETA
 
 
 def approach_factor(beta: ArrayLike) -> NDArray[np.float64]:

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from ..backends.c.signatures import MAX_LEGS
+from ..defaults import CORNER_DISTANCE
 from ..errors import ValidationError
 from .errors import SpecError
 
@@ -126,7 +127,7 @@ CONDITIONS: dict[str, tuple[Domain, Any]] = {
     "stride": (Domain("float", "m", lo=0.0), 0.03),
     "slot_time": (Domain("float", "s", lo=0.0, lo_open=True), 1.0),
     "terrain": (Domain("str", choices=("plane", "corner", "cylinder")), "plane"),
-    "corner_distance": (Domain("float", "m", lo=0.0, lo_open=True), 0.6),
+    "corner_distance": (Domain("float", "m", lo=0.0, lo_open=True), CORNER_DISTANCE),
     "corner_angle_deg": (Domain("float", "deg", lo=1.0, hi=179.0), 90.0),
     "radius": (Domain("float", "m", lo=0.0, lo_open=True), 0.15),
     "axis_slope_deg": (Domain("float", "deg", lo=0.0, hi=90.0), 90.0),

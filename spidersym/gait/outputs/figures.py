@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 
+from ...defaults import LIFTOFF_BETA_DEG, WINDOW_DEG
 from ...plotting import leg_color
 from ..schedule import Phase
 from ..swing import true_runs
@@ -68,8 +69,9 @@ def plot_angles(traj: Trajectory, path: str | os.PathLike[str]) -> None:
     axes = fig.subplots(2, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.80, top=0.93, bottom=0.09, hspace=0.12)
     ax = axes[0]
-    ax.axhspan(25, 35, color="g", alpha=0.12, label="support window 25–35°")
-    ax.axhline(70, color="r", lw=1, ls="--", label="lift-off above 70°")
+    lo, hi = WINDOW_DEG
+    ax.axhspan(lo, hi, color="g", alpha=0.12, label=f"support window {lo:g}–{hi:g}°")
+    ax.axhline(LIFTOFF_BETA_DEG, color="r", lw=1, ls="--", label=f"lift-off above {LIFTOFF_BETA_DEG:g}°")
     margin = np.degrees(model.limit_margin(traj.q).min(axis=-1))  # (T, n): the joint nearest its limit
     for k in range(model.n_legs):
         ax.plot(traj.t, np.where(traj.contact[:, k], np.degrees(traj.approach[:, k]), np.nan), color=leg_color(k), lw=1.2,
@@ -100,15 +102,19 @@ def plot_forces(traj: Trajectory, path: str | os.PathLike[str]) -> None:
     axes = fig.subplots(3, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.80, top=0.94, bottom=0.07, hspace=0.15)
     c = traj.contact
+    N = traj.force_normal
     for k in range(model.n_legs):
-        axes[0].plot(traj.t, np.where(c[:, k], traj.force_normal[:, k], np.nan), color=leg_color(k), lw=1.1, label=model.leg_names[k])
+        axes[0].plot(traj.t, np.where(c[:, k], N[:, k], np.nan), color=leg_color(k), lw=1.1, label=model.leg_names[k])
         axes[1].plot(traj.t, np.where(c[:, k], traj.force_shear[:, k], np.nan), color=leg_color(k), lw=1.1)
-    axes[0].axhline(-pull.max(), color="r", ls="--", lw=1, label="pull-off limit")
+        # each foot against its own pad: its pull-off limit, and its shear capacity plus friction of its own press
+        cap = np.where(c[:, k], shear_cap[k] + friction[k] * np.maximum(N[:, k], 0.0), np.nan)
+        axes[1].plot(traj.t, cap, color=leg_color(k), ls=":", lw=0.9,
+                     label="each foot's limit:\nshear + friction" if k == 0 else None)
+        if len(set(pull.tolist())) > 1:
+            axes[0].plot(traj.t, np.where(c[:, k], -pull[k], np.nan), color=leg_color(k), ls="--", lw=0.9)
+    if len(set(pull.tolist())) == 1:
+        axes[0].axhline(-pull[0], color="r", ls="--", lw=1, label="pull-off limit")
     axes[0].set_ylabel("normal force [N]\n(negative: pulling off)")
-    mu = friction.max()
-    cap = shear_cap.max() + mu * np.maximum(np.nanmax(np.where(c, traj.force_normal, np.nan), axis=1), 0.0)
-    axes[1].plot(traj.t, np.full(len(traj.t), shear_cap.max()), color="r", ls="--", lw=1, label="shear capacity")
-    axes[1].plot(traj.t, cap, color="r", ls=":", lw=1, label="+ friction of the most pressed foot")
     axes[1].set_ylabel("shear force [N]")
     lf = np.where(np.isinf(traj.load_factor), np.nan, traj.load_factor)
     if np.isfinite(lf).any():

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..._validate import scalar
+from ...defaults import SUPPORT_BETA
 from ...errors import ValidationError
 from .base import Objective, Term, check_fields
 
@@ -23,7 +24,7 @@ class ApproachAngle(Term):
         weight: [1/rad^2].
     """
 
-    beta_opt: float = math.radians(30.0)
+    beta_opt: float = SUPPORT_BETA
     weight: float = 1.0
 
     def __post_init__(self) -> None:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..._validate import scalar
+from ...defaults import WINDOW
 from ...errors import ValidationError
 from .base import Box, Constraint, Limit, check_fields
 
@@ -24,8 +25,8 @@ class ApproachWindow(Limit):
         eps: the clip's distance inside the window [rad].
     """
 
-    low: float = math.radians(25.0)
-    high: float = math.radians(35.0)
+    low: float = WINDOW[0]
+    high: float = WINDOW[1]
     eps: float = 1e-12
 
     def __post_init__(self) -> None:

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...defaults import BODY_CLEARANCE
+from ...errors import ValidationError
 from ...surfaces import Surface
 from .base import Limit, check_fields
 
@@ -24,11 +26,11 @@ class SurfaceClearance(Limit):
     """
 
     surface: Surface
-    body: float = 0.005
+    body: float = BODY_CLEARANCE
 
     def __post_init__(self) -> None:
         if not isinstance(self.surface, Surface):
-            raise TypeError(f"SurfaceClearance.surface must be a spidersym surface, got {type(self.surface).__name__}")
+            raise ValidationError(f"SurfaceClearance.surface must be a spidersym surface, got {type(self.surface).__name__}")
         check_fields(self, "body")
 
     def constraint(self, lin):

@@ -1,0 +1,32 @@
+"""The conventions' angles and the defaults several layers share, each written once (no imports: the command
+line reads them for its help).
+
+Angles in radians (the ``_DEG`` twins in degrees, for text and figures).
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "SUPPORT_BETA_DEG", "WINDOW_DEG",
+           "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG"]
+
+#: The approach angle of touch-down and the optimum of support (Gao's 30°) [deg].
+SUPPORT_BETA_DEG = 30.0
+#: The support window of the stance legs' approach angles [deg].
+WINDOW_DEG = (25.0, 35.0)
+#: A foot lifts off only past this approach angle [deg] (the paper's detachment).
+LIFTOFF_BETA_DEG = 70.0
+#: The approach angle a detaching foot turns to before lift-off [deg].
+DETACH_BETA_DEG = 72.0
+
+SUPPORT_BETA = math.radians(SUPPORT_BETA_DEG)
+WINDOW = (math.radians(WINDOW_DEG[0]), math.radians(WINDOW_DEG[1]))
+LIFTOFF_BETA = math.radians(LIFTOFF_BETA_DEG)
+DETACH_BETA = math.radians(DETACH_BETA_DEG)
+
+#: The body origin's least height over a surface [m]: the body plate's half thickness.
+BODY_CLEARANCE = 0.005
+
+#: The default distance of a corner's face ahead of the body centre [m] (``--terrain corner``, sweeps).
+CORNER_DISTANCE = 0.6

@@ -1,0 +1,197 @@
+"""A walk of any gait over any surface, with the statics of every tick (:func:`walk`; ``simulate`` adds the
+posture for holding on)."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .._validate import scalar
+from ..backends import Backend
+from ..errors import ValidationError
+from ..kernels import kernel
+from ..model import SpiderModel
+from ..statics import ContactForceSolver, Pad
+from ..surfaces import Plane, Surface, Terrain
+from .params import GaitParams
+from .paths import ProfilePath
+from .plan import GaitError, GaitPlan, stance_radius
+from .route import MAX_AUTO_CYCLES, route
+from .schedule import Phase, schedule
+from .trajectory import Trajectory
+from .walker import run_plan
+
+__all__ = ["walk", "default_gait", "estimate_bytes", "MAX_BYTES", "max_bytes"]
+
+#: Default cap on a run's memory [bytes]; ``$SPIDERSYM_MAX_MEMORY_GB`` raises or lowers it.
+MAX_BYTES = 4 * 1024**3
+
+
+def max_bytes() -> int:
+    """The cap on a run's memory: ``$SPIDERSYM_MAX_MEMORY_GB`` (GiB) or :data:`MAX_BYTES`."""
+    value = os.environ.get("SPIDERSYM_MAX_MEMORY_GB")
+    if not value:
+        return MAX_BYTES
+    try:
+        gb = float(value)
+    except ValueError:
+        raise ValidationError(f"$SPIDERSYM_MAX_MEMORY_GB must be a number of GiB, got {value!r}") from None
+    if not gb > 0:
+        raise ValidationError(f"$SPIDERSYM_MAX_MEMORY_GB must be > 0, got {value!r}")
+    return int(gb * 1024**3)
+
+
+def estimate_bytes(ticks: int, n_legs: int) -> int:
+    """A run's peak memory [bytes]: about 2.6 KB per tick and leg (the plan's samples, every IK branch of the swing
+    legs, the trajectory and its statics)."""
+    return int(ticks) * (600 + 2600 * int(n_legs))
+
+
+def default_gait(n_legs: int) -> str:
+    """The alternating gait's name: ``tetrapod`` for eight legs, ``tripod`` for six, else ``alternating``."""
+    return {8: "tetrapod", 6: "tripod"}.get(n_legs, "alternating")
+
+
+def _check(slope, dt, cycles, turn) -> tuple[float, float, float]:
+    sigma = scalar(slope, "slope")
+    if not 0.0 <= sigma <= math.pi:
+        raise ValidationError(f"slope must be in [0, pi] rad (0..180 deg), got {sigma!r}")
+    step = scalar(dt, "dt")
+    if not 1e-4 <= step <= 0.1:
+        raise ValidationError(f"dt must be in [1e-4, 0.1] s, got {step}")
+    if cycles is not None and (isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1):
+        raise ValidationError(f"cycles must be an integer >= 1, got {cycles!r}")
+    return sigma, step, scalar(turn, "turn")
+
+
+def _surface(terrain: Surface | None, sigma: float) -> Surface:
+    if terrain is None:
+        return Plane.incline(sigma)
+    if not isinstance(terrain, Surface):
+        raise ValidationError(f"terrain must be a spidersym surface (Plane, Cylinder, Terrain), got {type(terrain).__name__}")
+    if sigma != 0.0:
+        raise ValidationError("give a slope or a terrain, not both (a terrain sets its own faces)")
+    return terrain
+
+
+def walk(
+    model: SpiderModel,
+    *,
+    slope: float = 0.0,
+    direction: float = 0.0,
+    cycles: int | None = None,
+    dt: float = 0.01,
+    params: GaitParams | None = None,
+    target: Sequence[float] | None = None,
+    waypoints: Sequence | None = None,
+    turn: float = 0.0,
+    gait: str | None = None,
+    pad: Pad | Mapping | None = None,
+    terrain: Surface | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
+) -> Trajectory:
+    """Walk a gait on an incline, a terrain profile or a pole, in the posture ``params`` set (the arguments are
+    :func:`~spidersym.gait.simulate`'s, but for its ``posture``).
+
+    Args:
+        model: the robot model.
+        slope: the incline's slope sigma [rad], 0 (floor) … pi/2 (wall) … pi (ceiling).
+        direction: direction of motion in the incline's plane from its "uphill" x axis towards its y axis [rad].
+        cycles: cycles of the gait's schedule (>= 1; a tetrapod's fundamental steps; default 1, and on a terrain
+            profile as many as bring every foot onto its last face); with ``target`` or ``waypoints``, as many as the
+            path needs.
+        dt: tick [s], 1e-4 … 0.1.
+        params: gait parameters.
+        target: a point ``(x, y)`` of the incline's plane (x uphill, y = y_W) [m] to walk to by the shortest path
+            (instead of ``direction`` and ``cycles``).
+        waypoints: points ``(m, 2)`` of the plane to walk through in turn (instead of ``target``).
+        turn: turn about the surface's normal over the run [rad] (with no stride: in place).
+        gait: a schedule of :data:`~spidersym.gait.GAITS` (default the alternating one: tetrapod, tripod, ...).
+        pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`).
+        terrain: the surface instead of the incline: any :class:`~spidersym.surfaces.Plane`, a
+            :class:`~spidersym.surfaces.Terrain` (walked along its profile) or a
+            :class:`~spidersym.surfaces.Cylinder` (climbed along its axis).
+        progress: called as ``progress(tick, ticks)``.
+        backend: the kinematics backend (default the model's).
+
+    Raises:
+        ValidationError: bad input; a run above the memory cap (:func:`max_bytes`).
+        GaitError: a foothold or swing the legs cannot reach inside their limits.
+    """
+    sigma, step, turn = _check(slope, dt, cycles, turn)
+    params = params or GaitParams()
+    if not isinstance(params, GaitParams):
+        raise ValidationError(f"params must be a spidersym.gait.GaitParams, got {type(params).__name__}")
+    if target is not None and waypoints is not None:
+        raise ValidationError("give target or waypoints, not both")
+    sched = schedule(gait or default_gait(model.n_legs), model.n_legs)
+    surface = _surface(terrain, sigma)
+    height = params.height if params.height is not None else model.nominal_height
+    backend = backend or model.backend
+    rear = stance_radius(model, params, backend) * max(0.0, float(-np.cos(model.mount_angles_array).min()))
+    path, n_cycles = route(surface, params, sched, height, None if cycles is None else int(cycles),
+                           scalar(direction, "direction"), target, waypoints, turn, rear)
+    plan = _plan(model, path, sched, n_cycles, params, backend, step)
+    to_last = isinstance(surface, Terrain) and cycles is None
+    while to_last and not _on_last_face(plan):
+        n_cycles += 1
+        if n_cycles > MAX_AUTO_CYCLES:
+            raise GaitError(f"the feet do not all reach the terrain's last face within {MAX_AUTO_CYCLES} cycles")
+        path = ProfilePath(surface, path.speed, height, n_cycles * sched.n_slots * params.slot_time, params.corner_radius)
+        plan = _plan(model, path, sched, n_cycles, params, backend, step)
+    times = np.linspace(0.0, plan.duration, int(round(plan.duration / step)) + 1)
+    samples, joints = run_plan(model, plan, times, backend=backend, progress=progress)
+    return _trajectory(model, plan, samples, joints, pad, backend)
+
+
+def _plan(model, path, sched, n_cycles, params, backend, step) -> GaitPlan:
+    """The plan, once the run is known to fit in memory."""
+    n_slots = n_cycles * sched.n_slots
+    duration = n_slots * params.slot_time
+    ticks = int(round(duration / step)) + 1
+    need, cap = estimate_bytes(ticks, model.n_legs), max_bytes()
+    if need > cap:
+        raise ValidationError(
+            f"this run has {ticks:,} ticks ({duration:g} s at dt = {step:g} s) and needs about {need / 1024**3:.3g} GiB, over the "
+            f"cap of {cap / 1024**3:.3g} GiB: fewer cycles or a longer dt, or raise the cap with SPIDERSYM_MAX_MEMORY_GB"
+        )
+    return GaitPlan(model, path, sched, n_slots, params, backend)
+
+
+def _on_last_face(plan: GaitPlan) -> bool:
+    """Whether every leg's last foothold is on the terrain's last face."""
+    last = plan.surface.n_faces - 1
+    feet = np.array([plan.foothold(k, plan.n_slots) for k in range(plan.model.n_legs)])
+    return bool((plan.surface.face_at(feet) == last).all())
+
+
+def _trajectory(model: SpiderModel, plan: GaitPlan, samples, joints, pad, backend: Backend) -> Trajectory:
+    """The trajectory's derived arrays (feet, approach angles, poses) and the statics of every tick."""
+    T, Q = joints.T_world_body, joints.q
+    ticks, n = Q.shape[:2]
+    R = T[:, :3, :3]
+    frames = backend.robot_frames(Q)
+    feet = np.einsum("tij,tkj->tki", R, frames[..., :3, 3]) + T[:, None, :3, 3]
+    normal = samples.normal
+    approach = np.empty((ticks, n))
+    for k in range(n):
+        approach[:, k] = backend.leg_approach(k, Q[:, k], np.einsum("tji,tj->ti", R, normal[:, k]))[0]
+    angles = kernel("zyz")(R.transpose(0, 2, 1).reshape(ticks, 9))["angles"]
+    pose = np.concatenate([T[:, :3, 3], angles], axis=1)
+    contact = samples.phase <= Phase.DETACH.code
+    statics = _statics(model, T, Q, contact, samples, pad, backend)
+    return Trajectory(
+        samples.t, T, pose, Q, contact, feet, approach, samples.phase.copy(), normal, samples.surface.copy(),
+        joints.status, *statics, plan.surface, model, pad if pad is not None else Pad.default(), plan,
+    )
+
+
+def _statics(model, T, Q, contact, samples, pad, backend) -> tuple:
+    """Every tick's contact forces, torques, utilisation, load factor, centre of mass and binding foot."""
+    solver = ContactForceSolver(model, pad=pad, backend=backend)
+    r = solver.solve_series(T, Q, contact, np.nan_to_num(samples.contact), samples.normal)
+    return r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding
