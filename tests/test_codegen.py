@@ -139,6 +139,22 @@ def test_prefixed_other_model_builds_with_its_makefile(specialise, tmp_path):
     assert "6 legs" in (out / "acme_spidersym.h").read_text()
 
 
+def test_cli_check_reads_the_build_the_folder_records(tmp_path, capsys):
+    """``--check`` with no build options compares a folder with the build, prefix and model its manifest records:
+    the repository's generated/ (the default model, specialised), a prefixed specialised hexapod folder."""
+    assert main(["codegen", "--out", str(REPO / "generated"), "--check"]) == 0
+    model = tmp_path / "hexapod.json"
+    model.write_text(SpiderModel(n_legs=6).to_json())
+    out = tmp_path / "acme"
+    assert main(["codegen", "--out", str(out), "--specialise", "--prefix", "acme_", "--model", str(model)]) == 0
+    assert main(["codegen", "--out", str(out), "--check"]) == 0
+    assert main(["codegen", "--out", str(out), "--check", "--prefix", "other_"]) == 1  # (given: as given)
+    (out / "acme_spidersym.h").write_text("stale\n")
+    capsys.readouterr()
+    assert main(["codegen", "--out", str(out), "--check"]) == 1
+    assert "--specialise --prefix acme_" in capsys.readouterr().err
+
+
 def test_cli_check_and_errors(tmp_path, capsys):
     out = tmp_path / "gen"
     assert main(["codegen", "--out", str(out)]) == 0

@@ -13,9 +13,11 @@ def add(sub, formatter) -> None:
     from .common import MODEL_HELP
 
     p.add_argument("--model", metavar="FILE", help="the model folded in (--specialise) or of spidersym_default_params(): " + MODEL_HELP)
-    p.add_argument("--prefix", default="", help="prefix of every exported C symbol and file name (a C identifier)")
-    p.add_argument("--specialise", action="store_true", help="fold the model's lengths and masses into the kernels (firmware)")
-    p.add_argument("--check", action="store_true", help="write nothing; exit 1 with a diff when DIR is stale")
+    p.add_argument("--prefix", help="prefix of every exported C symbol and file name (a C identifier); default none")
+    p.add_argument("--specialise", action="store_true", default=None,
+                   help="fold the model's lengths and masses into the kernels (firmware); default parametric")
+    p.add_argument("--check", action="store_true", help="write nothing; exit 1 with a diff when DIR is stale: not what this "
+                   "spidersym generates for the build, prefix and model DIR's manifest.json records (unless given here)")
     p.set_defaults(run=run)
 
 
@@ -28,14 +30,18 @@ def run(args) -> int:
     from .common import load_model
 
     _check_out(args.out, args.check)  # (before generating: a bad folder fails at once)
-    model = load_model(args.model)
+    recorded = _recorded(args.out) if args.check else {}
+    specialise = args.specialise if args.specialise is not None else recorded.get("build") == "specialised"
+    prefix = args.prefix if args.prefix is not None else recorded.get("prefix", "")
+    model = load_model(args.model) if args.model is not None or "model" not in recorded else recorded["model"]
     start = time.perf_counter()
-    files = c_sources(model, specialise=args.specialise, prefix=args.prefix)
+    files = c_sources(model, specialise=specialise, prefix=prefix)
     if args.check:
         diff = check_sources(args.out, files)
         if diff:
             sys.stdout.write(diff)
-            print(f"spidersym: {args.out} is stale; run `spidersym codegen --out {args.out}` with the same options to update it",
+            options = (" --specialise" if specialise else "") + (f" --prefix {prefix}" if prefix else "")
+            print(f"spidersym: {args.out} is stale; `spidersym codegen --out {args.out}{options}` (with its model) updates it",
                   file=sys.stderr)
             return 1
         print(f"{args.out}: up to date ({len(files)} files)")
@@ -43,6 +49,27 @@ def run(args) -> int:
     out = write_sources(args.out, files)
     print(f"wrote {len(files)} files to {out} in {time.perf_counter() - start:.2f} s: {', '.join(files)}")
     return 0
+
+
+def _recorded(path: str) -> dict:
+    """The build (``"parametric"``/``"specialised"``), prefix and model that DIR's ``manifest.json`` records: what
+    ``--check`` compares with unless told otherwise; empty where there is no readable manifest (every file then
+    differs)."""
+    import json
+    from pathlib import Path
+
+    from ..errors import SpiderSymError
+    from ..model import SpiderModel
+
+    manifest = next(iter(sorted(Path(path).glob("*manifest.json"))), None)
+    try:
+        data = json.loads(manifest.read_text(encoding="utf-8")) if manifest is not None else {}
+        out = {k: data[k] for k in ("build", "prefix") if isinstance(data.get(k), str)}
+        if isinstance(data.get("model"), dict):
+            out["model"] = SpiderModel.from_dict(data["model"])
+    except (OSError, UnicodeDecodeError, ValueError, SpiderSymError, TypeError):
+        return {}  # (an unreadable manifest is a stale folder: the diff says so)
+    return out
 
 
 def _check_out(path: str, check: bool) -> None:
