@@ -77,7 +77,7 @@ class GaitParams:
                 f"({self.attach_fraction * swing:.4g} s = attach_fraction x (slot_time - transition))"
             )
         if (self.drag > 0) != (self.drag_time > 0):
-            raise ValidationError(f"drag ({self.drag} m) and drag_time ({self.drag_time} s) are both zero or both positive")
+            raise ValidationError(f"drag ({self.drag} m) and drag_time ({self.drag_time} s) must be both zero or both positive")
         for name in ("stance_radius", "height", "corner_radius"):
             value = getattr(self, name)
             if value is not None:

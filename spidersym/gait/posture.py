@@ -4,7 +4,7 @@ The moment of gravity about the feet grows with the centre of mass's height over
 offset from the feet's centre; on a wall or a ceiling it loads the upper feet in pull-off. :func:`best_posture`
 chooses the body height over the surface and the body centre's offset from its path (in its own x and y, the
 footholds where the path puts them) that maximise the smallest load factor over a probe walk of the same gait
-on the same surface. Every probe is a full walk (:func:`~spidersym.gait.simulate`), so the posture is within
+on the same surface. Every probe is a full walk (:func:`~spidersym.gait.walk`), so the posture is within
 reach, inside the approach window and the joint limits at every tick; a posture the gait cannot walk is
 skipped. The search is a compass search: from the nominal posture, steps along each coordinate, halved when none
 improves, to 1 % of the nominal height and 2.5 mm; the height stays at least ``min_height`` (by default half the

@@ -24,7 +24,7 @@ from .schedule import Phase, schedule
 from .trajectory import Trajectory
 from .walker import run_plan
 
-__all__ = ["walk", "default_gait", "estimate_bytes", "MAX_BYTES", "max_bytes"]
+__all__ = ["walk", "check_run", "default_gait", "estimate_bytes", "MAX_BYTES", "max_bytes"]
 
 #: Default cap on a run's memory [bytes]; ``$SPIDERSYM_MAX_MEMORY_GB`` raises or lowers it.
 MAX_BYTES = 4 * 1024**3
@@ -55,7 +55,8 @@ def default_gait(n_legs: int) -> str:
     return {8: "tetrapod", 6: "tripod"}.get(n_legs, "alternating")
 
 
-def _check(slope, dt, cycles, turn) -> tuple[float, float, float]:
+def check_run(slope, dt, cycles, turn) -> tuple[float, float, float]:
+    """The run's slope [rad], tick [s] and turn [rad], checked (and its cycles: ``None`` or an integer >= 1)."""
     sigma = scalar(slope, "slope")
     if not 0.0 <= sigma <= math.pi:
         raise ValidationError(f"slope must be in [0, pi] rad (0..180 deg), got {sigma!r}")
@@ -122,7 +123,7 @@ def walk(
         ValidationError: bad input; a run above the memory cap (:func:`max_bytes`).
         GaitError: a foothold or swing the legs cannot reach inside their limits.
     """
-    sigma, step, turn = _check(slope, dt, cycles, turn)
+    sigma, step, turn = check_run(slope, dt, cycles, turn)
     params = params or GaitParams()
     if not isinstance(params, GaitParams):
         raise ValidationError(f"params must be a spidersym.gait.GaitParams, got {type(params).__name__}")

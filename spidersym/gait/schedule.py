@@ -15,7 +15,6 @@ contact (supporting, or detaching) except in its own slot's return and attach, s
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import Enum
 
@@ -132,19 +131,3 @@ def phases(sched: ContactSchedule, t: NDArray[np.float64], slot_time: float, tra
     done = t >= n_slots_total * slot_time - 1e-12
     out = np.where(moving & ~done[:, None], moving_phase[:, None], out)
     return out, slot
-
-
-def cycles_to_slots(sched: ContactSchedule, cycles: int) -> int:
-    """Slots of ``cycles`` full cycles."""
-    return int(cycles) * sched.n_slots
-
-
-def duty_factor(sched: ContactSchedule, slot_time: float, transition: float) -> float:
-    """Each leg's fraction of a cycle in contact (supporting or detaching)."""
-    return 1.0 - (1.0 - transition / slot_time) / sched.n_slots
-
-
-def check_times(slot_time: float, transition: float) -> None:
-    """A slot longer than its transition."""
-    if not math.isfinite(slot_time) or slot_time <= 0 or transition >= slot_time:
-        raise ValidationError(f"a slot ({slot_time} s) must be longer than its transition ({transition} s)")

@@ -11,7 +11,7 @@ from ..statics import Pad
 from ..surfaces import Surface
 from .params import GaitParams
 from .posture import POSTURES, best_posture
-from .run import walk
+from .run import check_run, walk
 from .trajectory import Trajectory
 
 __all__ = ["simulate"]
@@ -67,6 +67,7 @@ def simulate(
     """
     if posture not in POSTURES:
         raise ValidationError(f"posture must be one of {', '.join(POSTURES)}, got {posture!r}")
+    check_run(slope, dt, cycles, turn)  # (before a posture search: a bad input fails at once)
     run = dict(slope=slope, direction=direction, cycles=cycles, dt=dt, target=target, waypoints=waypoints, turn=turn,
                gait=gait, pad=pad, terrain=terrain, backend=backend)
     chosen = None

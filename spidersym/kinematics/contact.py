@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Union
 
 import numpy as np
@@ -64,7 +65,7 @@ class ContactSolution:
             the substrate theta6 = 90 deg and the documented first choice has the paper's ``theta5 = beta + 90 deg``
             (wrapped; see ``docs/conventions.md``).
         phi: the metatarsus pitch used, in the facing leg plane [rad] (``theta2 + theta3 + theta4``; on the folded
-            branches ``pi`` minus that).
+            branches ``pi`` minus that), computed on first use.
         branch: the free-flight IK branch of ``q``.
         pitch: which of the two pitches giving ``beta``.
         within_limits: whether ``q`` lies inside the joint limits.
@@ -72,7 +73,6 @@ class ContactSolution:
 
     q: NDArray[np.float64]
     spherical: NDArray[np.float64]
-    phi: float
     branch: Branch
     pitch: Pitch
     within_limits: bool
@@ -82,13 +82,10 @@ class ContactSolution:
         """``4 * pitch + branch``."""
         return candidate_index(self.pitch, self.branch)
 
-    def __getattr__(self, name: str):
-        # the solvers leave phi to its first use (it follows from q and the branch): computed once, then a field
-        if name == "phi" and "q" in self.__dict__:
-            value = _facing_pitch(self.q, self.branch.index)
-            self.__dict__["phi"] = value
-            return value
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    @cached_property
+    def phi(self) -> float:
+        """The metatarsus pitch used, in the facing leg plane [rad] (it follows from ``q`` and the branch)."""
+        return _facing_pitch(self.q, self.branch.index)
 
 
 def nominal_stance(model: ModelLike, plane: Plane) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

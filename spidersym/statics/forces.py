@@ -228,7 +228,7 @@ class ContactForceSolver:
         normal[st.legs], shear_mag[st.legs], util[st.legs] = N[0], sh[0], gauge[0]
         i = int(bind[0])
         binding = None if i < 0 else (model.leg_names[int(st.legs[i])],
-                                      limit_name(N[0, i], sh[0, i], pull[i], shear[i], mu[i], float(gauge[0, i]), _tol(qp.W, f)))
+                                      limit_name(N[0, i], sh[0, i], pull[i], shear[i], mu[i], float(gauge[0, i]), float(_tol(qp.W, f))))
         contact = np.einsum("kij,ki->kj", Jb, forces @ R)  # J_world^T f = J_body^T R^T f
         torques = -(contact + tau_g)
         lf = float(load[0])

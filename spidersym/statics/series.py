@@ -56,7 +56,7 @@ def feet_figures(f: Array, frames: Array, pull: Array, shear: Array, mu: Array, 
     n = frames[..., 2]
     N = np.einsum("mij,mij->mi", f, n)
     shear_mag = np.linalg.norm(f - N[..., None] * n, axis=-1)
-    rounding = np.array([tol(W, fi) for fi in f])
+    rounding = tol(W, f)
     gauge = np.where(balanced[:, None], pyramid_gauge(f, frames, pull, shear, mu, facets, rounding[:, None]), np.inf)
     largest = gauge.max(axis=1)
     with np.errstate(divide="ignore"):
@@ -75,9 +75,10 @@ def limit_name(N: float, T: float, pull: float, shear: float, mu: float, s: floa
     return "shear" if s * shear >= mu * max(N, 0.0) else "friction"
 
 
-def tol(W: float, f: Array) -> float:
-    """The solver's rounding of a zero capacity [N] for forces ``f`` of a robot of weight ``W`` [N]."""
-    return 1e-9 * max(W, float(np.abs(f).max(initial=0.0)))
+def tol(W: float, f: Array) -> Array:
+    """The solver's rounding of a zero capacity [N] for forces ``f (..., g, 3)`` of a robot of weight ``W`` [N]: one
+    figure per leading index."""
+    return 1e-9 * np.maximum(W, np.abs(f).max(axis=(-2, -1), initial=0.0))
 
 
 def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArray[np.bool_], points: Array,
@@ -111,12 +112,13 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
         x, ok = backend.qp_identity_batch(C, b, d, 6)
         f = np.where(ok[:, None, None], W * np.nan_to_num(x[:, :-1]).reshape(len(rows), len(legs), 3), 0.0)
         N, sh, gauge, lf, bind = feet_figures(f, fr, pull, shear, mu, ok, W, solver.facets)
+        rounding = tol(W, f)
         forces[rows[:, None], legs] = f
         normal[rows[:, None], legs], shear_mag[rows[:, None], legs], util[rows[:, None], legs] = N, sh, gauge
         load[rows], balanced[rows] = lf, ok
         for j, (r, i) in enumerate(zip(rows.tolist(), bind.tolist())):
             if i >= 0:
-                limit = limit_name(N[j, i], sh[j, i], pull[j, i], shear[j, i], mu[j, i], float(gauge[j, i]), tol(W, f[j]))
+                limit = limit_name(N[j, i], sh[j, i], pull[j, i], shear[j, i], mu[j, i], float(gauge[j, i]), float(rounding[j]))
                 binding[r] = (model.leg_names[int(legs[i])], limit)
     contact_tau = np.einsum("mkij,mki->mkj", J, np.einsum("mkj,mji->mki", forces, R))  # J_body^T R^T f
     return StaticsSeries(forces, normal, shear_mag, util, load, binding, balanced, com, contact_tau, -(contact_tau + tau_g))

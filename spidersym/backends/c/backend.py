@@ -22,7 +22,6 @@ PARALLEL_MIN = 20_000
 _MEANING = {value: doc for _, value, doc in ERRORS}
 _DOUBLES = "double[]"
 _ND, _F64, _tuple = np.ndarray, np.dtype(np.float64), tuple.__new__
-_REACHED, _MISSED = np.ones(4, dtype=bool), np.zeros(4, dtype=bool)
 _EINPUT = -4
 _EINFEASIBLE = 3
 
@@ -167,11 +166,11 @@ class CBackend(Backend):
     def leg_ik(self, leg: int, p: Array, phi: Array) -> tuple[Array, NDArray[np.bool_]]:
         """See :meth:`Backend.leg_ik`."""
         if type(phi) is float and type(p) is _ND and p.dtype is _F64 and p.shape == (3,):  # one item
-            q = np.empty((4, 4))
-            rc = self.lib.spidersym_leg_ik(self.P, leg, self._item(p), phi, self._d(_DOUBLES, q), self.ffi.new("int[4]"))
+            q, valid = np.empty((4, 4)), np.empty(4, dtype=np.intc)
+            rc = self.lib.spidersym_leg_ik(self.P, leg, self._item(p), phi, self._d(_DOUBLES, q), self._d("int[]", valid))
             if rc < 0:
                 self._check(rc, "leg_ik")
-            return q, (_REACHED if rc else _MISSED).copy()  # the C reaches with all four branches or none
+            return q, valid.astype(bool)
         lead = np.broadcast_shapes(np.shape(p)[:-1], np.shape(phi))
         p, ph = _c(p, lead, (3,)), _c(phi, lead, ())
         q = np.empty(lead + (4, 4))
