@@ -2,8 +2,9 @@
 
 Run:  python benchmarks/statics.py [--no-posture]
 
-1. One tick's forces + load factor + torques: ``ContactForceSolver.solve`` (one pose; median of many calls) and
-   ``solve_series`` (every tick of a gait at once, per tick), for the tetrapod support on a wall.
+1. One tick's forces + load factor + torques along a 3-cycle tetrapod walk on a wall: ``solve_series`` (every tick
+   at once, per tick), ``ContactForceSolver.solve`` called pose after pose (warm-started; a stance per support phase,
+   and a new Stance every tick), and one pose solved again and again (median of many calls).
 2. The load factor, binding foot and peak torque of the nominal stance on slopes 0..180 deg (tetrapod support A
    and all eight feet; the default pad).
 3. The worst tick's load factor of a 3-cycle tetrapod walk at 90 and 135 deg, nominal posture and ``hold``.
@@ -28,26 +29,71 @@ MODEL = SpiderModel.default()
 GROUP_A = (7, 5, 1, 3)  # R1, R3, L2, L4
 
 
+def walk_stances(traj) -> list[Stance]:
+    """One Stance per support phase, as a controller holds it (built when the supporting feet change), for every tick."""
+    out, prev = [], None
+    for t in range(len(traj.t)):
+        legs = tuple(np.flatnonzero(traj.contact[t]).tolist())
+        pts = traj.foot[t][list(legs)]
+        if prev is None or prev[0] != legs or not np.allclose(prev[1], pts, rtol=0.0, atol=1e-12):
+            prev = (legs, pts, Stance.of({k: traj.foot[t, k] for k in legs}, {k: traj.normal[t, k] for k in legs}))
+        out.append(prev[2])
+    return out
+
+
 def tick_cost() -> None:
+    """(a) the gait's per-tick cost through solve_series; (b) one tick answered by a solver called pose after pose
+    along the same walk (warm: its last active set, the stance prepared once per support phase, checked=False); the
+    same with a new Stance every tick; one pose solved again and again."""
+    traj = simulate(MODEL, slope=math.radians(90), cycles=3)
+    m = len(traj.t)
+    stances = walk_stances(traj)
+    fresh = [Stance.of({k: traj.foot[t, k] for k in np.flatnonzero(traj.contact[t])},
+                       {k: traj.normal[t, k] for k in np.flatnonzero(traj.contact[t])}) for t in range(m)]
+    T, Q = traj.T_world_body, traj.q
+
+    def per_tick(run, reps=5) -> float:
+        times = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            run()
+            times.append((time.perf_counter() - t0) / m)
+        return statistics.median(times) * 1e6
+
+    def walk(given, reps=5) -> tuple[float, float]:
+        """Median and mean per call [us] of a solver called tick after tick (the first walk's solver kept warm)."""
+        solver, calls = ContactForceSolver(MODEL), []
+        for _ in range(reps):
+            for t in range(m):
+                t0 = time.perf_counter()
+                solver.solve(T[t], Q[t], given[t], checked=False)
+                calls.append(time.perf_counter() - t0)
+        return statistics.median(calls) * 1e6, statistics.fmean(calls) * 1e6
+
+    solver = ContactForceSolver(MODEL)
+    series = per_tick(lambda: solver.solve_series(T, Q, traj.contact, traj.foot, traj.normal))
+    warm, warm_mean = walk(stances)
+    new, _ = walk(fresh)
+    hits = 0
+    solver = ContactForceSolver(MODEL)
+    for t in range(m):
+        solver.solve(T[t], Q[t], stances[t], checked=False)
+        hits += int(solver.warm_start(tuple(np.flatnonzero(traj.contact[t]).tolist()))[1])
     plane = Plane.incline(math.radians(90))
-    T, feet = nominal_stance(MODEL, plane)
-    Q = MODEL.nominal_robot_q()
+    T0, feet = nominal_stance(MODEL, plane)
+    Q0 = MODEL.nominal_robot_q()
     stance = Stance.on(plane, {k: feet[k] for k in GROUP_A})
     solver = ContactForceSolver(MODEL)
-    solver.solve(T, Q, stance, checked=False)
+    solver.solve(T0, Q0, stance, checked=False)
     times = []
     for _ in range(2000):
-        t = time.perf_counter()
-        solver.solve(T, Q, stance, checked=False)
-        times.append(time.perf_counter() - t)
-    traj = simulate(MODEL, slope=math.radians(90), cycles=3)
-    series = []
-    for _ in range(5):
-        t = time.perf_counter()
-        solver.solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal)
-        series.append((time.perf_counter() - t) / len(traj.t))
-    print(f"one tick, forces + load factor + torques (wall, tetrapod support): solve {statistics.median(times) * 1e6:.1f} us "
-          f"median; solve_series {statistics.median(series) * 1e6:.1f} us per tick ({len(traj.t)} ticks of a 3-cycle walk)")
+        t0 = time.perf_counter()
+        solver.solve(T0, Q0, stance, checked=False)
+        times.append(time.perf_counter() - t0)
+    print(f"one tick, forces + load factor + torques ({m} ticks of a 3-cycle tetrapod walk on a wall, backend "
+          f"{MODEL.backend.kind}): solve_series {series:.1f} us per tick; solve pose after pose, warm "
+          f"{warm:.1f} us median ({warm_mean:.1f} us mean; warm start taken on {hits} of {m} ticks), a new Stance "
+          f"every tick {new:.1f} us median; one pose again and again {statistics.median(times) * 1e6:.1f} us median")
 
 
 def slopes() -> None:

@@ -215,6 +215,12 @@ class Backend(ABC):
         (the rest), rows of ``C (nc, nv)`` of unit length, or ``None`` where no ``x`` meets the constraints (the
         statics' contact-force QP; Goldfarb and Idnani's dual active-set method)."""
 
+    @abstractmethod
+    def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
+        """:meth:`qp_identity` warm-started from a guess of the optimum's active set (row indices of ``C``, e.g. the
+        previous tick's; empty: none): the solution (``None`` where none), the optimum's active set and whether the
+        guess was it. The same solution as :meth:`qp_identity` to rounding (the QP is strictly convex)."""
+
     def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
         """:meth:`qp_identity` of ``m`` QPs of one size, ``C (m, nc, nv)``, ``b (m, nc)``, one ``d (nv,)``: the
         solutions ``(m, nv)`` (NaN rows where none) and which were solved ``(m,)``."""

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import scalar, vector
 from ..backends import Backend
+from ..backends.c.statics import unpack, warm_state
 from ..errors import ContactError, SolverError, ValidationError
 from ..model import SpiderModel
 from ..pose import as_transform
@@ -129,6 +130,9 @@ class ContactForceSolver:
         solver: ``"exact"`` (the backend's exact dual active-set solver, the default here) or a qpsolvers backend.
         eps: the regulariser (see :mod:`spidersym.statics.qp`).
         backend: the kinematics backend (default the model's).
+
+    A solver keeps mutable state (the last stance prepared, the warm start of each set of stance legs): like a
+    backend's data object, one per thread.
     """
 
     def __init__(self, model: SpiderModel, *, pad: Pad | Mapping | None = None, gravity: ArrayLike = GRAVITY, facets: int = FACETS,
@@ -154,54 +158,106 @@ class ContactForceSolver:
         self.eps = e
         self.mass = model.mass
         self._limits = np.array(model.torque_limits)
+        #: Whether a tick is one call of the C backend's fused statics (the C backend and the exact solver).
+        self.fused = self.backend.kind == "c" and solver == "exact"
+        self._warm: dict[bytes, Any] = {}  # the warm start of each set of stance legs: its last active set
+        self._last: tuple[Stance, _Prepared] | None = None
+
+    def warm_start(self, legs: tuple[int, ...]) -> Any:
+        """The warm-start state of the stance legs ``legs`` (indices, sorted): the exact solver's last active set,
+        created cold; a state per set of legs (at most 256 kept)."""
+        key = np.asarray(legs, dtype=np.intc).tobytes()
+        state = self._warm.get(key)
+        if state is None:
+            if len(self._warm) >= 256:
+                self._warm.clear()
+            state = self._warm[key] = warm_state(len(legs)) if self.fused else []
+        return state
 
     def solve(self, T_world_body: ArrayLike, q: ArrayLike, stance: Stance, *, checked: bool = True) -> ContactForces:
         """The statics of body pose ``T_world_body`` and joints ``q (n_legs, 4)`` on ``stance``.
 
-        ``checked=False`` skips the input checks (a solver's own poses, in a per-tick loop).
+        Warm-started: the stance's legs, frames and pads are prepared once for a stance given again (the same
+        object), and the exact solver starts from the last active set of the same stance legs (the same answer as
+        a cold start, to rounding). ``checked=False`` skips the input checks (a solver's own poses, in a per-tick
+        loop; ``T_world_body`` 4x4 and ``q`` float64 arrays).
 
         Raises:
             ValidationError: bad shapes, NaN, fewer than 3 stance feet.
             ContactError: a stance foot (the forward kinematics of ``q``) off its contact point.
         """
         model, backend = self.model, self.backend
-        T = as_transform(T_world_body, "T_world_body") if checked else T_world_body
-        Q = model.robot_joints(q, "q") if checked else q
-        if not isinstance(stance, Stance):
-            raise ValidationError(f"stance must be a spidersym Stance, got {type(stance).__name__}")
-        st = stance.bind(model)
-        if len(st) < 3:
-            raise ValidationError(f"{len(st)} stance feet: at least 3 are needed for the statics")
+        T = as_transform(T_world_body, "T_world_body") if checked else np.asarray(T_world_body, dtype=np.float64)
+        Q = model.robot_joints(q, "q") if checked else np.asarray(q, dtype=np.float64)
+        prep = self._prepare(stance)
+        st = prep.st
         R, p = T[:3, :3], T[:3, 3]
-        Tb, Jb, _ = backend.robot_kinematics(Q)
-        feet = Tb[st.legs, :3, 3] @ R.T + p
         if checked:
-            off = np.linalg.norm(feet - st.points, axis=1)
+            off = np.linalg.norm(backend.robot_fk(Q)[st.legs] @ R.T + p - st.points, axis=1)
             if off.max() > FOOT_TOL:
                 i = int(np.argmax(off))
                 raise ContactError(f"stance foot {model.leg_names[st.legs[i]]} is {off[i]:.3g} m from its contact point "
                                    f"(tolerance {FOOT_TOL:g} m): q does not put it there")
+        pull, shear, mu = prep.caps if prep.caps is not None else self._capacities(st, prep.pads, Q, R)
+        if prep.kernel is not None:
+            if prep.caps is None:
+                prep.kernel.caps[:] = np.stack([pull, shear, mu], axis=1)
+            ok, out = prep.kernel(T, Q)
+            return self._wrap(prep, out, ok, pull, shear, mu)
+        Tb, Jb, _ = backend.robot_kinematics(Q)
         tau_g, com_body = backend.robot_gravity(Q, R.T @ self.gravity)
         com = R @ com_body + p
-        frames = stance.frames[np.argsort([model.leg_index(leg) for leg in stance.legs], kind="stable")]
-        pull, shear, mu = self._capacities(st, Q, R)
-        weight = self.mass * self.gravity
-        qp = contact_qp(st.points, frames, pull, shear, mu, com, weight, self.facets)
-        x = self._solve(qp)
-        return self._result(st, frames, Q, R, Jb, tau_g, com, qp, x, pull, shear, mu)
+        qp = contact_qp(st.points, prep.frames, pull, shear, mu, com, self.mass * self.gravity, self.facets)
+        x = self._solve(qp, prep.warm)
+        return self._result(st, prep.frames, Q, R, Jb, tau_g, com, qp, x, pull, shear, mu)
 
-    def _capacities(self, st, Q: Array, R: Array) -> tuple[Array, Array, Array]:
-        pads = pads_for(self.model, st.legs, self.pad)
-        if any(p.approach_factor for p in pads):
-            beta, _, _ = self.backend.legs_approach(st.legs, Q[st.legs], st.normals @ R)
-        else:
-            beta = np.zeros(len(st))
+    def _prepare(self, stance: Stance) -> _Prepared:
+        """The stance bound once: its legs, frames, pads (and capacities where no approach factor scales them), the
+        warm-start state of its legs and, on the C backend, its fused kernel."""
+        if self._last is not None and self._last[0] is stance:
+            return self._last[1]
+        if not isinstance(stance, Stance):
+            raise ValidationError(f"stance must be a spidersym Stance, got {type(stance).__name__}")
+        model = self.model
+        st = stance.bind(model)
+        if len(st) < 3:
+            raise ValidationError(f"{len(st)} stance feet: at least 3 are needed for the statics")
+        frames = np.ascontiguousarray(stance.frames[np.argsort([model.leg_index(leg) for leg in stance.legs], kind="stable")])
+        pads = pads_for(model, st.legs, self.pad)
+        caps = None if any(p.approach_factor for p in pads) else (
+            np.array([p.pull_off for p in pads]), np.array([p.shear for p in pads]), np.array([p.friction for p in pads]))
+        warm = self.warm_start(tuple(st.legs.tolist()))
+        kernel = None
+        if self.fused:
+            c3 = np.zeros((len(st), 3)) if caps is None else np.stack(caps, axis=1)
+            kernel = self.backend.statics_kernel(st.legs, st.points, frames, c3, self.gravity, self.mass, self.facets,
+                                                 self.eps, warm)
+        prep = _Prepared(st, frames, pads, caps, warm, kernel, tuple(model.leg_names[k] for k in st.index))
+        self._last = (stance, prep)
+        return prep
+
+    def _wrap(self, prep: _Prepared, out: Array, ok: bool, pull: Array, shear: Array, mu: Array) -> ContactForces:
+        """The fused kernel's figures as a :class:`ContactForces` (views of ``out``)."""
+        u = unpack(out, self.model.n_legs)
+        i, lf = int(out[1]), float(out[0])
+        binding = None
+        if i >= 0:
+            k = int(prep.st.legs[i])
+            binding = (self.model.leg_names[k], limit_name(float(u["normal"][k]), float(u["shear"][k]), float(pull[i]),
+                                                          float(shear[i]), float(mu[i]), float(u["utilisation"][k]), float(out[2])))
+        torques = u["torques"]
+        return ContactForces(u["forces"], u["normal"], u["shear"], u["utilisation"], lf, lf >= 1.0, binding, ok, u["com"],
+                             self.mass, u["contact_torques"], torques, np.abs(torques) / self._limits, prep.names)
+
+    def _capacities(self, st, pads, Q: Array, R: Array) -> tuple[Array, Array, Array]:
+        beta, _, _ = self.backend.legs_approach(st.legs, Q[st.legs], st.normals @ R)
         caps = [p.capacities(b if p.approach_factor else None) for p, b in zip(pads, beta)]
         return (np.array([float(c[0]) for c in caps]), np.array([float(c[1]) for c in caps]), np.array([p.friction for p in pads]))
 
-    def _solve(self, qp) -> Array | None:
+    def _solve(self, qp, warm: list) -> Array | None:
         if self.solver == "exact":
-            return self.backend.qp_identity(qp.C, qp.b, qp.d(self.eps), 6)
+            x, warm[:], _ = self.backend.qp_identity_warm(qp.C, qp.b, qp.d(self.eps), 6, warm)
+            return x
         import qpsolvers
 
         problem = qp.problem(self.eps)
@@ -244,6 +300,19 @@ class ContactForceSolver:
         return solve_series(self, np.asarray(T, dtype=np.float64), np.asarray(Q, dtype=np.float64),
                             np.asarray(contact, dtype=bool), np.asarray(points, dtype=np.float64),
                             np.asarray(normals, dtype=np.float64))
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """A stance bound for a solver (see :meth:`ContactForceSolver._prepare`)."""
+
+    st: Any
+    frames: Array
+    pads: list
+    caps: tuple[Array, Array, Array] | None
+    warm: Any
+    kernel: Any
+    names: tuple[str, ...]
 
 
 def solve_contact_forces(

@@ -2,9 +2,11 @@
 
 :meth:`ContactForceSolver.solve_series <spidersym.statics.ContactForceSolver.solve_series>` takes the ticks' body
 poses, joints, supporting feet, contact points and normals, and answers for all of them with a few batched
-calls: the kinematics and gravity of every leg over every tick, the contact frames in one kernel call, and one
-QP per tick built for all ticks of one set of supporting feet at once (:func:`~spidersym.statics.qp.contact_qps`)
-and solved in one call of the backend's exact solver. Frames, units and signs are those of
+calls. On the C backend (exact solver) every run of ticks of one set of supporting feet is one call of its fused
+statics (``spidersym_statics_batch``: each tick's kinematics, QP, warm-started solve, gauges and torques in C).
+Elsewhere: the kinematics and gravity of every leg over every tick, the contact frames in one kernel call, one QP
+per tick built for all ticks of one set of supporting feet at once (:func:`~spidersym.statics.qp.contact_qps`), each
+solved by the backend's exact solver warm-started from the tick before. Frames, units and signs are those of
 :mod:`spidersym.statics.forces`; each tick's figures equal :meth:`ContactForceSolver.solve`'s.
 """
 
@@ -86,6 +88,8 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
     """The statics of every pose: body poses ``T (m, 4, 4)``, joints ``Q (m, n, 4)``, the supporting feet
     ``contact (m, n)``, their contact points and outward normals ``(m, n, 3)`` (world; rows of swing legs
     unused). A pose with fewer than three supporting feet has no forces and a load factor of 0."""
+    if solver.fused:
+        return _fused_series(solver, T, Q, contact, points, normals)
     model, backend = solver.model, solver.backend
     m, n = contact.shape
     R, p = T[:, :3, :3], T[:, :3, 3]
@@ -109,7 +113,12 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
         C, b, W, _ = contact_qps(points[rows][:, legs], fr, pull, shear, mu, com[rows], weight, solver.facets)
         d = np.zeros(C.shape[2])
         d[-1] = -1.0 / solver.eps
-        x, ok = backend.qp_identity_batch(C, b, d, 6)
+        x, ok = np.full((len(rows), C.shape[2]), np.nan), np.zeros(len(rows), dtype=bool)
+        warm = solver.warm_start(tuple(legs.tolist()))
+        for j in range(len(rows)):  # each tick warm-started from the one before
+            xj, warm[:], _ = backend.qp_identity_warm(C[j], b[j], d, 6, warm)
+            if xj is not None:
+                x[j], ok[j] = xj, True
         f = np.where(ok[:, None, None], W * np.nan_to_num(x[:, :-1]).reshape(len(rows), len(legs), 3), 0.0)
         N, sh, gauge, lf, bind = feet_figures(f, fr, pull, shear, mu, ok, W, solver.facets)
         rounding = tol(W, f)
@@ -122,6 +131,48 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
                 binding[r] = (model.leg_names[int(legs[i])], limit)
     contact_tau = np.einsum("mkij,mki->mkj", J, np.einsum("mkj,mji->mki", forces, R))  # J_body^T R^T f
     return StaticsSeries(forces, normal, shear_mag, util, load, binding, balanced, com, contact_tau, -(contact_tau + tau_g))
+
+
+def _fused_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArray[np.bool_], points: Array,
+                  normals: Array) -> StaticsSeries:
+    """:func:`solve_series` on the C backend: one call of its fused statics for every run of ticks of one set of
+    supporting feet, each tick warm-started from the one before; ticks of fewer than three feet carry only the legs'
+    weight."""
+    from ..backends.c.statics import out_size, unpack
+
+    model, backend = solver.model, solver.backend
+    m, n = contact.shape
+    out = np.zeros((m, out_size(n)))
+    balanced, binding = np.zeros(m, dtype=bool), [None] * m
+    sets, which = np.unique(contact, axis=0, return_inverse=True)
+    light = np.zeros(m, dtype=bool)
+    for s, legs_mask in enumerate(sets):
+        legs = np.flatnonzero(legs_mask).astype(np.intc)
+        rows = np.flatnonzero(which.reshape(-1) == s)
+        if len(legs) < 3:
+            light[rows] = True
+            continue
+        pads = pads_for(model, legs, solver.pad)
+        n_legs = normals[rows][:, legs]
+        caps = np.stack(_capacities(solver, pads, legs, Q[rows], T[rows, :3, :3], n_legs), axis=-1)
+        fr = contact_rotation(n_legs)
+        out[rows], balanced[rows] = backend.statics_batch(T[rows], Q[rows], legs, points[rows][:, legs], fr, caps,
+                                                          solver.gravity, solver.mass, solver.facets, solver.eps,
+                                                          solver.warm_start(tuple(legs.tolist())))
+        u = unpack(out[rows], n)
+        for j, (r, i) in enumerate(zip(rows.tolist(), out[rows, 1].astype(int).tolist())):
+            if i >= 0:
+                k = int(legs[i])
+                binding[r] = (model.leg_names[k], limit_name(u["normal"][j, k], u["shear"][j, k], caps[j, i, 0], caps[j, i, 1],
+                                                            caps[j, i, 2], float(u["utilisation"][j, k]), float(u["tol"][j])))
+    u = unpack(out, n)
+    if light.any():  # (no forces: the motors hold the legs' weight alone)
+        R = T[light, :3, :3]
+        _, tau_g, com_body = backend.robots_statics(Q[light], np.einsum("mji,j->mi", R, solver.gravity))
+        u["com"][light] = np.einsum("mij,mj->mi", R, com_body) + T[light, :3, 3]
+        u["torques"][light] = -tau_g
+    return StaticsSeries(u["forces"], u["normal"], u["shear"], u["utilisation"], u["load_factor"], binding, balanced, u["com"],
+                         u["contact_torques"], u["torques"])
 
 
 def _capacities(solver, pads, legs, Q, R, normals) -> tuple[Array, Array, Array]:

@@ -13,6 +13,7 @@ from ...errors import CodegenError, ValidationError
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs
 from .binding import Binding, load_binding, make_params
 from .signatures import ERRORS
+from .statics import StaticsKernel, statics_batch
 
 __all__ = ["CBackend", "PARALLEL_MIN"]
 
@@ -296,6 +297,37 @@ class CBackend(Backend):
             return None
         self._check(rc, "qp_identity")
         return x
+
+    def statics_kernel(self, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
+                       active) -> StaticsKernel:
+        """One stance's fused statics, one C call a tick (:class:`~spidersym.backends.c.statics.StaticsKernel`)."""
+        return StaticsKernel(self, legs, points, frames, caps, gravity, mass, facets, eps, active)
+
+    def statics_batch(self, T, Q, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
+                      active) -> tuple[Array, NDArray[np.bool_]]:
+        """The fused statics of many ticks of one set of stance legs (:func:`~spidersym.backends.c.statics.statics_batch`)."""
+        return statics_batch(self, T, Q, legs, points, frames, caps, gravity, mass, facets, eps, active)
+
+    def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
+        """See :meth:`Backend.qp_identity_warm` (``spidersym_qp_identity_warm``)."""
+        C = np.ascontiguousarray(C, dtype=np.float64)
+        nc, nv = C.shape
+        b = np.ascontiguousarray(b, dtype=np.float64)
+        d = np.ascontiguousarray(d, dtype=np.float64)
+        guess = [int(i) for i in guess]
+        if len(guess) > nv:
+            raise ValidationError(f"a guess of the active set has at most nv = {nv} rows, got {len(guess)}")
+        active = np.zeros(nv + 2, dtype=np.intc)
+        active[0], active[2:2 + len(guess)] = len(guess), guess
+        size = self.lib.spidersym_qp_identity_work(nv, nc)
+        work, x = np.empty(size), np.empty(nv)
+        dd = self._d
+        rc = self.lib.spidersym_qp_identity_warm(nv, nc, meq, dd("double[]", C), dd("double[]", b), dd("double[]", d),
+                                                 dd("double[]", work), size, dd("double[]", x), dd("int[]", active))
+        if rc == _EINFEASIBLE:
+            return None, [], False
+        self._check(rc, "qp_identity_warm")
+        return x, active[2:2 + active[0]].tolist(), bool(active[1])
 
     def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
         """See :meth:`Backend.qp_identity_batch` (one C call)."""

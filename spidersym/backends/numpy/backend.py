@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 from ...kernels import kernel
 from ...pose import angle_difference
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, beta_room
-from .qp_identity import qp_identity
+from .qp_identity import qp_identity, qp_identity_warm
 
 __all__ = ["NumpyBackend"]
 
@@ -116,6 +116,11 @@ class NumpyBackend(Backend):
     def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
         """See :meth:`Backend.qp_identity`."""
         return qp_identity(np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64), np.asarray(d, dtype=np.float64), meq)
+
+    def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
+        """See :meth:`Backend.qp_identity_warm`."""
+        return qp_identity_warm(np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64),
+                                np.asarray(d, dtype=np.float64), meq, [int(i) for i in guess])
 
     def stance_legs(
         self, legs, candidates, T, p, beta, normals, q_ref=None, max_jump: float = np.inf, margin: float = 0.0,

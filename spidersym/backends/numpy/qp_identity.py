@@ -3,6 +3,7 @@
 Minimise ``1/2 |x|^2 - d^T x`` subject to ``C[j] . x = b[j]`` for ``j < meq`` and ``>= b[j]`` for the rest (rows of
 unit length), by Goldfarb and Idnani's dual method for the identity Hessian (see
 ``spidersym/codegen/templates/spidersym_statics.c``), then the least-norm correction of the equality rows.
+:func:`qp_identity_warm` first tries a guessed active set (``spidersym_qp_identity_warm``).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["qp_identity"]
+__all__ = ["qp_identity", "qp_identity_warm"]
 
 Array = NDArray[np.float64]
 _TOL = 1e-11
@@ -38,7 +39,7 @@ def _drop(J: Array, R: Array, u: list, active: list, q: int, k: int) -> None:
         _rotate(J, j, j + 1, c, s)
 
 
-def _solve(C: Array, b: Array, d: Array, meq: int) -> Array | None:
+def _solve(C: Array, b: Array, d: Array, meq: int) -> tuple[Array | None, list[int]]:
     nc, nv = C.shape
     x = d.astype(np.float64).copy()
     J, R = np.eye(nv), np.zeros((nv, nv))
@@ -60,7 +61,7 @@ def _solve(C: Array, b: Array, d: Array, meq: int) -> Array | None:
             slack[done[meq:]] = np.inf
             worst = -_TOL * max(1.0, xnorm)
             if not len(slack) or slack.min() >= worst:
-                return x
+                return x, active
             p = meq + int(np.argmin(slack))  # (the first of equal minima, as the C loop's strict <)
             sp = float(slack[p - meq])
         uplus = 0.0
@@ -82,7 +83,7 @@ def _solve(C: Array, b: Array, d: Array, meq: int) -> Array | None:
                 break
             t = min(t1, t2)
             if t == math.inf:
-                return None
+                return None, []
             for i in range(q):
                 u[i] -= t * r[i]
             uplus += t
@@ -105,10 +106,38 @@ def _solve(C: Array, b: Array, d: Array, meq: int) -> Array | None:
     raise RuntimeError("the dual active-set method did not terminate")  # pragma: no cover - a finite QP terminates
 
 
-def qp_identity(C: Array, b: Array, d: Array, meq: int) -> Array | None:
-    """The exact ``x``, or ``None`` where no ``x`` meets the constraints (``C (nc, nv)`` rows of unit length)."""
-    x = _solve(C, b, d, meq)
-    if x is None or meq == 0:
+def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> Array | None:
+    """The optimum of the QP with the rows ``guess`` held as equalities where it is the QP's optimum (every row met to
+    the dual method's tolerance, every multiplier of a held inequality >= 0), else ``None``: the normal equations by
+    Cholesky and one step of refinement, as the C's ``qp_guess``."""
+    nc, nv = C.shape
+    q = len(guess)
+    if not 1 <= q <= nv or min(guess) < 0 or max(guess) >= nc:
+        return None
+    A = C[guess]
+    M = A @ A.T
+    L = np.zeros((q, q))
+    for j in range(q):  # (the C's loop: a pivot at most 1e-10 means dependent held rows)
+        s = M[j, j] - L[j, :j] @ L[j, :j]
+        if s <= 1e-10:
+            return None
+        L[j, j] = math.sqrt(s)
+        L[j + 1 :, j] = (M[j + 1 :, j] - L[j + 1 :, :j] @ L[j, :j]) / L[j, j]
+    x, lam = d.astype(np.float64).copy(), np.zeros(q)
+    for _ in range(2):  # the solve, then one refinement
+        y = np.linalg.solve(L, b[guess] - A @ x)
+        delta = np.linalg.solve(L.T, y)
+        lam += delta
+        x += A.T @ delta
+    if not (lam[np.asarray(guess) >= meq] >= 0.0).all() or not np.isfinite(x).all():
+        return None
+    slack = C @ x - b
+    slack[:meq] = -np.abs(slack[:meq])
+    return x if slack.min() >= -_TOL * max(1.0, float(np.abs(x).max())) else None
+
+
+def _polish(C: Array, b: Array, x: Array, meq: int) -> Array:
+    if meq == 0:
         return x
     A = C[:meq]
     M = A @ A.T
@@ -120,3 +149,19 @@ def qp_identity(C: Array, b: Array, d: Array, meq: int) -> Array | None:
         return x
     y = np.linalg.solve(M, b[:meq] - A @ x)
     return x + A.T @ y
+
+
+def qp_identity(C: Array, b: Array, d: Array, meq: int) -> Array | None:
+    """The exact ``x``, or ``None`` where no ``x`` meets the constraints (``C (nc, nv)`` rows of unit length)."""
+    x, _ = _solve(C, b, d, meq)
+    return None if x is None else _polish(C, b, x, meq)
+
+
+def qp_identity_warm(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> tuple[Array | None, list[int], bool]:
+    """:func:`qp_identity` warm-started from a guess of the optimum's active set (row indices; empty: none): the
+    solution (``None`` where none), the optimum's active set and whether the guess was it."""
+    x = _guess(C, b, d, meq, list(guess)) if len(guess) else None
+    if x is not None:
+        return _polish(C, b, x, meq), list(guess), True
+    x, active = _solve(C, b, d, meq)
+    return (None, [], False) if x is None else (_polish(C, b, x, meq), list(active), False)

@@ -214,6 +214,42 @@ int spidersym_qp_identity(int nv, int nc, int meq, const double *C, const double
 long spidersym_qp_identity_batch(int nv, int nc, int meq, long n, const double *C, const double *b, const double *d, double *work, long n_work, double *x, int *status);
 
 /*
+ * qp_identity warm-started: active (nv + 2 ints) holds a guess of the optimum's active set, active[0]
+ * indices of C's columns at active + 2 (0: none); where the QP with those held as equalities has its
+ * optimum there (every constraint met, every multiplier of a held inequality >= 0) that is the answer,
+ * else the dual method runs from the start; the optimum's active set is written back, active[1] = 1
+ * where the guess was it. The same x as qp_identity to rounding (the QP is strictly convex).
+ */
+int spidersym_qp_identity_warm(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *work, long n_work, double *x, int *active);
+
+/*
+ * Work memory [doubles] of spidersym_statics for g stance feet and a pyramid of facets facets.
+ */
+long spidersym_statics_work(int g, int facets);
+
+/*
+ * One tick of spidersym.statics, fused: body pose T_world_body, joints Q[4 * k + i], g stance legs
+ * legs[i] (distinct) at points[3 * i ..] (world) [m] with contact frames frames[9 * i ..]
+ * (R_world_contact, row-major) and pads caps[3 * i ..] (pull-off, shear [N], friction), gravity
+ * (world) [m/s^2], mass [kg], the pyramid's facets, the regulariser eps: the contact-force QP built
+ * and solved (qp_identity_warm with active, or cold where active is NULL), each foot's gauge, the
+ * torques. out (6 + 14 n doubles, n = P->n_legs): load factor, binding stance index (-1: none), the
+ * rounding tolerance [N], com (3, world) [m], then forces (n x 3, world) [N], normal, shear,
+ * utilisation (n each), contact torques J^T f and motor torques -(J^T f + tau_gravity) (n x 4 each) [N
+ * m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error.
+ */
+int spidersym_statics(const spidersym_params *P, const double T_world_body[16], const double *Q, int g, const int *legs, const double *points, const double *frames, const double *caps, const double gravity[3], double mass, int facets, double eps, double *work, long n_work, int *active, double *out);
+
+/*
+ * statics of n ticks of one set of stance legs, each warm-started from the one before (active: the
+ * first tick's guess in, the last tick's active set out; NULL: every tick cold): T_world_body[16 * t
+ * ..], Q[4 * P->n_legs * t ..], points[3 * g * t ..], frames[9 * g * t ..], caps[3 * g * t ..] ->
+ * out[(6 + 14 * P->n_legs) * t ..], status[t]. Returns how many balanced (status OK), or a negative
+ * error.
+ */
+long spidersym_statics_batch(const spidersym_params *P, long n, const double *T_world_body, const double *Q, int g, const int *legs, const double *points, const double *frames, const double *caps, const double gravity[3], double mass, int facets, double eps, double *work, long n_work, int *active, double *out, int *status);
+
+/*
  * leg_fk of n items: q[4 * k ..], T[16 * k ..].
  */
 int spidersym_leg_fk_batch(const spidersym_params *P, int leg, long n, const double *q, double *T);

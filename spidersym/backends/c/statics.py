@@ -1,0 +1,104 @@
+"""The statics of the C backend, fused: one C call per tick (``spidersym_statics``) or per run of ticks of one set of
+stance legs (``spidersym_statics_batch``): kinematics, gravity, the contact-force QP built and solved warm-started,
+each foot's gauge, the torques.
+
+Each tick's figures come back in one row of ``6 + 14 n`` doubles (``n`` legs; :func:`unpack`): load factor, binding
+stance index (-1: none), the rounding tolerance [N], the centre of mass (3, world) [m], then forces ``(n, 3)`` (world)
+[N], normal, shear, utilisation ``(n,)`` each, contact torques ``J^T f`` and motor torques ``(n, 4)`` each [N m].
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from .backend import CBackend
+
+__all__ = ["StaticsKernel", "statics_batch", "unpack", "out_size", "warm_state"]
+
+Array = NDArray[np.float64]
+_EINFEASIBLE = 3
+
+
+def out_size(n_legs: int) -> int:
+    """Doubles of one tick's figures."""
+    return 6 + 14 * n_legs
+
+
+def warm_state(g: int) -> NDArray[np.intc]:
+    """A cold warm-start state for ``g`` stance feet: ``3 g + 3`` ints (count, whether the last guess held, indices)."""
+    return np.zeros(3 * g + 3, dtype=np.intc)
+
+
+def unpack(out: Array, n: int) -> dict[str, Array]:
+    """Views of the figures of ``out (..., 6 + 14 n)``: ``load_factor``, ``binding``, ``tol``, ``com``, ``forces``,
+    ``normal``, ``shear``, ``utilisation``, ``contact_torques``, ``torques`` (see the module docstring)."""
+    lead = out.shape[:-1]
+    at = [6, 6 + 3 * n, 6 + 4 * n, 6 + 5 * n, 6 + 6 * n, 6 + 10 * n, 6 + 14 * n]
+    return {
+        "load_factor": out[..., 0], "binding": out[..., 1], "tol": out[..., 2], "com": out[..., 3:6],
+        "forces": out[..., at[0]:at[1]].reshape(lead + (n, 3)), "normal": out[..., at[1]:at[2]],
+        "shear": out[..., at[2]:at[3]], "utilisation": out[..., at[3]:at[4]],
+        "contact_torques": out[..., at[4]:at[5]].reshape(lead + (n, 4)), "torques": out[..., at[5]:at[6]].reshape(lead + (n, 4)),
+    }
+
+
+def _c(a, dtype=np.float64) -> NDArray:
+    return np.ascontiguousarray(a, dtype=dtype)
+
+
+class StaticsKernel:
+    """One stance's fused statics: its legs ``(g,)``, points ``(g, 3)`` (world) [m], contact frames ``(g, 3, 3)``
+    (``R_world_contact``), pads ``caps (g, 3)`` (pull-off, shear [N], friction), gravity (world) [m/s^2], mass [kg],
+    facets and regulariser bound once, with their C pointers and the work memory. ``active`` is the warm-start state
+    (:func:`warm_state`; read and written by every call, so kernels of one set of legs may share it). ``caps`` may be
+    rewritten in place between calls (an approach-angle factor). Not for two threads at once."""
+
+    def __init__(self, backend: CBackend, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
+                 active: NDArray[np.intc]):
+        d = backend.ffi.from_buffer
+        self.legs, self.points, self.frames = _c(legs, np.intc), _c(points), _c(frames)
+        self.caps, self.gravity, self.active = _c(caps), _c(gravity), active
+        g = len(self.legs)
+        size = backend.lib.spidersym_statics_work(g, int(facets))
+        self.work = np.empty(size)
+        self._backend, self._fn, self._size = backend, backend.lib.spidersym_statics, out_size(backend.model.n_legs)
+        self._args = (g, d("int[]", self.legs), d("double[]", self.points), d("double[]", self.frames),
+                      d("double[]", self.caps), d("double[]", self.gravity), float(mass), int(facets), float(eps),
+                      d("double[]", self.work), size, d("int[]", self.active))
+        self._item, self._d = backend._item, d
+
+    def __call__(self, T_world_body: Array, Q: Array) -> tuple[bool, Array]:
+        """Whether the forces balance gravity, and the tick's figures (``6 + 14 n`` doubles, :func:`unpack`) for body
+        pose ``T_world_body (4, 4)`` and joints ``Q (n, 4)`` (float64)."""
+        b = self._backend
+        out = np.empty(self._size)
+        g, legs, points, frames, caps, gravity, mass, facets, eps, work, size, active = self._args
+        rc = self._fn(b.P, self._item(T_world_body), self._item(Q), g, legs, points, frames, caps, gravity, mass, facets,
+                      eps, work, size, active, self._d("double[]", out))
+        if rc and rc != _EINFEASIBLE:
+            b._check(rc, "statics")
+        return rc == 0, out
+
+
+def statics_batch(backend: CBackend, T: Array, Q: Array, legs, points: Array, frames: Array, caps: Array, gravity: Array,
+                  mass: float, facets: int, eps: float, active: NDArray[np.intc] | None) -> tuple[Array, NDArray[np.bool_]]:
+    """The fused statics of ``m`` ticks of one set of stance legs, each warm-started from the one before: body poses
+    ``T (m, 4, 4)``, joints ``Q (m, n, 4)``, ``points (m, g, 3)``, ``frames (m, g, 3, 3)``, ``caps (m, g, 3)``
+    (as :class:`StaticsKernel`): the figures ``(m, 6 + 14 n)`` and which ticks balance ``(m,)``."""
+    d = backend.ffi.from_buffer
+    legs = _c(legs, np.intc)
+    T, Q, points, frames, caps, gravity = _c(T), _c(Q), _c(points), _c(frames), _c(caps), _c(gravity)
+    m, g = len(T), len(legs)
+    size = backend.lib.spidersym_statics_work(g, int(facets))
+    work, out, status = np.empty(size), np.empty((m, out_size(backend.model.n_legs))), np.empty(m, dtype=np.intc)
+    act = backend.ffi.NULL if active is None else d("int[]", active)
+    rc = backend.lib.spidersym_statics_batch(
+        backend.P, m, d("double[]", T), d("double[]", Q), g, d("int[]", legs), d("double[]", points), d("double[]", frames),
+        d("double[]", caps), d("double[]", gravity), float(mass), int(facets), float(eps), d("double[]", work), size, act,
+        d("double[]", out), d("int[]", status))
+    backend._check(int(rc), "statics_batch")
+    return out, status == 0

@@ -1,0 +1,200 @@
+"""The statics warm-started: the exact QP solver from a guessed active set (C and its NumPy twin) against the cold
+start and a KKT certificate; the fused C tick (``spidersym_statics``) against the NumPy path; a solver called pose after
+pose along a walk against a fresh (cold) solver per pose and against ``solve_series`` on either backend."""
+
+import math
+
+import numpy as np
+import pytest
+from test_statics import G, kkt_check, random_pads, random_qp, random_stance
+
+from spidersym import ValidationError
+from spidersym.backends import NumpyBackend
+from spidersym.gait import simulate
+from spidersym.stance import Stance
+from spidersym.statics import EPS, ContactForceSolver, Pad, contact_qp
+
+
+@pytest.fixture
+def cbackend(model):
+    if model.backend.kind != "c":
+        pytest.skip("the C backend is not available here")
+    return model.backend
+
+
+def test_qp_warm_start_equals_the_cold_start(model, cbackend, rng):
+    """On random QPs: the cold start's own active set is accepted as a guess and gives the cold answer; a random guess
+    (a subset of the rows, the true active set perturbed) gives the cold answer too, accepted or not; C and the NumPy
+    twin agree on the answer, the active set and whether the guess held; None exactly where the cold start has none."""
+    twin = NumpyBackend(model)
+    accepted_random = 0
+    for i in range(300):
+        C, b, meq, d = random_qp(rng, feasible=i % 4 != 3)
+        cold = cbackend.qp_identity(C, b, d, meq)
+        xc, active, warm = cbackend.qp_identity_warm(C, b, d, meq, [])
+        assert not warm and (xc is None) == (cold is None)
+        xn, active_n, warm_n = twin.qp_identity_warm(C, b, d, meq, [])
+        assert active_n == active and not warm_n
+        if cold is None:
+            assert xn is None and active == []
+            assert cbackend.qp_identity_warm(C, b, d, meq, list(range(min(meq, C.shape[1]))))[0] is None
+            continue
+        np.testing.assert_array_equal(xc, cold)  # no guess: the cold method itself
+        scale = max(1.0, np.abs(cold).max())
+        x2, active2, warm2 = cbackend.qp_identity_warm(C, b, d, meq, active)
+        assert warm2 and sorted(active2) == sorted(active)
+        np.testing.assert_allclose(x2, cold, atol=1e-9 * scale)
+        kkt_check(C, b, d, meq, x2)
+        y2, _, wy2 = twin.qp_identity_warm(C, b, d, meq, active)
+        assert wy2 and np.allclose(y2, x2, atol=1e-10 * scale)
+        guess = [j for j in range(len(C)) if rng.random() < 0.5][: C.shape[1]]
+        x3, active3, warm3 = cbackend.qp_identity_warm(C, b, d, meq, guess)
+        np.testing.assert_allclose(x3, cold, atol=1e-9 * scale)
+        y3, active3n, wy3 = twin.qp_identity_warm(C, b, d, meq, guess)
+        assert wy3 == warm3 and sorted(active3n) == sorted(active3)
+        np.testing.assert_allclose(y3, x3, atol=1e-10 * scale)
+        accepted_random += warm3
+    assert accepted_random < 300  # (the random guesses do reach the fallback)
+
+
+def test_qp_warm_start_bad_guesses(model, cbackend):
+    """A guess with a row out of range or repeated falls back to the cold start; one longer than nv is an error."""
+    C = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    d, b = np.array([3.0, -2.0, 1.0]), np.array([1.0, 1.0, 0.5])
+    for backend in (cbackend, NumpyBackend(model)):
+        for guess in ([7], [2, 2], [-1, 0]):
+            x, _, warm = backend.qp_identity_warm(C, b, d, 2, guess)
+            assert not warm
+            np.testing.assert_allclose(x, [1.0, 0.5, 1.0], atol=1e-12)
+    with pytest.raises(ValidationError, match="at most nv = 3"):
+        cbackend.qp_identity_warm(C, b, d, 2, [0, 1, 2, 0])
+
+
+def test_contact_qp_warm_from_a_neighbouring_stance(model, cbackend, rng):
+    """The statics' QP of a stance warm-started from its neighbour's (a slightly moved centre of mass): the cold
+    answer to 1e-9, a KKT point; the guess mostly holds."""
+    held = 0
+    for _ in range(40):
+        case = random_stance(model, rng, tilted=True)
+        if case is None:
+            continue
+        T, Q, stance, legs, normals = case
+        order = np.argsort(legs)
+        pts, frames = stance.points[order], stance.frames[order]
+        g = len(legs)
+        caps = np.full(g, 2.0), np.full(g, 10.0), np.full(g, 0.3)
+        com = T[:3, 3] + rng.normal(0.0, 0.005, 3)
+        qp1 = contact_qp(pts, frames, *caps, com, model.mass * G)
+        qp2 = contact_qp(pts, frames, *caps, com + rng.normal(0.0, 1e-4, 3), model.mass * G)
+        _, active, _ = cbackend.qp_identity_warm(qp1.C, qp1.b, qp1.d(EPS), 6, [])
+        cold = cbackend.qp_identity(qp2.C, qp2.b, qp2.d(EPS), 6)
+        x, _, warm = cbackend.qp_identity_warm(qp2.C, qp2.b, qp2.d(EPS), 6, active)
+        if cold is None:
+            assert x is None
+            continue
+        np.testing.assert_allclose(x, cold, atol=1e-9 * max(1.0, np.abs(cold).max()))
+        kkt_check(qp2.C, qp2.b, qp2.d(EPS), 6, x, tol=1e-8)  # (the check itself cancels d ~ 1/eps: 1e-10 rounding)
+        held += warm
+    assert held >= 10
+
+
+def assert_binds(model, binding, utilisation, reference):
+    """``binding`` names a most utilised foot of ``reference`` (feet tied at the top go either way), or is None as
+    nothing binds there."""
+    assert (binding is None) == (not np.isfinite(reference).all() or reference.max() <= 1e-12)
+    if binding is not None:
+        assert utilisation[model.leg_index(binding[0])] == pytest.approx(reference.max(), rel=1e-7)
+
+
+def assert_same_statics(a, b, W):
+    np.testing.assert_allclose(a.forces, b.forces, atol=1e-9 * W)
+    np.testing.assert_allclose(a.normal, b.normal, atol=1e-9 * W)
+    np.testing.assert_allclose(a.shear, b.shear, atol=1e-9 * W)
+    finite = np.isfinite(b.utilisation)
+    assert np.array_equal(np.isfinite(a.utilisation), finite)
+    np.testing.assert_allclose(a.utilisation[finite], b.utilisation[finite], rtol=1e-7, atol=1e-9)
+    assert (a.load_factor == b.load_factor) if math.isinf(b.load_factor) or b.load_factor == 0 else \
+        a.load_factor == pytest.approx(b.load_factor, rel=1e-7)
+    assert a.balanced == b.balanced and a.holds == b.holds
+    np.testing.assert_allclose(a.com, b.com, atol=1e-12)
+    np.testing.assert_allclose(a.torques, b.torques, atol=1e-9)
+    np.testing.assert_allclose(a.contact_torques, b.contact_torques, atol=1e-9)
+    np.testing.assert_allclose(a.torque_utilisation, b.torque_utilisation, atol=1e-8)
+    assert a.stance == b.stance
+
+
+def test_fused_c_tick_equals_the_numpy_path_warm_and_cold(model, cbackend, rng):
+    """On random stances and pads (an approach factor sometimes): the fused C tick, cold and then warm (the same
+    stance again), equals the NumPy backend's path (contact_qp, the NumPy twin, the gauges in NumPy)."""
+    W = model.mass * 9.81
+    done = 0
+    for attempt in range(40):
+        case = random_stance(model, rng, tilted=attempt % 2 == 1)
+        if case is None:
+            continue
+        T, Q, stance, legs, _ = case
+        pad_arg, pads = random_pads(model, rng, legs)
+        if attempt % 5 == 0:
+            pad_arg = Pad(2.0, 10.0, 0.3, approach_factor=True)
+            pads = None  # (capacities scaled by each foot's approach angle)
+        c = ContactForceSolver(model, pad=pad_arg)
+        ref = ContactForceSolver(model, pad=pad_arg, backend=NumpyBackend(model)).solve(T, Q, stance)
+        first = c.solve(T, Q, stance)
+        second = c.solve(T, Q, stance, checked=False)
+        for r in (first, second):
+            assert_same_statics(r, ref, W)
+            assert (r.binding is None) == (ref.binding is None)
+            if r.binding is not None:  # a foot and limit that bind (ties between feet or limits go either way)
+                k = model.leg_index(r.binding[0])
+                assert r.utilisation[k] == pytest.approx(ref.utilisation.max(), rel=1e-7)
+                if r.binding[1] == "pull_off" and pads is not None:
+                    assert -r.normal[k] / pads[k].pull_off == pytest.approx(r.utilisation[k], rel=1e-6)
+        if first.balanced:
+            assert c.warm_start(tuple(sorted(legs)))[1] == 1  # the second call was warm
+        done += 1
+    assert done >= 25
+
+
+def walk_stances(traj):
+    """One Stance per support phase (a controller's: built when the supporting feet change), one per tick."""
+    out, prev = [], None
+    for t in range(len(traj.t)):
+        legs = tuple(np.flatnonzero(traj.contact[t]).tolist())
+        pts = traj.foot[t][list(legs)]
+        if prev is None or prev[0] != legs or not np.allclose(prev[1], pts, rtol=0.0, atol=1e-12):
+            prev = (legs, pts, Stance.of({k: traj.foot[t, k] for k in legs}, {k: traj.normal[t, k] for k in legs}))
+        out.append(prev[2])
+    return out
+
+
+@pytest.mark.parametrize("slope_deg", [90, 135])
+def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
+    """Along a walk, one solver called pose after pose (warm) equals a fresh solver per pose (cold), the C series
+    (each tick warm from the one before) and the NumPy backend's series."""
+    traj = simulate(model, slope=math.radians(slope_deg), cycles=1)
+    stances = walk_stances(traj)
+    W = model.mass * 9.81
+    warm = ContactForceSolver(model)
+    series = warm.solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal)
+    numpy_series = ContactForceSolver(model, backend=NumpyBackend(model)).solve_series(
+        traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal)
+    for name in ("forces", "normal", "shear", "contact_torques", "torques", "com"):
+        np.testing.assert_allclose(getattr(series, name), getattr(numpy_series, name), atol=1e-9 * W, err_msg=name)
+    np.testing.assert_allclose(series.load_factor, numpy_series.load_factor, rtol=1e-7)
+    np.testing.assert_allclose(series.utilisation, numpy_series.utilisation, rtol=1e-7, atol=1e-9)
+    assert np.array_equal(series.balanced, numpy_series.balanced)
+    for t in range(len(traj.t)):
+        assert_binds(model, series.binding[t], series.utilisation[t], numpy_series.utilisation[t])
+        if numpy_series.binding[t] is not None and series.binding[t][0] == numpy_series.binding[t][0]:
+            assert series.binding[t][1] == numpy_series.binding[t][1]
+    hits = 0
+    for t in range(0, len(traj.t)):
+        r = warm.solve(traj.T_world_body[t], traj.q[t], stances[t], checked=False)
+        hits += int(warm.warm_start(tuple(np.flatnonzero(traj.contact[t]).tolist()))[1])
+        if t % 7 == 0:
+            assert_same_statics(r, ContactForceSolver(model).solve(traj.T_world_body[t], traj.q[t], stances[t]), W)
+        np.testing.assert_allclose(r.forces, series.forces[t], atol=1e-9 * W)
+        assert r.load_factor == pytest.approx(series.load_factor[t], rel=1e-7)
+        assert_binds(model, r.binding, r.utilisation, series.utilisation[t])
+        np.testing.assert_allclose(r.torques, series.torques[t], atol=1e-9)
+    assert hits > len(traj.t) // 2  # the warm start is exercised, not only the fallback
