@@ -4,7 +4,9 @@ Run:  python benchmarks/main_job.py [--runs 5]
 
 - ``spidersym simulate --slope-deg 30 --cycles 3 --out DIR``: median of ``--runs`` runs with the compiled library
   cached, and one run on a fresh cache (a new ``$SPIDERSYM_CACHE``: the C built first);
-- the same run in-process, split into its parts (imports, the walk with its statics, the files, the figures);
+- the same run in one process (as where it cannot fork), split into its parts (imports, the walk with its statics,
+  Matplotlib's import, the files and the figures);
+- the same with ``--no-figures`` (median of ``--runs``): what the figure processes add;
 - ``spidersym --help``: median of ten;
 - ``python -X importtime``: the slowest imports of the command's own modules.
 """
@@ -45,7 +47,7 @@ import matplotlib.figure
 t3 = time.perf_counter()
 write_outputs(traj, {str(out)!r})
 t4 = time.perf_counter()
-print(f"in-process: imports {{t1 - t0:.2f}} s, the walk with its statics {{t2 - t1:.2f}} s, Matplotlib's import {{t3 - t2:.2f}} s, "
+print(f"in one process: imports {{t1 - t0:.2f}} s, the walk with its statics {{t2 - t1:.2f}} s, Matplotlib's import {{t3 - t2:.2f}} s, "
       f"files and figures {{t4 - t3:.2f}} s")
 """
     subprocess.run([sys.executable, "-c", code], check=True)
@@ -69,17 +71,22 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
+    print("load average (1, 5, 15 min) before: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         wall([*COMMAND, "--out", str(tmp / "warm")])  # (the library built or found)
         cached = [wall([*COMMAND, "--out", str(tmp / f"run{i}")]) for i in range(args.runs)]
         fresh = wall([*COMMAND, "--out", str(tmp / "fresh")], env=dict(os.environ, SPIDERSYM_CACHE=str(tmp / "cache")))
+        bare = [wall([*COMMAND, "--no-figures", "--out", str(tmp / f"bare{i}")]) for i in range(args.runs)]
         helps = [wall(["--help"]) for _ in range(10)]
         print(f"spidersym {' '.join(COMMAND)} --out DIR: {statistics.median(cached):.2f} s median of {args.runs} "
               f"(range {min(cached):.2f}..{max(cached):.2f} s) with the library cached; {fresh:.2f} s on a fresh cache")
+        print(f"the same with --no-figures: {statistics.median(bare):.2f} s median of {args.runs} "
+              f"(range {min(bare):.2f}..{max(bare):.2f} s)")
         print(f"spidersym --help: {statistics.median(helps) * 1e3:.0f} ms median of 10")
         parts(tmp / "parts")
     importtime()
+    print("load average (1, 5, 15 min) after: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     return 0
 
 

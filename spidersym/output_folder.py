@@ -28,7 +28,7 @@ from pathlib import Path
 from .errors import ValidationError
 
 __all__ = ["MARKER", "Terminated", "check_output_folder", "check_output_file", "output_folder", "write_file",
-           "signals_as_exceptions"]
+           "signals_as_exceptions", "deferred_signals"]
 
 #: The file that marks a folder written by spidersym.
 MARKER = ".spidersym-run"
@@ -135,7 +135,7 @@ def signals_as_exceptions() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def _deferred_signals(written: Path | None = None) -> Iterator[None]:
+def deferred_signals(written: Path | None = None) -> Iterator[None]:
     """SIGTERM and SIGINT wait until the block ends; then the first one raises :class:`Terminated` (``written``:
     what the block has put in place)."""
     if threading.current_thread() is not threading.main_thread():
@@ -194,7 +194,7 @@ def output_folder(path: str | os.PathLike[str], what: str = "--out") -> Iterator
     done = False
     try:
         with signals_as_exceptions():
-            with _deferred_signals():  # the staging folder is never made without being known here
+            with deferred_signals():  # the staging folder is never made without being known here
                 try:
                     created = _make_parents(out.parent)
                     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}-new-", dir=out if mount else out.parent))
@@ -206,7 +206,7 @@ def output_folder(path: str | os.PathLike[str], what: str = "--out") -> Iterator
                 (stage / MARKER).write_text("written by spidersym\n")
             except OSError as exc:
                 raise _fail(out, exc) from exc
-        with _deferred_signals(written=out):
+        with deferred_signals(written=out):
             try:
                 _swap(stage, out, mount)
             except OSError as exc:
@@ -262,7 +262,7 @@ def write_file(path: str | os.PathLike[str], data: str | bytes, what: str = "--o
     tmp: str | None = None
     fd: int | None = None
     try:
-        with _deferred_signals():  # the temporary file is never made without being known here
+        with deferred_signals():  # the temporary file is never made without being known here
             fd, tmp = tempfile.mkstemp(prefix=f".{out.name}-", suffix=".tmp", dir=out.parent)
         with os.fdopen(fd, "wb") as fh:
             fd = None
@@ -270,7 +270,7 @@ def write_file(path: str | os.PathLike[str], data: str | bytes, what: str = "--o
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())
-        with _deferred_signals(written=out):
+        with deferred_signals(written=out):
             if exclusive:
                 _link_new(tmp, out, what, path)
             else:

@@ -8,6 +8,7 @@ quick; a subcommand imports the library when it runs.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 import warnings
@@ -106,7 +107,18 @@ def _error(message: object) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``spidersym`` console script; returns the exit code (:data:`EXIT`)."""
+    """Entry point of the ``spidersym`` console script; returns the exit code (:data:`EXIT`).
+
+    Run as the program (``argv`` None: the command line's arguments), it leaves what it made frozen for the garbage
+    collector (:func:`gc.freeze`): the interpreter's exit then frees it without walking it, some 50 ms sooner.
+    """
+    code = _main(argv)
+    if argv is None:
+        gc.freeze()
+    return code
+
+
+def _main(argv: Sequence[str] | None) -> int:
     from ..errors import SpiderSymError, SpiderSymWarning
     from ..output_folder import Terminated, signals_as_exceptions
 

@@ -97,7 +97,7 @@ class GaitPlan:
         self.schedule = schedule
         self.params = params
         self.n_slots = int(n_slots)
-        self.backend = backend or model.backend
+        self._backend = backend
         self.duration = self.n_slots * params.slot_time
         self.stance_radius = stance_radius(model, params, self.backend)
         self._moves = [[j for j in range(self.n_slots) if k in schedule.moving(j)] for k in range(model.n_legs)]
@@ -105,6 +105,18 @@ class GaitPlan:
         self._normals = {k: self.surface.normal_at(f) for k, f in self._footholds.items()}
         self._landing_beta: dict[tuple[int, int], float] = {}
         self._touchdowns: dict[tuple[int, int], Array] = {}
+
+    @property
+    def backend(self) -> Backend:
+        """The kinematics backend: the one given, else the model's."""
+        return self.model.backend if self._backend is None else self._backend
+
+    def __getstate__(self) -> dict:
+        # pickled without the model's own backend (a compiled library's handle): unpickled, the plan takes its model's
+        state = dict(self.__dict__)
+        if state["_backend"] is self.model.backend:
+            state["_backend"] = None
+        return state
 
     def bodies(self, t: Array) -> Array:
         """The body's planned poses ``(T, 4, 4)`` at times ``t``: the path's, shifted by ``params.body_offset`` in the

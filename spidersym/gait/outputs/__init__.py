@@ -3,12 +3,16 @@
 from .animation import animate
 from .clearance import leg_clearance
 from .figures import plot_angles, plot_forces, plot_gait, plot_torques
-from .files import OUTPUTS, save_trajectory, write_outputs
+from .files import FIGURES, OUTPUTS, FigureJob, Painter, figure_jobs, save_trajectory, write_outputs
 from .summary import summary
 
 __all__ = [
+    "FIGURES",
     "OUTPUTS",
+    "FigureJob",
+    "Painter",
     "animate",
+    "figure_jobs",
     "leg_clearance",
     "plot_angles",
     "plot_forces",

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -14,10 +16,46 @@ from .animation import animate
 from .figures import plot_angles, plot_forces, plot_gait, plot_torques
 from .summary import summary
 
-__all__ = ["write_outputs", "OUTPUTS"]
+__all__ = ["write_outputs", "save_trajectory", "figure_jobs", "FigureJob", "Painter", "OUTPUTS", "FIGURES"]
+
+
+class FigureJob(NamedTuple):
+    """A drawn file of a run: its name, the function that draws it (``draw(traj, path)``), and its rough cost
+    relative to the others (to share the figures among processes)."""
+
+    name: str
+    draw: Callable[[Trajectory, Path], None]
+    cost: float
+
+
+#: The figures of a run (costs: the CPU time of each, drawn first in a process of its own here, in tenths of a second;
+#: the forces' includes Matplotlib's mathtext parser, which its log axis' labels build).
+FIGURES = (FigureJob("gait.png", plot_gait, 0.6), FigureJob("angles.png", plot_angles, 1.2),
+           FigureJob("forces.png", plot_forces, 2.2), FigureJob("torques.png", plot_torques, 0.8))
+
+#: The animation of a run (``--animate``).
+ANIMATION = FigureJob("animation.gif", animate, 60.0)
 
 #: The files a run writes (``animation.gif`` on request).
-OUTPUTS = ("trajectory.npz", "summary.json", "gait.png", "angles.png", "forces.png", "torques.png", "animation.gif")
+OUTPUTS = ("trajectory.npz", "summary.json", *(job.name for job in FIGURES), ANIMATION.name)
+
+
+class Painter(Protocol):
+    """Draws a run's figures elsewhere (other processes, :mod:`spidersym.cli.figure_workers`) while the rest is
+    written: :meth:`begin` hands over the work, :meth:`finish` returns once every file is in ``folder`` (raising
+    where one failed), :meth:`cancel` stops whatever still runs and returns once it has stopped (called on every
+    way out of :func:`write_outputs`, after :meth:`finish` too)."""
+
+    def begin(self, traj: Trajectory, folder: Path, jobs: Sequence[FigureJob]) -> None: ...  # noqa: D102
+
+    def finish(self) -> None: ...  # noqa: D102
+
+    def cancel(self) -> None: ...  # noqa: D102
+
+
+def figure_jobs(*, figures: bool = True, animation: bool = False) -> list[FigureJob]:
+    """The figures a run draws: the four of :data:`FIGURES` unless ``figures`` is false, the animation where asked."""
+    return [*(FIGURES if figures else ()), *((ANIMATION,) if animation else ())]
 
 
 def save_trajectory(traj: Trajectory, path: str | os.PathLike[str]) -> None:
@@ -32,18 +70,23 @@ def save_trajectory(traj: Trajectory, path: str | os.PathLike[str]) -> None:
 
 
 def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animation: bool = False, figures: bool = True,
-                  what: str = "--out") -> Path:
+                  what: str = "--out", painter: Painter | None = None) -> Path:
     """Write the run's files into ``out_dir``, whole or not at all (:func:`spidersym.output_folder.output_folder`):
     the trajectory and summary, the four figures unless ``figures`` is false, the animation where asked; returns
-    the folder."""
+    the folder. The figures are drawn here, or by ``painter`` into the staged folder before it is swapped in."""
+    jobs = figure_jobs(figures=figures, animation=animation)
     with output_folder(out_dir, what) as stage:
-        save_trajectory(traj, stage / "trajectory.npz")
-        (stage / "summary.json").write_text(json.dumps(summary(traj), indent=2) + "\n")
-        if figures:
-            plot_gait(traj, stage / "gait.png")
-            plot_angles(traj, stage / "angles.png")
-            plot_forces(traj, stage / "forces.png")
-            plot_torques(traj, stage / "torques.png")
-        if animation:
-            animate(traj, stage / "animation.gif")
+        try:
+            if painter is not None and jobs:
+                painter.begin(traj, stage, jobs)  # (drawing elsewhere while the files below are written)
+            save_trajectory(traj, stage / "trajectory.npz")
+            (stage / "summary.json").write_text(json.dumps(summary(traj), indent=2) + "\n")
+            if painter is None:
+                for job in jobs:
+                    job.draw(traj, stage / job.name)
+            elif jobs:
+                painter.finish()
+        finally:
+            if painter is not None:
+                painter.cancel()  # (on every way out: nothing draws into the staged folder once it may go)
     return Path(out_dir)

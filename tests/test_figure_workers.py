@@ -1,0 +1,246 @@
+"""``simulate``'s figure processes (:mod:`spidersym.cli.figure_workers`): the figures they draw, their errors as one
+line, signals and a killed command leaving nothing behind, the fallback without ``os.fork``.
+
+The processes run through ``python WRAPPER MODE MARKS ARGV`` (a subprocess): the wrapper patches Matplotlib's
+``Figure.savefig`` (or the walk) before the command starts, and the figure processes, forked from it, inherit the
+patch — a figure that fails, a figure process killed, one that hangs until it is stopped.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from spidersym import SpiderModel
+from spidersym.cli import EXIT, main
+from spidersym.cli.figure_workers import share
+from spidersym.gait import simulate
+from spidersym.gait.outputs import FIGURES, FigureJob
+from spidersym.surfaces import Cylinder
+
+QUICK = ("--dt", "0.05", "--cycles", "1", "--quiet")
+ERROR = "spidersym: error:"
+
+#: The figures' sizes [px]: (width, height) at 90 dpi.
+SIZES = {"gait.png": (855, 450), "angles.png": (900, 540), "forces.png": (900, 720), "torques.png": (900, 360)}
+
+WRAPPER = '''
+import os, sys, time
+import matplotlib.figure
+import spidersym.gait
+
+mode, marks = sys.argv[1], sys.argv[2]
+save = matplotlib.figure.Figure.savefig
+
+def mark(what):
+    with open(os.path.join(marks, f"{what}-{os.getpid()}"), "w"):
+        pass
+
+def savefig(self, fname, **kw):
+    name = os.path.basename(str(fname))
+    if mode == "raise" and name == "torques.png":
+        raise RuntimeError("no ink left")
+    if mode == "kill" and name == "forces.png":
+        os.kill(os.getpid(), 9)
+    if mode == "hang":
+        mark("drawing")
+        time.sleep(600)
+    return save(self, fname, **kw)
+
+def walk(*args, **kwargs):
+    mark("walking")
+    time.sleep(600)
+
+matplotlib.figure.Figure.savefig = savefig
+if mode == "walk-hang":
+    spidersym.gait.simulate = walk
+from spidersym.cli.main import main
+sys.exit(main(sys.argv[3:]))
+'''
+
+
+@pytest.fixture
+def wrapped(tmp_path):
+    """``start(mode, *argv)``: the wrapped command started in ``tmp_path/work`` (its marks in ``tmp_path/marks``);
+    every process that left a mark is killed at the end, whatever the test found."""
+    work, marks = tmp_path / "work", tmp_path / "marks"
+    work.mkdir()
+    marks.mkdir()
+    script = tmp_path / "wrapper.py"
+    script.write_text(WRAPPER)
+    started = []
+
+    def start(mode, *argv):
+        proc = subprocess.Popen([sys.executable, str(script), mode, str(marks), *map(str, argv)], cwd=work,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        started.append(proc)
+        return proc, work, marks
+
+    yield start
+    for proc in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    for p in marks.iterdir():
+        pid = int(p.name.rsplit("-", 1)[1])
+        if alive(pid):
+            os.kill(pid, signal.SIGKILL)
+
+
+def alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, dead but not reaped by its new parent, does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+def wait_for(predicate, what: str, timeout: float = 120.0):
+    """Poll ``predicate`` until it is true (a hang detector: the limit is far beyond any normal run)."""
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            pytest.fail(f"gave up waiting for {what}")
+        time.sleep(0.05)
+
+
+def marked(marks: Path, what: str) -> list[int]:
+    return [int(p.name.rsplit("-", 1)[1]) for p in marks.iterdir() if p.name.startswith(what + "-")]
+
+
+def one_error(proc, code: int) -> str:
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == code != 0, err
+    assert "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert lines and lines[-1].startswith(ERROR) and sum(line.startswith(ERROR) for line in lines) == 1, err
+    return lines[-1]
+
+
+def run_cli(*argv, cwd):
+    return subprocess.run([sys.executable, "-m", "spidersym", *map(str, argv)], capture_output=True, text=True, cwd=cwd,
+                          timeout=300)
+
+
+# ---------------------------------------------------------------------------------------------------- the figures
+def test_the_main_job_writes_every_figure_as_a_whole_png(tmp_path):
+    done = run_cli("simulate", "--slope-deg", "30", "--cycles", "3", "--quiet", "--out", "run", cwd=tmp_path)
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    out = tmp_path / "run"
+    assert sorted(p.name for p in out.iterdir()) == sorted([".spidersym-run", "trajectory.npz", "summary.json", *SIZES])
+    for name, size in SIZES.items():
+        with Image.open(out / name) as img:
+            assert img.format == "PNG" and img.size == size
+            img.verify()  # (the whole file: a truncated one fails)
+        with Image.open(out / name) as img:
+            pixels = np.asarray(img.convert("L"))
+            assert pixels.min() < 64 and pixels.max() == 255  # drawn: text and lines on a white background
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no staging folder left
+
+
+def test_the_figures_are_the_same_drawn_in_processes_or_here(tmp_path, capsys, monkeypatch):
+    assert main(["simulate", *QUICK, "--out", str(tmp_path / "forked")]) == 0
+    monkeypatch.delattr(os, "fork")
+    assert main(["simulate", *QUICK, "--out", str(tmp_path / "here")]) == 0
+    err = capsys.readouterr().err
+    warning = "spidersym: warning: the figures are drawn after the walk, in this process, which takes longer " \
+              "(os.fork is not available on this platform)"
+    assert err.strip().splitlines() == [warning]  # said once
+    for name in SIZES:
+        with Image.open(tmp_path / "forked" / name) as a, Image.open(tmp_path / "here" / name) as b:
+            assert np.array_equal(np.asarray(a), np.asarray(b)), name
+
+
+def test_no_figures_starts_no_figure_process(tmp_path, capsys, monkeypatch):
+    def refuse():
+        raise AssertionError("forked with --no-figures")
+
+    monkeypatch.setattr(os, "fork", refuse)
+    assert main(["simulate", *QUICK, "--no-figures", "--out", str(tmp_path / "run")]) == 0
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [".spidersym-run", "summary.json", "trajectory.npz"]
+
+
+def test_the_figures_are_shared_costliest_first_to_the_least_loaded():
+    jobs = [FigureJob(f"{c}.png", None, c) for c in (1.0, 5.0, 2.0, 2.0, 1.5)]
+    shares = share(jobs, 2)
+    assert [[j.cost for j in s] for s in shares] == [[5.0, 1.0], [2.0, 2.0, 1.5]]  # 6 and 5.5
+    assert [[j.cost for j in s] for s in share(jobs, 8)] == [[5.0], [2.0], [2.0], [1.5], [1.0]]  # no idle process
+    assert share(jobs, 1) == [sorted(jobs, key=lambda j: -j.cost)]
+    assert sorted(j.name for s in share(list(FIGURES), 2) for j in s) == sorted(SIZES)
+
+
+def test_a_trajectory_pickles_whole_without_its_library_handle():
+    model = SpiderModel.default()
+    for traj in (simulate(model, slope=np.radians(30), cycles=1, dt=0.05),
+                 simulate(model, terrain=Cylinder.pole(0.15), cycles=1, dt=0.05)):
+        back = pickle.loads(pickle.dumps(traj))
+        assert back.model == traj.model and back.plan.schedule.name == traj.plan.schedule.name
+        for field in ("t", "q", "force", "torque", "load_factor", "contact", "phase"):
+            assert np.array_equal(getattr(back, field), getattr(traj, field)), field
+        assert type(back.plan.backend) is type(traj.plan.backend)  # the model's again, rebuilt
+        assert back.slip_events() == traj.slip_events()
+
+
+# ---------------------------------------------------------------------------------------------------- failures
+def test_an_error_in_a_figure_process_is_one_line_and_nothing_is_written(wrapped):
+    proc, work, _ = wrapped("raise", "simulate", *QUICK, "--out", "a/b/run")
+    line = one_error(proc, EXIT["error"])
+    assert line == f"{ERROR} could not draw torques.png: RuntimeError: no ink left"
+    assert list(work.iterdir()) == []  # no run, no staging folder, no parent folder made for it
+
+
+def test_a_figure_process_killed_is_one_line_and_nothing_is_written(wrapped):
+    proc, work, _ = wrapped("kill", "simulate", *QUICK, "--out", "run")
+    line = one_error(proc, EXIT["error"])
+    assert line.startswith(f"{ERROR} could not draw ") and "forces.png" in line, line
+    assert line.endswith("was killed by SIGKILL"), line
+    assert list(work.iterdir()) == []
+
+
+@pytest.mark.parametrize(("sig", "why"), [(signal.SIGTERM, "stopped by signal SIGTERM"), (signal.SIGINT, "Ctrl-C")])
+def test_a_signal_while_the_figures_are_drawn_stops_them_and_leaves_nothing(wrapped, sig, why):
+    proc, work, marks = wrapped("hang", "simulate", *QUICK, "--out", "run")
+    (work / "run").mkdir()  # a previous run's folder, to be kept as it was
+    (work / "run" / ".spidersym-run").write_text("written by spidersym\n")
+    (work / "run" / "summary.json").write_text("{}\n")
+    wait_for(lambda: marked(marks, "drawing"), "a figure process drawing")
+    drawing = marked(marks, "drawing")
+    proc.send_signal(sig)
+    line = one_error(proc, EXIT["interrupted"])
+    assert f"interrupted ({why}); nothing was written" in line, line
+    assert sorted(p.name for p in work.iterdir()) == ["run"]  # no staging folder, no .prev-* or .old-* folder
+    assert sorted(p.name for p in (work / "run").iterdir()) == [".spidersym-run", "summary.json"]
+    assert not any(alive(pid) for pid in drawing + marked(marks, "drawing"))
+
+
+def test_a_figure_process_does_not_outlive_a_killed_command(wrapped):
+    proc, work, marks = wrapped("walk-hang", "simulate", *QUICK, "--out", "run")
+    wait_for(lambda: marked(marks, "walking"), "the walk")
+
+    def children():
+        found = []
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except (FileNotFoundError, ProcessLookupError):
+                continue
+            if int(fields[1]) == proc.pid:
+                found.append(int(stat.parent.name))
+        return found
+
+    wait_for(children, "the figure process")
+    figure_processes = children()
+    proc.kill()  # SIGKILL: the command cleans nothing up
+    proc.communicate()
+    wait_for(lambda: not any(alive(pid) for pid in figure_processes), "the figure process to end by itself")
+    assert list(work.iterdir()) == []  # it had nothing to write
