@@ -13,6 +13,7 @@ from .errors import ValidationError
 UNIT_TOL = 1e-6
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_LAST_ROW_LIST = [0.0, 0.0, 0.0, 1.0]
 _F64 = np.dtype(np.float64)
 
 
@@ -88,16 +89,10 @@ def unit_vector(value: ArrayLike, name: str) -> NDArray[np.float64]:
 def _orthonormality(r: list[float]) -> tuple[float, float]:
     """``max |R^T R - I|`` and ``det R`` of a row-major 3x3 given as 9 floats (plain floats: cheaper
     than NumPy for one small matrix)."""
-    cols = (r[0::3], r[1::3], r[2::3])
-    err = 0.0
-    for i in range(3):
-        a = cols[i]
-        for j in range(i, 3):
-            b = cols[j]
-            dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-            err = max(err, abs(dot - (1.0 if i == j else 0.0)))
-    det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) + r[2] * (r[3] * r[7] - r[4] * r[6])
-    return err, det
+    a, b, c, d, e, f, g, h, i = r  # rows (a b c), (d e f), (g h i); columns (a d g), (b e h), (c f i)
+    err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0), abs(c * c + f * f + i * i - 1.0),
+              abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
+    return err, a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def rotation(value: ArrayLike, name: str) -> NDArray[np.float64]:
@@ -120,8 +115,9 @@ def transform(value: ArrayLike, name: str) -> NDArray[np.float64]:
     arr = as_float_array(value, name)
     if arr.shape != (4, 4):
         raise ValidationError(f"{name} must be a 4x4 homogeneous transform, got shape {arr.shape}")
-    finite(arr, name)
     v = arr.ravel().tolist()
+    if not math.isfinite(sum(v)):  # (a finite sum: finite entries)
+        finite(arr, name)
     if max(abs(v[12]), abs(v[13]), abs(v[14]), abs(v[15] - 1.0)) > UNIT_TOL:
         raise ValidationError(f"{name} must have last row (0, 0, 0, 1), got {_fmt(arr[3])}")
     err, det = _orthonormality(v[0:3] + v[4:7] + v[8:11])
@@ -131,5 +127,6 @@ def transform(value: ArrayLike, name: str) -> NDArray[np.float64]:
             f"got max |R^T R - I| = {err:.3g}, det = {det:.6g}"
         )
     out = arr.copy()
-    out[3] = _LAST_ROW
+    if v[12:] != _LAST_ROW_LIST:  # (within the tolerance: made exact)
+        out[3] = _LAST_ROW
     return out

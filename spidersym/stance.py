@@ -166,6 +166,11 @@ class BoundStance:
         """The legs as a tuple of ints."""
         return tuple(self.legs.tolist())
 
+    @cached_property
+    def rows(self) -> NDArray[np.intp]:
+        """The legs as NumPy's index type (rows of an ``(n_legs, ...)`` array; ``legs`` is the C's ``int``)."""
+        return _frozen(self.legs.astype(np.intp))
+
     def with_candidates(self, candidates: ArrayLike) -> BoundStance:
         """The same feet on other candidates (in ``legs`` order)."""
         cands = _frozen(np.array(candidates, dtype=np.intc).reshape(len(self.legs)))

@@ -35,6 +35,8 @@ Array = NDArray[np.float64]
 
 #: Extra approach angle [rad] tried, in turn, for a detaching leg whose ramp would leave its limits.
 _DETACH_EXTRA = np.radians([0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
+#: The phases' codes, as plain ints for the per-tick loop.
+_SUPPORT, _DETACH, _RETURN = Phase.SUPPORT.code, Phase.DETACH.code, Phase.RETURN.code
 
 
 @dataclass
@@ -56,12 +58,14 @@ class _Walker:
         self.swing_q, self.swing_ok = swing_candidates(model, backend, samples)
         self.tracker: BodyPoseTracker | None = None
         self.key = None
+        self.planned = True  # whether the last support solve put the body where planned
         self.prev_T = self.prev_q = None
         n = model.n_legs
         self.prev_beta = np.full(n, np.nan)
         self.candidate = np.zeros(n, dtype=np.intc)
         self.detach_start: dict[int, tuple[int, float]] = {}
         self.last_beta: dict[int, float] = {}
+        self.landing = samples.landing.tolist()
         self.run_end = {(a, k): b for k in range(n) for a, b in true_runs(samples.phase[:, k] >= Phase.RETURN.code)}
         self.resolved: dict[int, tuple[int, Array]] = {}
         self.dirty: set[int] = set()  # legs whose swing left the planned body pose: solved tick by tick
@@ -71,21 +75,24 @@ class _Walker:
     def support(self, i: int, codes: list[int]):
         """The body and the stance joints at tick ``i``: the tracker of this tick's footholds."""
         s = self.s
-        support = [k for k, c in enumerate(codes) if c == Phase.SUPPORT.code]
-        key = tuple((k, int(s.landing[i, k])) for k in support)
+        support = [k for k, c in enumerate(codes) if c == _SUPPORT]
+        landing = self.landing[i]
+        key = tuple((k, landing[k]) for k in support)
         if key != self.key:
             stance = Stance(tuple(support), s.contact[i, support], s.normal[i, support], tuple(self.candidate[support].tolist()))
             self.tracker = BodyPoseTracker(self.model, stance, q0=self.prev_q, T0=self.prev_T, workspace=self.workspace,
                                            backend=self.backend)
             self.key = key
-        res = self.tracker.solve(s.body[i], checked=False)  # (planned poses are rigid by construction)
-        self.candidate[list(res.problem.stance.legs)] = res.candidates
+        body = s.body[i]
+        res = self.tracker.solve(body, checked=False)  # (planned poses are rigid by construction)
+        self.planned = res.T_world_body is body or np.array_equal(res.T_world_body, body)
+        self.candidate[res.problem.stance.rows] = res.candidates
         return res
 
     def detach(self, i: int, codes: list[int], T: Array, Q: Array, beta_now: Array) -> None:
         """The detaching legs at tick ``i``: their approach-angle ramp, feet on their points."""
         s, p = self.s, self.params
-        legs = [k for k, c in enumerate(codes) if c == Phase.DETACH.code]
+        legs = [k for k, c in enumerate(codes) if c == _DETACH]
         if not legs:
             return
         slot = int(s.slot[i])
@@ -125,11 +132,11 @@ class _Walker:
         """The legs off their footholds at tick ``i``: their precomputed branch runs, or a solve where the body left
         its plan."""
         s = self.s
-        legs = [k for k, c in enumerate(codes) if c >= Phase.RETURN.code]
+        legs = [k for k, c in enumerate(codes) if c >= _RETURN]
         if not legs:
             return
         previous = self.prev_q if self.prev_q is not None else Q
-        planned = np.array_equal(T, s.body[i])  # the body where planned: the precomputed solutions
+        planned = self.planned  # the body where planned: the precomputed solutions
         for k in legs:
             if (i, k) in self.run_end:  # a run starts: follow its nearest branches from the lift-off joints
                 b = self.run_end[(i, k)]

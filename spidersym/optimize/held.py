@@ -81,7 +81,7 @@ def solve_held(problem: BodyPoseProblem, Qs: Array, candidates: NDArray[np.intc]
         delta = solve_held_qp(build_held_qp(problem, state), solver, options)
         if delta is None:
             return None
-        if np.abs(tangent * delta[:, None]).max() < converged_step:  # the QP keeps this iterate: the optimum
+        if np.maximum.reduce(np.abs(tangent * delta[:, None]), None) < converged_step:  # the QP keeps this iterate: the optimum
             break
         accepted = full_step = False
         for attempt in range(8):
@@ -104,5 +104,5 @@ def solve_held(problem: BodyPoseProblem, Qs: Array, candidates: NDArray[np.intc]
         good = (legs.conditioning > SINGULAR).all() and math.isfinite(legs.tangent.sum())
         state = HeldState(problem, Qs, legs.beta, legs.tangent, trust, {margin: legs.room}) if good else None
     Q = problem.swing_rest.copy()
-    Q[st.legs] = Qs
+    Q[st.rows] = Qs
     return Q, beta, iterations

@@ -107,6 +107,14 @@ class BodyPoseProblem:
         return max((lim.margin for lim in self.limits if isinstance(lim, JointLimits)), default=0.0)
 
     @cached_property
+    def held_pieces(self) -> tuple[tuple[Term, ...], tuple[Limit, ...]]:
+        """The terms and the limits with a piece of the held QP (:meth:`~spidersym.optimize.terms.Term.held_objective`,
+        :meth:`~spidersym.optimize.terms.Limit.held_box` overridden): the ones :func:`~spidersym.optimize.qp.build_held_qp`
+        asks."""
+        return (tuple(t for t in self.terms if type(t).held_objective is not Term.held_objective),
+                tuple(lim for lim in self.limits if type(lim).held_box is not Limit.held_box))
+
+    @cached_property
     def checked_limits(self) -> tuple[Limit, ...]:
         """The limits that check results (:meth:`~spidersym.optimize.terms.Limit.violation` overridden)."""
         return tuple(lim for lim in self.limits if type(lim).violation is not Limit.violation)
@@ -123,9 +131,15 @@ class BodyPoseProblem:
         return (not self.swing_targets and self.target_first and all(t.held for t in self.terms)
                 and all(lim.held for lim in self.limits))
 
+    @cached_property
+    def shaping_limits(self) -> tuple[Limit, ...]:
+        """The limits that restrict approach angles (:meth:`~spidersym.optimize.terms.Limit.admissible_beta`
+        overridden)."""
+        return tuple(lim for lim in self.limits if type(lim).admissible_beta is not Limit.admissible_beta)
+
     def admissible_beta(self, beta: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stance approach angles made admissible by every limit (clipped into the window)."""
-        for limit in self.limits:
+        for limit in self.shaping_limits:
             beta = limit.admissible_beta(beta)
         return beta
 

@@ -8,6 +8,7 @@ diagonal Hessian and bounds only) and :func:`solve_held_qp` then solves exactly 
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -125,7 +126,8 @@ def build_held_qp(problem: BodyPoseProblem, state: HeldState) -> HeldQP:
     """The held QP of ``state`` (every term's and limit's held form, summed)."""
     g = len(state.beta)
     H = c = lb = ub = None
-    for term in problem.terms:
+    terms, limits = problem.held_pieces
+    for term in terms:
         obj = term.held_objective(state)
         if obj is None:
             continue
@@ -137,7 +139,7 @@ def build_held_qp(problem: BodyPoseProblem, state: HeldState) -> HeldQP:
         else:
             H = H + obj.H
         c = c + obj.c
-    for limit in problem.limits:
+    for limit in limits:
         box = limit.held_box(state)
         if box is None:
             continue
@@ -163,7 +165,7 @@ def solve_held_qp(qp: HeldQP, solver: str = "osqp", options: dict | None = None)
             free = np.where(qp.c > 0, -np.inf, np.where(qp.c < 0, np.inf, 0.0))
             np.divide(-qp.c, qp.H, out=free, where=qp.H > 0)
         delta = np.minimum(np.maximum(free, qp.lb), qp.ub)
-        return delta if np.isfinite(delta).all() else None
+        return delta if math.isfinite(np.add.reduce(delta)) else None  # (a finite sum: finite entries)
     import qpsolvers
 
     problem = qpsolvers.Problem(0.5 * (qp.H + qp.H.T), qp.c, lb=qp.lb, ub=qp.ub)

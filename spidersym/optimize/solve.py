@@ -48,11 +48,14 @@ def result_of(problem: BodyPoseProblem, status: Status, T, Q, beta, candidates, 
     """The result; ``beta`` the stance legs' approach angles ``(g,)`` in the stance's order. A limit's violation the
     QP cannot express (:meth:`~spidersym.optimize.terms.Limit.violation`) makes it infeasible, with the reason."""
     if status is not Status.INFEASIBLE:
-        why = next((v for v in (lim.violation(problem, T, Q) for lim in problem.checked_limits) if v), None)
-        if why is not None:
-            status, reason = Status.INFEASIBLE, why
-    approach = np.full(problem.model.n_legs, np.nan)
-    approach[problem.stance.legs] = beta
+        for lim in problem.checked_limits:
+            why = lim.violation(problem, T, Q)
+            if why:
+                status, reason = Status.INFEASIBLE, why
+                break
+    approach = np.empty(problem.model.n_legs)
+    approach.fill(np.nan)
+    approach[problem.stance.rows] = beta
     cands = candidates if type(candidates) is np.ndarray and candidates.dtype == np.intc else np.asarray(candidates, dtype=np.intc)
     return BodyPoseResult(status, T, Q, approach, cands, problem.stance_names, iterations,
                           time.perf_counter() - start, problem, reason)

@@ -54,7 +54,7 @@ def at_target(problem: BodyPoseProblem, Q: Array, beta: Array, candidates: NDArr
     backend = problem.backend
     T = problem.T_target
     margin = problem.joint_margin
-    Q0 = Q[st.legs]
+    Q0 = Q.take(st.rows, axis=0)
     legs = backend.stance_legs(st.legs, candidates, T, st.points, beta, st.normals, Q0, WARM_JOINT_STEP, margin, np.inf, SINGULAR)
     if legs.count == len(st):  # (the usual case)
         return HeldState(problem, legs.q, legs.beta, legs.tangent, 1.0, {margin: legs.room})
@@ -184,5 +184,5 @@ def _other_candidates(problem: BodyPoseProblem, T: Array, betas: Array):
 
 def _assemble(problem: BodyPoseProblem, Qs: Array) -> Array:
     Q = problem.swing_rest.copy()
-    Q[problem.stance.legs] = Qs
+    Q[problem.stance.rows] = Qs
     return Q

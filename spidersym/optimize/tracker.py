@@ -105,7 +105,7 @@ class BodyPoseTracker:
             self.counts["full"] += 1
             feasible = result.status is not Status.INFEASIBLE
             self._candidates = result.candidates
-            self._beta = result.approach[problem.stance.legs] if feasible else None
+            self._beta = result.approach[problem.stance.rows] if feasible else None
             self._beta_before = None
         self._problem = problem
         if result.status is not Status.INFEASIBLE:
@@ -114,7 +114,7 @@ class BodyPoseTracker:
 
     def _tracked(self, problem: BodyPoseProblem, start: float) -> BodyPoseResult | None:
         """The held solve from the extrapolated start, or ``None`` where that start does not exist."""
-        held = self._held.retarget(problem.T_target)
+        held = self._held = self._held.retarget(problem.T_target)  # (kept: its cached properties carry on)
         if self._beta_before is None:
             state = at_target(held, self._Q, self._beta, self._candidates)
         else:  # a leg moving along a joint limit keeps moving: extrapolate, fall back to the last angle

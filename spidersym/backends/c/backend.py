@@ -22,7 +22,7 @@ PARALLEL_MIN = 20_000
 
 _MEANING = {value: doc for _, value, doc in ERRORS}
 _DOUBLES = "double[]"
-_ND, _F64, _tuple = np.ndarray, np.dtype(np.float64), tuple.__new__
+_ND, _F64, _INTC, _tuple = np.ndarray, np.dtype(np.float64), np.dtype(np.intc), tuple.__new__
 _EINPUT = -4
 _EINFEASIBLE = 3
 
@@ -260,6 +260,10 @@ class CBackend(Backend):
         n = self.model.n_legs
         Q = np.ascontiguousarray(Q, dtype=np.float64)
         out = np.empty(Q.shape[:-1] + (4, 3))
+        if Q.shape == (n, 4):  # one pose (a result's check, every tick): no batch machinery
+            d = self._d
+            self._check(self.lib.spidersym_robot_points_batch(self.P, 1, d(_DOUBLES, Q), d(_DOUBLES, out)), "robot_points")
+            return out
         self._batch(self.lib.spidersym_robot_points_batch, "robot_points", (), Q.size // (4 * n), [(Q, 4 * n), (out, 12 * n)])
         return out
 
@@ -353,22 +357,24 @@ class CBackend(Backend):
         trust: float = np.inf, min_conditioning: float = 0.0,
     ) -> StanceLegs:
         """See :meth:`Backend.stance_legs`."""
-        legs = np.ascontiguousarray(legs, dtype=np.intc)
+        if not (type(legs) is _ND and legs.dtype == _INTC and legs.flags.c_contiguous):
+            legs = np.ascontiguousarray(legs, dtype=np.intc)
         g = len(legs)
-        cand = candidates if type(candidates) is np.ndarray and candidates.dtype == np.intc and candidates.shape == (g,) else \
+        cand = candidates if type(candidates) is _ND and candidates.dtype == _INTC and candidates.shape == (g,) else \
             np.ascontiguousarray(np.broadcast_to(np.asarray(candidates, dtype=np.intc), (g,)))
         T = _c(T, (), (4, 4))
         p, b, n = _c(p, (g,), (3,)), _c(beta, (g,), ()), _c(normals, (g,), (3,))
-        out, ok = np.empty(12 * g), np.empty(g, dtype=np.intc)  # q, tangent (g, 4); beta, conditioning, room low, high
+        # one buffer: q, tangent (g, 4); then beta, conditioning, room low, room high (g,)
+        out, ok = np.empty((12, g)), np.empty(g, dtype=np.intc)
         d = self._d
-        o = d("double[]", out)
-        ref = self.ffi.NULL if q_ref is None else d("double[]", _c(q_ref, (g,), (4,)))
+        o = d(_DOUBLES, out)
+        ref = self.ffi.NULL if q_ref is None else d(_DOUBLES, _c(q_ref, (g,), (4,)))
         rc = self.lib.spidersym_stance_legs(
-            self.P, g, d("int[]", legs), d("int[]", cand), d("double[]", T), d("double[]", p), d("double[]", b),
-            d("double[]", n), ref, float(max_jump), float(margin), float(trust), float(min_conditioning),
+            self.P, g, d("int[]", legs), d("int[]", cand), d(_DOUBLES, T), d(_DOUBLES, p), d(_DOUBLES, b),
+            d(_DOUBLES, n), ref, max_jump, margin, trust, min_conditioning,
             o, d("int[]", ok), o + 4 * g, o + 8 * g, o + 9 * g, o + 10 * g, o + 11 * g,
         )
-        self._check(rc, "stance_legs")
-        q, tangent = out[:4 * g].reshape(g, 4), out[4 * g:8 * g].reshape(g, 4)
-        approach, cond, room = out[8 * g:9 * g], out[9 * g:10 * g], out[10 * g:].reshape(2, g)
-        return StanceLegs(q, ok.astype(bool), tangent, approach, cond, room.T, rc)
+        if rc < 0:
+            self._check(rc, "stance_legs")
+        legs_q = out[:8].reshape(2, g, 4)
+        return StanceLegs(legs_q[0], ok != 0, legs_q[1], out[8], out[9], out[10:].T, rc)

@@ -42,5 +42,6 @@ class ApproachAngle(Term):
 
     def held_objective(self, state) -> Objective:
         """Exact in the held QP: the variable is the approach angle's own increment."""
-        g = len(state.beta)
-        return Objective(np.full(g, 2.0 * self.weight), 2.0 * self.weight * (state.beta - self.beta_opt))
+        H = np.empty(len(state.beta))
+        H.fill(2.0 * self.weight)
+        return Objective(H, (state.beta - self.beta_opt) * (2.0 * self.weight))

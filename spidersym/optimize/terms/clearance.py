@@ -41,13 +41,13 @@ class SurfaceClearance(Limit):
         """Why the pose ``(T, Q)`` goes through the surface, or ``None``."""
         pts = problem.backend.robot_points(Q)  # hip, knee, P4 and foot of every leg, body frame
         pts[:, 3] = 0.0  # (the body origin in the feet's place: the feet are on the surface by construction)
-        d = self.surface.distances_from(T, pts.reshape(-1, 3)).reshape(-1, 4)
-        h = float(d[0, 3])
+        d = self.surface.distances_from(T, pts.reshape(-1, 3))  # (4 n,): hip, knee, P4, origin of each leg
+        h = float(d[3])
         if h < self.body:
             return f"the body origin would be {h:.4g} m over the surface (at least {self.body:g} m: the body plate)"
-        legs = d[:, :3]
-        if legs.min() < -1e-9:
-            k, i = divmod(int(np.argmin(legs)), 3)
-            point = ("hip", "knee", "P4 (end of the tibia)")[i]
-            return f"the {point} of {problem.model.leg_names[k]} would be {-legs.min():.4g} m behind the surface (through it)"
-        return None
+        if np.minimum.reduce(d) >= -1e-9:  # (the origin is over the surface: only a leg point can be behind it)
+            return None
+        legs = d.reshape(-1, 4)[:, :3]
+        k, i = divmod(int(np.argmin(legs)), 3)
+        point = ("hip", "knee", "P4 (end of the tibia)")[i]
+        return f"the {point} of {problem.model.leg_names[k]} would be {-legs.min():.4g} m behind the surface (through it)"

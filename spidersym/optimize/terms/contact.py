@@ -23,7 +23,3 @@ class ContactConstraint(Limit):
         rows = lin.J[st.legs].reshape(-1, 10)
         A = lin.expand(rows, np.repeat(st.legs, 3))
         return Constraint(A=A, b=(st.points - lin.foot[st.legs]).reshape(-1))
-
-    def held_box(self, state):
-        """Nothing: the held QP's variables keep the feet on their points by construction."""
-        return None

@@ -36,5 +36,5 @@ class TrustRegion(Limit):
 
     def held_box(self, state) -> Box:
         """See :class:`~spidersym.optimize.terms.base.Limit`."""
-        d = (self.joints * state.trust) / np.abs(state.tangent).max(axis=1)  # (a held state's tangents are not 0)
+        d = (self.joints * state.trust) / np.maximum.reduce(np.abs(state.tangent), 1)  # (a held state's tangents are not 0)
         return Box(-d, d)
