@@ -18,7 +18,10 @@ from .swing import true_runs
 if TYPE_CHECKING:
     from .posture import Posture
 
-__all__ = ["Trajectory"]
+__all__ = ["Trajectory", "TIE"]
+
+#: Load factors within this relative difference of the smallest are the same (rounding): the first names it.
+TIE = 1e-9
 
 Array = NDArray[np.float64]
 
@@ -98,9 +101,12 @@ class Trajectory:
 
     @property
     def min_load_factor(self) -> tuple[float, int]:
-        """The smallest load factor and its tick."""
-        i = int(np.argmin(self.load_factor))
-        return float(self.load_factor[i]), i
+        """The smallest load factor and its tick: the first within :data:`TIE` (relative) of it, so that ticks equal
+        to rounding (a stance held still) name the earliest whatever the rounding."""
+        lf = self.load_factor
+        low = float(lf.min())
+        i = int(np.argmax(lf <= low + TIE * abs(low))) if math.isfinite(low) else int(np.argmin(lf))
+        return float(lf[i]), i
 
     @property
     def duration(self) -> float:
