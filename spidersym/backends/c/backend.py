@@ -69,7 +69,8 @@ class CBackend(Backend):
         return self._d("int[]" if a.dtype == np.intc else "double[]", a)
 
     @staticmethod
-    def _check(rc: int, what: str) -> int:
+    def check(rc: int, what: str) -> int:
+        """``rc``, a C function's return code, where it is no error; else the error (``what`` names the function)."""
         if rc == _EINPUT:
             raise ValidationError(f"spidersym_{what}: {_MEANING[_EINPUT]}")
         if rc < 0:
@@ -81,7 +82,7 @@ class CBackend(Backend):
         pairs each array with its item size (in elements)."""
         pointers = [self._ptr(a) for a, _ in arrays]
         if n < self.parallel_min or self.workers == 1:
-            self._check(fn(self.P, *head, n, *pointers), what)
+            self.check(fn(self.P, *head, n, *pointers), what)
             return
         bounds = np.linspace(0, n, self.workers + 1).astype(int)
 
@@ -90,16 +91,16 @@ class CBackend(Backend):
             return fn(self.P, *head, hi - lo, *(p + lo * size for p, (_, size) in zip(pointers, arrays)))
 
         for rc in _pool().map(chunk, range(self.workers)):
-            self._check(rc, what)
+            self.check(rc, what)
 
     # ---------------------------------------------------------------- one leg, batched
     def leg_fk(self, leg: int, q: Array) -> Array:
         """See :meth:`Backend.leg_fk`."""
         if type(q) is _ND and q.dtype is _F64 and q.shape == (4,):  # one item: the fewest Python steps
             out = np.empty((4, 4))
-            rc = self.lib.spidersym_leg_fk(self.P, leg, self._item(q), self._d(_DOUBLES, out))
+            rc = self.lib.spidersym_leg_fk(self.P, leg, self.item(q), self._d(_DOUBLES, out))
             if rc:
-                self._check(rc, "leg_fk")
+                self.check(rc, "leg_fk")
             return out
         q = np.ascontiguousarray(q, dtype=np.float64)
         out = np.empty(q.shape[:-1] + (4, 4))
@@ -111,9 +112,9 @@ class CBackend(Backend):
         if type(q) is _ND and q.dtype is _F64 and q.shape == (4,):  # one item: both Jacobians in one buffer
             out = np.empty((2, 3, 4))
             J = self._d(_DOUBLES, out)
-            rc = self.lib.spidersym_leg_jacobian(self.P, leg, self._item(q), J, J + 12)
+            rc = self.lib.spidersym_leg_jacobian(self.P, leg, self.item(q), J, J + 12)
             if rc:
-                self._check(rc, "leg_jacobian")
+                self.check(rc, "leg_jacobian")
             return out[0], out[1]
         q = np.ascontiguousarray(q, dtype=np.float64)
         J = np.empty(q.shape[:-1] + (3, 4))
@@ -121,7 +122,7 @@ class CBackend(Backend):
         self._batch(self.lib.spidersym_leg_jacobian_batch, "leg_jacobian", (leg,), q.size // 4, [(q, 4), (J, 12), (Ja, 12)])
         return J, Ja
 
-    def _item(self, a: NDArray[np.float64]):
+    def item(self, a: NDArray[np.float64]):
         """A ``double *`` to one item's float64 input (a strided view copied first: cffi takes contiguous buffers only)."""
         try:
             return self._d(_DOUBLES, a)
@@ -153,7 +154,7 @@ class CBackend(Backend):
         d = self._d
         rc = self.lib.spidersym_legs_approach(self.P, g, d("int[]", legs), d("double[]", q), d("double[]", n), d("double[]", beta),
                                              d("double[]", gq), d("double[]", gw))
-        self._check(rc, "legs_approach")
+        self.check(rc, "legs_approach")
         return beta, gq, gw
 
     def leg_gravity(self, leg: int, q: Array, gravity_body: Array) -> tuple[Array, Array]:
@@ -168,9 +169,9 @@ class CBackend(Backend):
         """See :meth:`Backend.leg_ik`."""
         if type(phi) is float and type(p) is _ND and p.dtype is _F64 and p.shape == (3,):  # one item
             q, valid = np.empty((4, 4)), np.empty(4, dtype=np.intc)
-            rc = self.lib.spidersym_leg_ik(self.P, leg, self._item(p), phi, self._d(_DOUBLES, q), self._d("int[]", valid))
+            rc = self.lib.spidersym_leg_ik(self.P, leg, self.item(p), phi, self._d(_DOUBLES, q), self._d("int[]", valid))
             if rc < 0:
-                self._check(rc, "leg_ik")
+                self.check(rc, "leg_ik")
             return q, valid.astype(bool)
         lead = np.broadcast_shapes(np.shape(p)[:-1], np.shape(phi))
         p, ph = _c(p, lead, (3,)), _c(phi, lead, ())
@@ -215,7 +216,7 @@ class CBackend(Backend):
             o = d(_DOUBLES, out)
             rc = self.lib.spidersym_contact_ik(self.P, leg, Tc, pc, beta, nc, o, o + 4, pick)
             if rc < 0:
-                self._check(rc, "contact_ik")
+                self.check(rc, "contact_ik")
             return _tuple(ContactIK, (out[:4], out[4:], pick[0], rc))  # the candidate and the status as ints
         lead, inputs = self._contact_inputs(T, p, beta, normal)
         q, sph = np.empty(lead + (4,)), np.empty(lead + (3,))
@@ -243,7 +244,7 @@ class CBackend(Backend):
         d = self._d
         rc = self.lib.spidersym_stance_tangents(self.P, g, d("int[]", legs), d("double[]", q), d("double[]", n),
                                                d("double[]", tangent), d("double[]", beta), d("double[]", cond))
-        self._check(rc, "stance_tangents")
+        self.check(rc, "stance_tangents")
         return tangent, beta, cond
 
     # ---------------------------------------------------------------- every leg
@@ -262,7 +263,7 @@ class CBackend(Backend):
         out = np.empty(Q.shape[:-1] + (4, 3))
         if Q.shape == (n, 4):  # one pose (a result's check, every tick): no batch machinery
             d = self._d
-            self._check(self.lib.spidersym_robot_points_batch(self.P, 1, d(_DOUBLES, Q), d(_DOUBLES, out)), "robot_points")
+            self.check(self.lib.spidersym_robot_points_batch(self.P, 1, d(_DOUBLES, Q), d(_DOUBLES, out)), "robot_points")
             return out
         self._batch(self.lib.spidersym_robot_points_batch, "robot_points", (), Q.size // (4 * n), [(Q, 4 * n), (out, 12 * n)])
         return out
@@ -273,7 +274,7 @@ class CBackend(Backend):
         Q = np.ascontiguousarray(Q, dtype=np.float64)
         T, J, Ja = np.empty((n, 4, 4)), np.empty((n, 3, 4)), np.empty((n, 3, 4))
         d = self._d
-        self._check(self.lib.spidersym_robot_kinematics(self.P, d("double[]", Q), d("double[]", T), d("double[]", J), d("double[]", Ja)), "robot_kinematics")
+        self.check(self.lib.spidersym_robot_kinematics(self.P, d("double[]", Q), d("double[]", T), d("double[]", J), d("double[]", Ja)), "robot_kinematics")
         return T, J, Ja
 
     def robot_gravity(self, Q: Array, gravity_body: Array) -> tuple[Array, Array]:
@@ -283,7 +284,7 @@ class CBackend(Backend):
         g = np.ascontiguousarray(gravity_body, dtype=np.float64)
         tau, com = np.empty((n, 4)), np.empty(3)
         d = self._d
-        self._check(self.lib.spidersym_robot_gravity(self.P, d("double[]", Q), d("double[]", g), d("double[]", tau), d("double[]", com)), "robot_gravity")
+        self.check(self.lib.spidersym_robot_gravity(self.P, d("double[]", Q), d("double[]", g), d("double[]", tau), d("double[]", com)), "robot_gravity")
         return tau, com
 
     def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
@@ -299,7 +300,7 @@ class CBackend(Backend):
                                             dd("double[]", work), size, dd("double[]", x))
         if rc == _EINFEASIBLE:
             return None
-        self._check(rc, "qp_identity")
+        self.check(rc, "qp_identity")
         return x
 
     def statics_kernel(self, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
@@ -330,7 +331,7 @@ class CBackend(Backend):
                                                  dd("double[]", work), size, dd("double[]", x), dd("int[]", active))
         if rc == _EINFEASIBLE:
             return None, [], False
-        self._check(rc, "qp_identity_warm")
+        self.check(rc, "qp_identity_warm")
         return x, active[2:2 + active[0]].tolist(), bool(active[1])
 
     def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
@@ -344,10 +345,10 @@ class CBackend(Backend):
         dd = self._d
         rc = self.lib.spidersym_qp_identity_batch(nv, nc, meq, m, dd("double[]", C), dd("double[]", b), dd("double[]", d),
                                                   dd("double[]", work), size, dd("double[]", x), dd("int[]", status))
-        self._check(int(rc), "qp_identity_batch")
+        self.check(int(rc), "qp_identity_batch")
         bad = (status != 0) & (status != _EINFEASIBLE)
         if bad.any():
-            self._check(int(status[bad][0]), "qp_identity_batch")
+            self.check(int(status[bad][0]), "qp_identity_batch")
         ok = status == 0
         x[~ok] = np.nan
         return x, ok
@@ -375,6 +376,6 @@ class CBackend(Backend):
             o, d("int[]", ok), o + 4 * g, o + 8 * g, o + 9 * g, o + 10 * g, o + 11 * g,
         )
         if rc < 0:
-            self._check(rc, "stance_legs")
+            self.check(rc, "stance_legs")
         legs_q = out[:8].reshape(2, g, 4)
         return StanceLegs(legs_q[0], ok != 0, legs_q[1], out[8], out[9], out[10:].T, rc)

@@ -69,7 +69,7 @@ class StaticsKernel:
         self._args = (g, d("int[]", self.legs), d("double[]", self.points), d("double[]", self.frames),
                       d("double[]", self.caps), d("double[]", self.gravity), float(mass), int(facets), float(eps),
                       d("double[]", self.work), size, d("int[]", self.active))
-        self._item, self._d = backend._item, d
+        self._item, self._d = backend.item, d
 
     def __call__(self, T_world_body: Array, Q: Array) -> tuple[bool, Array]:
         """Whether the forces balance gravity, and the tick's figures (``6 + 14 n`` doubles, :func:`unpack`) for body
@@ -80,7 +80,7 @@ class StaticsKernel:
         rc = self._fn(b.P, self._item(T_world_body), self._item(Q), g, legs, points, frames, caps, gravity, mass, facets,
                       eps, work, size, active, self._d("double[]", out))
         if rc and rc != _EINFEASIBLE:
-            b._check(rc, "statics")
+            b.check(rc, "statics")
         return rc == 0, out
 
 
@@ -100,5 +100,5 @@ def statics_batch(backend: CBackend, T: Array, Q: Array, legs, points: Array, fr
         backend.P, m, d("double[]", T), d("double[]", Q), g, d("int[]", legs), d("double[]", points), d("double[]", frames),
         d("double[]", caps), d("double[]", gravity), float(mass), int(facets), float(eps), d("double[]", work), size, act,
         d("double[]", out), d("int[]", status))
-    backend._check(int(rc), "statics_batch")
+    backend.check(int(rc), "statics_batch")
     return out, status == 0
