@@ -219,7 +219,8 @@ static void polish(int nv, int m, const double *C, const double *b, double *x, d
 }
 
 /* The warm start: x, the optimum of the QP with the guessed active set guess[0..q) held as equalities, where it is the
- * QP's optimum -- every constraint met to the dual method's tolerance, every multiplier of a held inequality >= 0 -- and
+ * QP's optimum -- every constraint met and every held row active to the dual method's tolerance, every multiplier of a
+ * held inequality >= 0 -- and
  * so the point the dual method reaches from any start (the QP is strictly convex). The normal equations of the held rows
  * by Cholesky, then one step of refinement. Returns 1 with x, else 0 (x then unspecified). */
 static int qp_guess(int nv, int nc, int meq, const double *C, const double *b, const double *d, const int *guess, int q,
@@ -262,6 +263,10 @@ static int qp_guess(int nv, int nc, int meq, const double *C, const double *b, c
   for (i = 0; i < q; ++i)
     if (guess[i] >= meq && !(lam[i] >= 0.0)) return 0;
   for (k = 0; k < nv; ++k) xnorm = fmax(xnorm, fabs(x[k]));
+  for (i = 0; i < q; ++i) { /* the held rows active to the tolerance (the solve's rounding is bounded, not assumed) */
+    double s = dot_col(C, nv, guess[i], x) - b[guess[i]];
+    if (!(fabs(s) <= tol * fmax(1.0, xnorm))) return 0;
+  }
   for (j = 0; j < nc; ++j) {
     double s = dot_col(C, nv, j, x) - b[j];
     if (!((j < meq ? fabs(s) : -s) <= tol * fmax(1.0, xnorm))) return 0; /* (NaN fails too) */

@@ -66,8 +66,20 @@ def test_qp_warm_start_bad_guesses(model, cbackend):
             x, _, warm = backend.qp_identity_warm(C, b, d, 2, guess)
             assert not warm
             np.testing.assert_allclose(x, [1.0, 0.5, 1.0], atol=1e-12)
-    with pytest.raises(ValidationError, match="at most nv = 3"):
-        cbackend.qp_identity_warm(C, b, d, 2, [0, 1, 2, 0])
+    for backend in (cbackend, NumpyBackend(model)):  # (the same error from both)
+        with pytest.raises(ValidationError, match="at most nv = 3"):
+            backend.qp_identity_warm(C, b, d, 2, [0, 1, 2, 0])
+
+
+def test_a_guess_with_an_inactive_row_is_refused(model, cbackend):
+    """A guess holding an inequality that the optimum leaves slack is not taken (held, its multiplier is negative):
+    the cold answer, the guess refused, no active set."""
+    C = np.array([[1.0, 0.0], [0.0, 1.0]])
+    d, b = np.array([2.0, 0.0]), np.array([1.0, -1.0])  # min |x|^2/2 - d.x, x0 >= 1, x1 >= -1: x = (2, 0), none active
+    for backend in (cbackend, NumpyBackend(model)):
+        x, active, warm = backend.qp_identity_warm(C, b, d, 0, [0])  # held, x0 = 1: multiplier 1 - 2 = -1
+        assert not warm and list(active) == []
+        np.testing.assert_allclose(x, [2.0, 0.0], atol=1e-12)
 
 
 def test_contact_qp_warm_from_a_neighbouring_stance(model, cbackend, rng):

@@ -15,6 +15,8 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import ValidationError
+
 __all__ = ["ModelLike", "Backend", "StanceLegs", "ContactIK", "ContactCandidates", "Status"]
 
 Array = NDArray[np.float64]
@@ -106,6 +108,18 @@ class StanceLegs(NamedTuple):
     conditioning: Array  #: (g,)
     room: Array  #: (g, 2) the room of beta along the tangent [rad]
     count: int  #: how many are ok
+
+
+def active_guess(guess, nv: int) -> list[int]:
+    """A guess of a QP's active set as row indices (ints).
+
+    Raises:
+        ValidationError: more than ``nv`` rows (the variables' count).
+    """
+    rows = [int(i) for i in guess]
+    if len(rows) > nv:
+        raise ValidationError(f"a guess of the active set has at most nv = {nv} rows, got {len(rows)}")
+    return rows
 
 
 class Backend(ABC):
@@ -215,11 +229,17 @@ class Backend(ABC):
         (the rest), rows of ``C (nc, nv)`` of unit length, or ``None`` where no ``x`` meets the constraints (the
         statics' contact-force QP; Goldfarb and Idnani's dual active-set method)."""
 
-    @abstractmethod
     def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
         """:meth:`qp_identity` warm-started from a guess of the optimum's active set (row indices of ``C``, e.g. the
-        previous tick's; empty: none): the solution (``None`` where none), the optimum's active set and whether the
-        guess was it. The same solution as :meth:`qp_identity` to rounding (the QP is strictly convex)."""
+        previous tick's; empty: none; at most ``nv`` rows): the solution (``None`` where none), the optimum's active
+        set and whether the guess was it. The same solution as :meth:`qp_identity` to rounding (the QP is strictly
+        convex). By default a cold solve that reports no active set (the C and NumPy backends use the guess).
+
+        Raises:
+            ValidationError: a guess of more than ``nv`` rows.
+        """
+        active_guess(guess, np.shape(C)[1])
+        return self.qp_identity(C, b, d, meq), [], False
 
     def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
         """:meth:`qp_identity` of ``m`` QPs of one size, ``C (m, nc, nv)``, ``b (m, nc)``, one ``d (nv,)``: the

@@ -69,7 +69,7 @@ def start_figure_workers() -> FigureWorkers | None:
         try:
             return FigureWorkers()
         except OSError as exc:
-            reason = f"no process could be forked: {exc.strerror or exc}"
+            reason = f"no figure process could be started: {exc.strerror or exc}"
     warnings.warn(f"the figures are drawn after the walk, in this process, which takes longer ({reason})",
                   SpiderSymWarning, stacklevel=2)
     return None
@@ -80,7 +80,7 @@ class FigureWorkers:
     stops them. Forks the first one when made.
 
     Raises:
-        OSError: no process could be forked.
+        OSError: no pipe or process could be made.
     """
 
     def __init__(self):
@@ -89,6 +89,8 @@ class FigureWorkers:
         self._done: set[str] = set()
         self._lost: list[str] = []
         self._status: int | None = None  # the first figure process' wait status, once reaped
+        self._data: int | None = None  # the write end of the work's pipe, until the work is sent
+        self._results: int | None = None  # the read end of the figure processes' reports
         sys.stdout.flush()
         sys.stderr.flush()
         import fcntl  # (POSIX: this far only where os.fork is)
@@ -97,7 +99,13 @@ class FigureWorkers:
         if hasattr(fcntl, "F_SETPIPE_SZ"):  # (Linux: room for a short run's work, which then never waits to be sent)
             with contextlib.suppress(OSError):
                 fcntl.fcntl(self._data, fcntl.F_SETPIPE_SZ, 1 << 20)
-        self._results, results_w = os.pipe()  # every figure process -> the command: one line per file
+        try:
+            self._results, results_w = os.pipe()  # every figure process -> the command: one line per file
+        except OSError:
+            os.close(data_r)
+            os.close(self._data)
+            self._data = None
+            raise
         try:
             with deferred_signals():  # (a figure process is never started without being known here)
                 self.pid = os.fork()
@@ -124,7 +132,10 @@ class FigureWorkers:
     def begin(self, traj: Trajectory, folder: Path, jobs: Sequence[FigureJob]) -> None:
         """Hand the trajectory and the figures to draw into ``folder`` to the figure processes."""
         self._jobs = [job.name for job in jobs]
-        payload = pickle.dumps((traj, Path(folder), share(jobs, _cpus())), protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            payload = pickle.dumps((traj, Path(folder), share(jobs, _cpus())), protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:  # (e.g. a plan on a backend of its own)
+            raise FigureError(f"the run cannot be sent to the figure processes: {_one_line(exc)}") from exc
         view = memoryview(payload)
         try:
             while view:

@@ -114,7 +114,8 @@ class GaitPlan:
     def __getstate__(self) -> dict:
         # pickled without the model's own backend (a compiled library's handle): unpickled, the plan takes its model's
         state = dict(self.__dict__)
-        if state["_backend"] is self.model.backend:
+        # (the model's backend as cached on it: asking for it would build one where none was)
+        if state["_backend"] is not None and state["_backend"] is self.model.__dict__.get("backend"):
             state["_backend"] = None
         return state
 

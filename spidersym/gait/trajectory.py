@@ -72,7 +72,7 @@ class Trajectory:
         factor, the binding foot and limit at it, the legs in contact."""
         events = []
         for i, j in true_runs(self.load_factor < 1.0):
-            worst = i + int(np.argmin(self.load_factor[i : j + 1]))
+            worst = i + _lowest(self.load_factor[i : j + 1])
             legs = sorted({self.model.leg_names[k] for r in range(i, j + 1) for k in np.flatnonzero(self.contact[r])})
             bind = self.binding[worst]
             events.append({
@@ -103,10 +103,8 @@ class Trajectory:
     def min_load_factor(self) -> tuple[float, int]:
         """The smallest load factor and its tick: the first within :data:`TIE` (relative) of it, so that ticks equal
         to rounding (a stance held still) name the earliest whatever the rounding."""
-        lf = self.load_factor
-        low = float(lf.min())
-        i = int(np.argmax(lf <= low + TIE * abs(low))) if math.isfinite(low) else int(np.argmin(lf))
-        return float(lf[i]), i
+        i = _lowest(self.load_factor)
+        return float(self.load_factor[i]), i
 
     @property
     def duration(self) -> float:
@@ -117,3 +115,9 @@ class Trajectory:
         """Mean speed of the body [m/s] (distance from start to end over the duration)."""
         d = float(np.linalg.norm(self.pose[-1, :3] - self.pose[0, :3]))
         return d / self.duration if self.duration > 0 and math.isfinite(d) else 0.0
+
+
+def _lowest(lf: Array) -> int:
+    """The tick of the smallest load factor of ``lf (T,)``: the first within :data:`TIE` (relative) of it."""
+    low = float(lf.min())
+    return int(np.argmax(lf <= low + TIE * abs(low))) if math.isfinite(low) else int(np.argmin(lf))

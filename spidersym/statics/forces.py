@@ -131,8 +131,8 @@ class ContactForceSolver:
         eps: the regulariser (see :mod:`spidersym.statics.qp`).
         backend: the kinematics backend (default the model's).
 
-    A solver keeps mutable state (the last stance prepared, the warm start of each set of stance legs): like a
-    backend's data object, one per thread.
+    A solver keeps mutable state (the last stance prepared, the warm start of each set of stance legs): unlike a
+    backend, which two threads may call at once, a solver is one per thread (as Pinocchio's ``Data``).
     """
 
     def __init__(self, model: SpiderModel, *, pad: Pad | Mapping | None = None, gravity: ArrayLike = GRAVITY, facets: int = FACETS,
@@ -224,8 +224,9 @@ class ContactForceSolver:
             raise ValidationError(f"{len(st)} stance feet: at least 3 are needed for the statics")
         frames = np.ascontiguousarray(stance.frames[np.argsort([model.leg_index(leg) for leg in stance.legs], kind="stable")])
         pads = pads_for(model, st.legs, self.pad)
-        caps = None if any(p.approach_factor for p in pads) else (
-            np.array([p.pull_off for p in pads]), np.array([p.shear for p in pads]), np.array([p.friction for p in pads]))
+        caps = None if any(p.approach_factor for p in pads) else (  # (no factor: the capacities at no angle, once)
+            *(np.array([float(c) for c in col]) for col in zip(*(p.capacities() for p in pads))),
+            np.array([p.friction for p in pads]))
         warm = self.warm_start(tuple(st.legs.tolist()))
         kernel = None
         if self.fused:

@@ -2,7 +2,7 @@
 
 :meth:`ContactForceSolver.solve_series <spidersym.statics.ContactForceSolver.solve_series>` takes the ticks' body
 poses, joints, supporting feet, contact points and normals, and answers for all of them with a few batched
-calls. On the C backend (exact solver) every run of ticks of one set of supporting feet is one call of its fused
+calls. On the C backend (exact solver) all the ticks of one set of supporting feet, in time order, are one call of its fused
 statics (``spidersym_statics_batch``: each tick's kinematics, QP, warm-started solve, gauges and torques in C).
 Elsewhere: the kinematics and gravity of every leg over every tick, the contact frames in one kernel call, one QP
 per tick built for all ticks of one set of supporting feet at once (:func:`~spidersym.statics.qp.contact_qps`), each
@@ -135,7 +135,7 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
 
 def _fused_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArray[np.bool_], points: Array,
                   normals: Array) -> StaticsSeries:
-    """:func:`solve_series` on the C backend: one call of its fused statics for every run of ticks of one set of
+    """:func:`solve_series` on the C backend: one call of its fused statics for all the ticks (in time order) of one set of
     supporting feet, each tick warm-started from the one before; ticks of fewer than three feet carry only the legs'
     weight."""
     from ..backends.c.statics import out_size, unpack

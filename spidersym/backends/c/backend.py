@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import CodegenError, ValidationError
-from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
 from .binding import Binding, load_binding, make_params
 from .signatures import ERRORS
 from .statics import StaticsKernel, statics_batch
@@ -319,9 +319,7 @@ class CBackend(Backend):
         nc, nv = C.shape
         b = np.ascontiguousarray(b, dtype=np.float64)
         d = np.ascontiguousarray(d, dtype=np.float64)
-        guess = [int(i) for i in guess]
-        if len(guess) > nv:
-            raise ValidationError(f"a guess of the active set has at most nv = {nv} rows, got {len(guess)}")
+        guess = active_guess(guess, nv)
         active = np.zeros(nv + 2, dtype=np.intc)
         active[0], active[2:2 + len(guess)] = len(guess), guess
         size = self.lib.spidersym_qp_identity_work(nv, nc)

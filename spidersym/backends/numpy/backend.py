@@ -7,7 +7,7 @@ from numpy.typing import NDArray
 
 from ...kernels import kernel
 from ...pose import angle_difference
-from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, beta_room
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, active_guess, beta_room
 from .qp_identity import qp_identity, qp_identity_warm
 
 __all__ = ["NumpyBackend"]
@@ -119,8 +119,9 @@ class NumpyBackend(Backend):
 
     def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
         """See :meth:`Backend.qp_identity_warm`."""
-        return qp_identity_warm(np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64),
-                                np.asarray(d, dtype=np.float64), meq, [int(i) for i in guess])
+        C = np.asarray(C, dtype=np.float64)
+        return qp_identity_warm(C, np.asarray(b, dtype=np.float64), np.asarray(d, dtype=np.float64), meq,
+                                active_guess(guess, C.shape[1]))
 
     def stance_legs(
         self, legs, candidates, T, p, beta, normals, q_ref=None, max_jump: float = np.inf, margin: float = 0.0,

@@ -107,8 +107,8 @@ def _solve(C: Array, b: Array, d: Array, meq: int) -> tuple[Array | None, list[i
 
 
 def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> Array | None:
-    """The optimum of the QP with the rows ``guess`` held as equalities where it is the QP's optimum (every row met to
-    the dual method's tolerance, every multiplier of a held inequality >= 0), else ``None``: the normal equations by
+    """The optimum of the QP with the rows ``guess`` held as equalities where it is the QP's optimum (every row met and
+    every held row active to the dual method's tolerance, every multiplier of a held inequality >= 0), else ``None``: the normal equations by
     Cholesky and one step of refinement, as the C's ``qp_guess``."""
     nc, nv = C.shape
     q = len(guess)
@@ -132,8 +132,11 @@ def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> Array | 
     if not (lam[np.asarray(guess) >= meq] >= 0.0).all() or not np.isfinite(x).all():
         return None
     slack = C @ x - b
+    tol = _TOL * max(1.0, float(np.abs(x).max()))
+    if not (np.abs(slack[guess]) <= tol).all():  # the held rows active (as the C: the solve's rounding bounded)
+        return None
     slack[:meq] = -np.abs(slack[:meq])
-    return x if slack.min() >= -_TOL * max(1.0, float(np.abs(x).max())) else None
+    return x if slack.min() >= -tol else None
 
 
 def _polish(C: Array, b: Array, x: Array, meq: int) -> Array:

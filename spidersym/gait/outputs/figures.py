@@ -62,7 +62,7 @@ def plot_gait(traj: Trajectory, path: str | os.PathLike[str]) -> None:
         if bars:  # (one collection per phase, drawn at once)
             ax.add_collection(PolyCollection(np.array(bars, dtype=float), color=colour, label=phase.name.lower()))
     ax.set_yticks(range(len(order)), [names[k] for k in order])
-    ax.invert_yaxis()
+    ax.set_ylim(len(order) - 0.5, -0.5)  # (the first leg on top; set here: add_collection autoscales only since 3.11)
     _time_axis(ax, traj)
     ax.set_xlabel("time [s]")
     ax.set_title(f"{traj.plan.schedule.name.capitalize()} gait: feet on their surface")
