@@ -14,6 +14,7 @@ from .schedule import Phase
 __all__ = ["branches", "follow_branches", "swing_candidates", "true_runs"]
 
 Array = NDArray[np.float64]
+TWO_PI = 2.0 * np.pi
 
 
 def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -64,8 +65,11 @@ def follow_branches(cand: Array, ok: NDArray[np.bool_], start: Array) -> Array:
     n, width = cand.shape[:2]
     out = np.full((n, 4), np.nan)
 
-    def gap(a, b):
-        return np.abs(angle_difference(a, b)).max(axis=-1)
+    def gap(a, b):  # the largest joint difference, wrapped: min(|d|, 2 pi - |d|) where no |d| exceeds 2 pi
+        d = np.abs(a - b)
+        if d.size and np.maximum.reduce(d, axis=None) > TWO_PI:
+            return np.abs(angle_difference(a, b)).max(axis=-1)
+        return np.maximum.reduce(np.minimum(d, TWO_PI - d), axis=-1)
 
     first = gap(cand[0], start).tolist()  # (c,)
     steps = gap(cand[1:, :, None, :], cand[:-1, None, :, :]).tolist()  # (n - 1, c, c): [t][i][j], i at t + 1
