@@ -330,10 +330,10 @@ def _wait_for_start(proc, lines: list[str]) -> None:
 
 
 def test_sigterm_during_a_run_leaves_nothing(tmp_path, no_cap):
-    """SIGTERM some 1.5 s into a run: a non-zero exit, one error line, no traceback, nothing on disk (no staging
-    folder, no empty file)."""
+    """SIGTERM some 1.5 s into a run of several seconds (40,001 ticks: a walk of 3,001 took 1.1 s at best): a non-zero
+    exit, one error line, no traceback, nothing on disk (no staging folder, no empty file)."""
     start = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-m", "spidersym", "simulate", "--out", "a/b/run", "--dt", "0.002", "--cycles", "3"],
+    proc = subprocess.Popen([sys.executable, "-m", "spidersym", "simulate", "--out", "a/b/run", "--dt", "0.001", "--cycles", "20"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lines: list[str] = []
     reader = threading.Thread(target=_wait_for_start, args=(proc, lines))
