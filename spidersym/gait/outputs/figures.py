@@ -126,7 +126,12 @@ def plot_forces(traj: Trajectory, path: str | os.PathLike[str]) -> None:
     axes[1].set_ylabel("shear force [N]")
     lf = np.where(np.isinf(traj.load_factor), np.nan, traj.load_factor)
     if np.isfinite(lf).any():
+        from matplotlib.ticker import LogFormatter
+
         axes[2].semilogy(traj.t, lf, color="k", lw=1.3, label="load factor")
+        # plain numbers ("10", "20"), not the default's 10^x in mathtext, whose parser costs a tenth of a second
+        axes[2].yaxis.set_major_formatter(LogFormatter())
+        axes[2].yaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
     else:
         axes[2].text(0.5, 0.5, "nothing limits the load factor (level floor, friction only)", ha="center", va="center",
                      transform=axes[2].transAxes)

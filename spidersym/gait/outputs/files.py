@@ -28,11 +28,11 @@ class FigureJob(NamedTuple):
     cost: float
 
 
-#: The figures of a run (costs: the wall time of each in tenths of a second, drawn by two figure processes at once
-#: after the warm-up, the main job's figures here: forces 0.27-0.50 s, angles 0.22-0.29, torques 0.15-0.21, gait
-#: 0.09-0.15; the forces' includes Matplotlib's mathtext parser, which its log axis' labels build).
-FIGURES = (FigureJob("gait.png", plot_gait, 1.2), FigureJob("angles.png", plot_angles, 2.5),
-           FigureJob("forces.png", plot_forces, 3.0), FigureJob("torques.png", plot_torques, 1.7))
+#: The figures of a run (costs: the wall time of each in hundredths of a second, drawn alone after a figure process'
+#: warm-up, for the main job's run: forces 0.17-0.24 s, angles 0.15-0.16, torques 0.10-0.13, gait 0.08-0.20; two figure
+#: processes then draw forces + gait and angles + torques).
+FIGURES = (FigureJob("gait.png", plot_gait, 9.0), FigureJob("angles.png", plot_angles, 16.0),
+           FigureJob("forces.png", plot_forces, 20.0), FigureJob("torques.png", plot_torques, 12.0))
 
 #: The animation of a run (``--animate``).
 ANIMATION = FigureJob("animation.gif", animate, 60.0)
