@@ -208,18 +208,12 @@ long spidersym_qp_identity_work(int nv, int nc);
 int spidersym_qp_identity(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *work, long n_work, double *x);
 
 /*
- * qp_identity of n QPs of one size and one d: C[nv * nc * k ..], b[nc * k ..] -> x[nv * k ..],
- * status[k] (its return code); the work memory is reused. Returns how many were solved (status OK), or
- * a negative error for bad arguments.
- */
-long spidersym_qp_identity_batch(int nv, int nc, int meq, long n, const double *C, const double *b, const double *d, double *work, long n_work, double *x, int *status);
-
-/*
  * qp_identity warm-started: active (nv + 2 ints) holds a guess of the optimum's active set, active[0]
  * indices of C's columns at active + 2 (0: none); where the QP with those held as equalities has its
- * optimum there (every constraint met, every multiplier of a held inequality >= 0) that is the answer,
- * else the dual method runs from the start; the optimum's active set is written back, active[1] = 1
- * where the guess was it. The same x as qp_identity to rounding (the QP is strictly convex).
+ * optimum there (every constraint met and every held row active, every multiplier of a held inequality
+ * >= 0) that is the answer, else the dual method runs from the start; the optimum's active set is
+ * written back, active[1] = 1 where the guess was it. The same x as qp_identity to rounding (the QP is
+ * strictly convex).
  */
 int spidersym_qp_identity_warm(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *work, long n_work, double *x, int *active);
 

@@ -325,19 +325,6 @@ int spidersym_qp_identity_warm(int nv, int nc, int meq, const double *C, const d
   return qp_solve(nv, nc, meq, C, b, d, work, x, active);
 }
 
-long spidersym_qp_identity_batch(int nv, int nc, int meq, long n, const double *C, const double *b, const double *d,
-                                 double *work, long n_work, double *x, int *status) {
-  long k, solved = 0;
-  if (n < 0 || !status || (n > 0 && (!C || !b || !x))) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k) {
-    int rc = spidersym_qp_identity(nv, nc, meq, C + (long)nv * nc * k, b + (long)nc * k, d, work, n_work, x + (long)nv * k);
-    if (rc == SPIDERSYM_EBADARG) return rc;
-    status[k] = rc;
-    if (rc == SPIDERSYM_OK) ++solved;
-  }
-  return solved;
-}
-
 /* ---------------------------------------------------------------- one tick of the statics, fused */
 #ifdef SPIDERSYM_SPECIALISED
 static const spidersym_params statics_params = SPIDERSYM_MODEL_PARAMS;

@@ -241,18 +241,6 @@ class Backend(ABC):
         active_guess(guess, np.shape(C)[1])
         return self.qp_identity(C, b, d, meq), [], False
 
-    def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
-        """:meth:`qp_identity` of ``m`` QPs of one size, ``C (m, nc, nv)``, ``b (m, nc)``, one ``d (nv,)``: the
-        solutions ``(m, nv)`` (NaN rows where none) and which were solved ``(m,)``."""
-        C, b = np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64)
-        x = np.full((len(C), C.shape[2]), np.nan)
-        ok = np.zeros(len(C), dtype=bool)
-        for k in range(len(C)):
-            out = self.qp_identity(C[k], b[k], d, meq)
-            if out is not None:
-                x[k], ok[k] = out, True
-        return x, ok
-
     def robots_statics(self, Q: Array, gravity_body: Array) -> tuple[Array, Array, Array]:
         """For ``m`` robots' joints ``Q (m, n, 4)`` and gravity in each body frame ``(m, 3)``: every foot's position
         Jacobian ``(m, n, 3, 4)`` and gravity's generalised force on every leg ``(m, n, 4)`` [N m] (body frame), and

@@ -332,25 +332,6 @@ class CBackend(Backend):
         self.check(rc, "qp_identity_warm")
         return x, active[2:2 + active[0]].tolist(), bool(active[1])
 
-    def qp_identity_batch(self, C: Array, b: Array, d: Array, meq: int) -> tuple[Array, NDArray[np.bool_]]:
-        """See :meth:`Backend.qp_identity_batch` (one C call)."""
-        C = np.ascontiguousarray(C, dtype=np.float64)
-        m, nc, nv = C.shape
-        b = np.ascontiguousarray(b, dtype=np.float64)
-        d = np.ascontiguousarray(d, dtype=np.float64)
-        size = self.lib.spidersym_qp_identity_work(nv, nc)
-        work, x, status = np.empty(size), np.empty((m, nv)), np.empty(m, dtype=np.intc)
-        dd = self._d
-        rc = self.lib.spidersym_qp_identity_batch(nv, nc, meq, m, dd("double[]", C), dd("double[]", b), dd("double[]", d),
-                                                  dd("double[]", work), size, dd("double[]", x), dd("int[]", status))
-        self.check(int(rc), "qp_identity_batch")
-        bad = (status != 0) & (status != _EINFEASIBLE)
-        if bad.any():
-            self.check(int(status[bad][0]), "qp_identity_batch")
-        ok = status == 0
-        x[~ok] = np.nan
-        return x, ok
-
     def stance_legs(
         self, legs, candidates, T, p, beta, normals, q_ref=None, max_jump: float = np.inf, margin: float = 0.0,
         trust: float = np.inf, min_conditioning: float = 0.0,

@@ -186,18 +186,12 @@ C_API: tuple[CFunction, ...] = (
               "for the rest, C column-major nv x nc with unit columns (Goldfarb-Idnani's dual active-set method; the "
               "statics' contact-force QP). Returns OK, EINFEASIBLE (no x meets the constraints), or an error.",
               params=False),
-    CFunction("qp_identity_batch", "long",
-              (_a("int", "nv"), _a("int", "nc"), _a("int", "meq"), _N, _a(_CD, "C"), _a(_CD, "b"), _a(_CD, "d"), _a(_D, "work"),
-               _a("long", "n_work"), _a(_D, "x"), _a(_I, "status")),
-              "qp_identity of n QPs of one size and one d: C[nv * nc * k ..], b[nc * k ..] -> x[nv * k ..], status[k] (its "
-              "return code); the work memory is reused. Returns how many were solved (status OK), or a negative error "
-              "for bad arguments.", params=False),
     CFunction("qp_identity_warm", "int",
               (_a("int", "nv"), _a("int", "nc"), _a("int", "meq"), _a(_CD, "C"), _a(_CD, "b"), _a(_CD, "d"), _a(_D, "work"),
                _a("long", "n_work"), _a(_D, "x"), _a(_I, "active")),
               "qp_identity warm-started: active (nv + 2 ints) holds a guess of the optimum's active set, active[0] indices "
               "of C's columns at active + 2 (0: none); where the QP with those held as equalities has its optimum there "
-              "(every constraint met, every multiplier of a held inequality >= 0) that is the answer, else the dual method "
+              "(every constraint met and every held row active, every multiplier of a held inequality >= 0) that is the answer, else the dual method "
               "runs from the start; the optimum's active set is written back, active[1] = 1 where the guess was it. The "
               "same x as qp_identity to rounding (the QP is strictly convex).", params=False),
     CFunction("statics_work", "long", (_a("int", "g"), _a("int", "facets")),
