@@ -26,7 +26,6 @@ import sys
 
 def child(what: str, n: int) -> None:
     """The work (``n`` times) after its set-up."""
-    import numpy as np
 
     from spidersym import Plane, SpiderModel
     from spidersym.gait import simulate

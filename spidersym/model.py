@@ -133,6 +133,8 @@ class SpiderModel:
         object.__setattr__(self, "mount_angles", mounts)
         object.__setattr__(self, "joint_limits", self._limits())
         object.__setattr__(self, "nominal_q", self._nominal())
+        if self.leg_names is not None and (isinstance(self.leg_names, str) or np.ndim(self.leg_names) != 1):
+            raise ValidationError(f"leg_names must be {n} distinct non-empty strings (case-insensitive), got {self.leg_names!r}")
         names = default_leg_names(n) if self.leg_names is None else tuple(self.leg_names)
         if len(names) != n or not all(isinstance(s, str) and s for s in names) or len({s.upper() for s in names}) != n:
             raise ValidationError(f"leg_names must be {n} distinct non-empty strings (case-insensitive), got {names!r}")
@@ -152,8 +154,8 @@ class SpiderModel:
     def _count(self) -> int:
         n = self.n_legs
         for other in (self.mount_angles, self.leg_names):
-            if n is None and other is not None and not isinstance(other, str):
-                n = len(other)
+            if n is None and other is not None and not isinstance(other, str) and np.ndim(other) == 1:
+                n = len(other)  # (anything else: its own check names it)
         if n is None:
             return 8
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4 or n % 2 or n > MAX_LEGS:

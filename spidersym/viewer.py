@@ -148,7 +148,10 @@ def view(model: SpiderModel, *, slope: float = math.radians(30), png: str | Path
     """Open MuJoCo's viewer where a display exists (blocks until it is closed); headless, or with
     ``png``, write a PNG instead. Returns what was done (``"viewer"``, or the PNG's renderer)."""
     if png is None and "DISPLAY" in os.environ:
-        import mujoco.viewer
+        try:
+            import mujoco.viewer
+        except ImportError as exc:
+            raise ValidationError(f"the viewer needs MuJoCo (pip install mujoco; {exc}), or give --png to write a PNG") from exc
 
         mj, data, _ = _mujoco_scene(model, slope)
         mujoco.viewer.launch(mj, data)

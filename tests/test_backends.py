@@ -222,3 +222,20 @@ def test_no_compiler_at_all_is_a_clear_codegen_error(tmp_path, monkeypatch):
     monkeypatch.setenv("SPIDERSYM_CACHE", str(tmp_path))
     with pytest.raises(CodegenError, match="no C compiler"):
         build()
+
+
+def test_a_backend_of_another_model_is_refused():
+    """The statics and the body-pose solver take a backend only of their own model (else its lengths would be used)."""
+    from spidersym import Plane, SpiderModel, ValidationError
+    from spidersym.backends import NumpyBackend
+    from spidersym.optimize import solve_body_pose
+    from spidersym.statics import ContactForceSolver
+
+    model, other = SpiderModel.default(), SpiderModel(len_f=0.07)
+    ContactForceSolver(model, backend=NumpyBackend(SpiderModel.default()))  # (an equal model's is its own)
+    with pytest.raises(ValidationError, match="another model"):
+        ContactForceSolver(model, backend=NumpyBackend(other))
+    with pytest.raises(ValidationError, match="another model"):
+        solve_body_pose(model, np.eye(4), {0: [0.1, 0.0, 0.0]}, substrate=Plane.incline(0.0), backend=NumpyBackend(other))
+    with pytest.raises(ValidationError, match="spidersym Backend"):
+        ContactForceSolver(model, backend="c")

@@ -22,6 +22,7 @@ from .c.binding import Binding, load_binding
 from .numpy.backend import NumpyBackend
 
 __all__ = [
+    "backend_for",
     "Backend",
     "CBackend",
     "ContactCandidates",
@@ -82,3 +83,20 @@ def default_backend(model: ModelLike, kind: str | None = None) -> Backend:
         return CBackend(model, load_binding())
     lib = _c_binding()
     return NumpyBackend(model) if lib is None else CBackend(model, lib)
+
+
+def backend_for(model: ModelLike, backend: Backend | None) -> Backend:
+    """``backend`` where one is given, else ``model``'s own (:attr:`spidersym.SpiderModel.backend`).
+
+    Raises:
+        ValidationError: ``backend`` is no spidersym backend, or one of another model (its kinematics would not be
+            ``model``'s).
+    """
+    if backend is None:
+        return model.backend
+    if not isinstance(backend, Backend):
+        raise ValidationError(f"backend must be a spidersym Backend, got {type(backend).__name__}")
+    if backend.model is not model and backend.model != model:
+        raise ValidationError("backend was made for another model: make it for this one (e.g. NumpyBackend(model)) or "
+                              "give none (the model's own)")
+    return backend

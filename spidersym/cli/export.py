@@ -18,18 +18,11 @@ def add(sub, formatter) -> None:
     p.set_defaults(run=run)
 
 
-def write_text(path: str, text: str, what: str = "--out") -> None:
-    """``text`` into the file ``path``, replaced atomically (:func:`spidersym.output_folder.write_file`)."""
-    from ..output_folder import write_file
-
-    write_file(path, text, what)
-
-
 def run(args) -> int:
     """Run the subcommand."""
     from ..errors import ValidationError
     from ..export import to_mjcf, to_urdf
-    from ..output_folder import check_output_file
+    from ..output_folder import check_output_file, write_file
     from ..surfaces import Plane
     from .common import load_model, slope
 
@@ -42,6 +35,6 @@ def run(args) -> int:
     else:
         plane = None if args.slope_deg is None else Plane.incline(slope(args.slope_deg))
         text = to_mjcf(model, args.name, substrate=plane)
-    write_text(args.out, text)
+    write_file(args.out, text)
     print(f"wrote {args.out} ({args.format.upper()}, {len(text)} bytes)")
     return 0

@@ -55,8 +55,6 @@ class Formatter(argparse.RawDescriptionHelpFormatter):
             return text
         if action.default == "":
             return text + " (default: empty)"
-        if isinstance(action.default, range):
-            return text + f" (default: {action.default.start}..{action.default.stop - 1})"
         return text + " (default: %(default)s)"
 
     def _format_action(self, action):

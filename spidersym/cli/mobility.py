@@ -97,9 +97,7 @@ def run(args) -> int:
         return 0
     from .. import mobility
 
-    d = args.d if isinstance(args.d, range) else _int_range(args.d)
-    g = args.g if isinstance(args.g, range) else _int_range(args.g)
-    table = mobility.mobility_table(d, g)
+    table = mobility.mobility_table(args.d, args.g)  # (ranges: argparse converts the string defaults too)
     payload = {"d": list(table.d_values), "g": list(table.g_values), "mobility": table.values.tolist()}
     title = "System mobility M(d, g) = 6 + g (d - 6): rows d (DOF per leg), columns g (legs in contact)"
     sys.stdout.write(format_table(["d", *map(str, table.g_values)], table.rows(), fmt, title=title, json_payload=payload))

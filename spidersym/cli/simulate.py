@@ -132,18 +132,20 @@ def run(args) -> int:
         from ..gait.outputs import summary, write_outputs
         from .figure_workers import start_figure_workers
 
+        params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
+                            preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
+        pad = pad_from(args)
         # the figures' processes start now: Matplotlib's import runs beside the walk (docs/benchmarks.md)
         painter = start_figure_workers() if args.animate or not args.no_figures else None
         with painter if painter is not None else contextlib.nullcontext():
-            params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
-                                preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
             traj = simulate(
                 model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
                 dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
-                gait=args.gait, pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
+                gait=args.gait, pad=pad, terrain=terrain, posture=args.posture, progress=progress,
             )
             s = summary(traj)
-            write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, painter=painter)
+            write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, painter=painter,
+                          run_summary=s)
     st = s["statics"]
     lf = "unlimited (level floor)" if st["min_load_factor_unlimited"] else f"{st['min_load_factor']:.3g} at t = {st['min_load_factor_t_s']:.2f} s"
     bind = "" if st["binding"] is None else f" ({st['binding']['leg']} {st['binding']['limit'].replace('_', '-')})"

@@ -32,11 +32,9 @@ def run(args) -> int:
     """Run the subcommand."""
     import sys
 
-    import numpy as np
-
     from ..kinematics import nominal_stance
     from ..optimize import Status, solve_body_pose
-    from ..pose import compose, pose_to_transform
+    from ..pose import pose_to_transform
     from ..surfaces import Plane
     from .common import contacts_file, load_model, slope
     from .main import EXIT
@@ -47,7 +45,7 @@ def run(args) -> int:
     feet = contacts_file(args.contacts) if args.contacts else dict(zip(model.leg_names, feet_array))
     target = pose_to_transform(args.pose)
     if args.frame == "substrate":
-        target = compose(plane.rotation, np.array(plane.point)) @ target
+        target = plane.frame() @ target
     result = solve_body_pose(model, target, feet, substrate=plane, q0=model.nominal_robot_q(), T0=T_nominal)
     code = {Status.OPTIMAL: EXIT["ok"], Status.TARGET_UNREACHABLE: EXIT["unreachable"], Status.INFEASIBLE: EXIT["infeasible"]}[result.status]
     infeasible = result.status is Status.INFEASIBLE

@@ -26,7 +26,7 @@ def add(sub, formatter) -> None:
     p.set_defaults(run=run)
 
 
-def _stance(args, model, plane, feet):
+def _stance(args, model, feet):
     from ..errors import ValidationError
     from .common import contacts_file
 
@@ -61,11 +61,9 @@ def run(args) -> int:
     """Run the subcommand."""
     import sys
 
-    import numpy as np
-
     from ..kinematics import nominal_stance
     from ..optimize import Status, solve_body_pose
-    from ..pose import compose, pose_to_transform
+    from ..pose import pose_to_transform
     from ..statics import solve_contact_forces
     from ..surfaces import Plane
     from .common import load_model, pad_from, slope
@@ -74,12 +72,12 @@ def run(args) -> int:
     model = load_model(args.model)
     plane = Plane.incline(slope(args.slope_deg))
     T, feet = nominal_stance(model, plane)
-    contacts = _stance(args, model, plane, feet)
+    contacts = _stance(args, model, feet)
     Q = model.nominal_robot_q()
     if args.pose is not None or args.contacts:
         target = T if args.pose is None else pose_to_transform(args.pose)
         if args.pose is not None and args.frame == "substrate":
-            target = compose(plane.rotation, np.array(plane.point)) @ target
+            target = plane.frame() @ target
         res = solve_body_pose(model, target, contacts, substrate=plane, q0=Q, T0=T)
         if res.status is Status.INFEASIBLE:
             print(f"spidersym: error: no pose holds this stance: {res.reason}", file=sys.stderr)

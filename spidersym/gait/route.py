@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .._validate import scalar
+from .._validate import as_float_array, scalar
 from ..errors import ValidationError
 from ..surfaces import Cylinder, Plane, Surface, Terrain
 from .params import GaitParams
@@ -29,7 +29,7 @@ def plane_route(plane: Plane, params: GaitParams, sched: ContactSchedule, height
     """The path on a plane and its cycles: ``direction`` for ``cycles``, or to ``target``, or through ``waypoints``."""
     cycle_time = sched.n_slots * params.slot_time
     if waypoints is not None:
-        pts = np.asarray(waypoints, dtype=np.float64)
+        pts = as_float_array(waypoints, "waypoints")
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1 or not np.isfinite(pts).all():
             raise ValidationError(f"waypoints must be (m, 2) finite points of the surface's plane [m], got shape {pts.shape}")
         pts = np.vstack([[0.0, 0.0], pts])

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import vector
-from ..backends import Backend
+from ..backends import Backend, backend_for
 from ..errors import ValidationError
 from ..model import SpiderModel
 from ..pose import as_transform
@@ -180,8 +180,7 @@ class BodyPoseProblem:
         """Validate the inputs (see :func:`spidersym.optimize.solve_body_pose`)."""
         if not isinstance(model, SpiderModel):
             raise ValidationError(f"model must be a SpiderModel, got {type(model).__name__}")
-        if backend is not None and not isinstance(backend, Backend):
-            raise ValidationError(f"backend must be a spidersym Backend, got {type(backend).__name__}")
+        backend = backend_for(model, backend)
         T = as_transform(target, "target")
         bound = as_stance(stance, substrate).bind(model)
         terms = _terms(terms, Term, "terms", default_terms)
@@ -201,7 +200,7 @@ class BodyPoseProblem:
         else:
             posture = model.robot_joints(posture, "swing_posture")
         targets = _swing_targets(model, bound, swing_targets)
-        problem = cls(model, backend or model.backend, T, bound, terms, limits, targets, posture, q0_arr)
+        problem = cls(model, backend, T, bound, terms, limits, targets, posture, q0_arr)
         problem._check()
         return problem
 

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 
 from ..backends import Backend
 from ..model import SpiderModel
+from ..pose import difference
 from ..stance import Stance
 from ..surfaces import Surface
 from .held import solve_held
@@ -84,7 +85,7 @@ def solve_problem(problem: BodyPoseProblem, *, T0: ArrayLike | None = None, solv
             return result_of(problem, Status.OPTIMAL, T, Q, beta, candidates, iterations, start)
     iterations, met = 0, False
     run = dict(solver=solver, options=opts, max_iter=max_iter, workspace=workspace)
-    if problem.target_first and np.max(np.abs(linearize(problem, T, Q).error)) <= NEAR:  # near the target: held from the start
+    if problem.target_first and np.max(np.abs(difference(problem.T_target, T))) <= NEAR:  # near the target: held from the start
         T, Q, iterations, solved, lin = sqp(held, T, Q, candidates, target_tol=-1.0, **run)
         met = solved and np.max(np.abs(lin.error)) <= target_tol
     if not met:

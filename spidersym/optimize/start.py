@@ -35,9 +35,8 @@ def stance_feet(problem: BodyPoseProblem, T: Array, Q: Array) -> tuple[Array, Ar
     joints ``Q (n_legs, 4)`` at body pose ``T``."""
     st = problem.stance
     R, p = T[:3, :3], T[:3, 3]
-    Tb, _, _ = problem.backend.robot_kinematics(Q)
     beta, _, _ = problem.backend.legs_approach(st.legs, Q[st.legs], st.normals @ R)
-    return Tb[st.legs, :3, 3] @ R.T + p, beta
+    return problem.backend.robot_fk(Q)[st.legs] @ R.T + p, beta
 
 
 def at_target(problem: BodyPoseProblem, Q: Array, beta: Array, candidates: NDArray[np.intc],

@@ -18,6 +18,7 @@ from .osqp_session import QPWorkspace
 from .problem import BodyPoseProblem
 from .result import BodyPoseResult, Status
 from .solve import result_of, solve_problem
+from .solve import solver_options as solve_options
 from .start import at_target, stance_feet
 from .terms import Limit, Term
 
@@ -79,6 +80,7 @@ class BodyPoseTracker:
             self._beta = self._problem.admissible_beta(stance_feet(self._problem, self._T, self._Q)[1])
         self.solver = solver
         self._options = dict(solver_options or {})
+        self._held_options = solve_options(solver, self._options)  # (the held QP's, as solve_body_pose's)
         self.max_iter = max_iter
         self.workspace = workspace if workspace is not None else QPWorkspace()
         #: How the calls went: ``"tracked"`` (the held QP from the previous solution) or ``"full"`` solves.
@@ -98,8 +100,12 @@ class BodyPoseTracker:
         start = time.perf_counter()
         T = as_transform(target, "target") if checked else target
         problem = self._problem.retarget(T)
-        result = self._tracked(problem, start) if self._beta is not None and self._held.held_form else None
-        if result is None:
+        tracked = self._tracked(problem, start) if self._beta is not None and self._held.held_form else None
+        if tracked is not None:
+            result, beta = tracked
+            if result.status is not Status.INFEASIBLE:  # (the angles move on with the joints they belong to)
+                self._beta_before, self._beta = self._beta, beta
+        else:
             result = solve_problem(problem, T0=self._T, solver=self.solver, options=self._options, max_iter=self.max_iter,
                                    workspace=self.workspace, start=start)
             self.counts["full"] += 1
@@ -112,8 +118,9 @@ class BodyPoseTracker:
             self._T, self._Q = result.T_world_body, result.q
         return result
 
-    def _tracked(self, problem: BodyPoseProblem, start: float) -> BodyPoseResult | None:
-        """The held solve from the extrapolated start, or ``None`` where that start does not exist."""
+    def _tracked(self, problem: BodyPoseProblem, start: float) -> tuple[BodyPoseResult, NDArray[np.float64]] | None:
+        """The held solve from the extrapolated start and its stance approach angles, or ``None`` where that start
+        does not exist."""
         held = self._held = self._held.retarget(problem.T_target)  # (kept: its cached properties carry on)
         if self._beta_before is None:
             state = at_target(held, self._Q, self._beta, self._candidates)
@@ -123,10 +130,9 @@ class BodyPoseTracker:
         if state is None:
             return None
         out = solve_held(held, state.q, self._candidates, start=state, max_iter=self.max_iter, solver=self.solver,
-                         options=self._options)
+                         options=self._held_options)
         if out is None:
             return None
         Q, beta, iterations = out
         self.counts["tracked"] += 1
-        self._beta_before, self._beta = self._beta, beta
-        return result_of(problem, Status.OPTIMAL, problem.T_target, Q, beta, self._candidates, iterations, start)
+        return result_of(problem, Status.OPTIMAL, problem.T_target, Q, beta, self._candidates, iterations, start), beta

@@ -23,14 +23,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import scalar, vector
-from ..backends import Backend
+from ..backends import Backend, backend_for
 from ..backends.c.statics import unpack, warm_state
 from ..errors import ContactError, SolverError, ValidationError
 from ..model import SpiderModel
 from ..pose import as_transform
 from ..stance import Stance, as_stance
 from ..surfaces import Surface
-from .pad import Pad, pads_for
+from .pad import Pad, capacities_of, pads_for
 from .qp import EPS, FACETS, contact_qp
 from .series import StaticsSeries, feet_figures, limit_name, solve_series
 from .series import tol as _tol
@@ -140,7 +140,7 @@ class ContactForceSolver:
         if not isinstance(model, SpiderModel):
             raise ValidationError(f"model must be a SpiderModel, got {type(model).__name__}")
         self.model = model
-        self.backend = backend or model.backend
+        self.backend = backend_for(model, backend)
         self.pad = pad
         pads_for(model, np.arange(model.n_legs, dtype=np.intc), pad)  # validated once
         self.gravity = vector(gravity, "gravity", 3)
@@ -204,12 +204,12 @@ class ContactForceSolver:
                 prep.kernel.caps[:] = np.stack([pull, shear, mu], axis=1)
             ok, out = prep.kernel(T, Q)
             return self._wrap(prep, out, ok, pull, shear, mu)
-        Tb, Jb, _ = backend.robot_kinematics(Q)
+        _, Jb, _ = backend.robot_kinematics(Q)
         tau_g, com_body = backend.robot_gravity(Q, R.T @ self.gravity)
         com = R @ com_body + p
         qp = contact_qp(st.points, prep.frames, pull, shear, mu, com, self.mass * self.gravity, self.facets)
         x = self._solve(qp, prep.warm)
-        return self._result(st, prep.frames, Q, R, Jb, tau_g, com, qp, x, pull, shear, mu)
+        return self._result(st, prep.frames, R, Jb, tau_g, com, qp, x, pull, shear, mu)
 
     def _prepare(self, stance: Stance) -> _Prepared:
         """The stance bound once: its legs, frames, pads (and capacities where no approach factor scales them), the
@@ -224,9 +224,7 @@ class ContactForceSolver:
             raise ValidationError(f"{len(st)} stance feet: at least 3 are needed for the statics")
         frames = np.ascontiguousarray(stance.frames[np.argsort([model.leg_index(leg) for leg in stance.legs], kind="stable")])
         pads = pads_for(model, st.legs, self.pad)
-        caps = None if any(p.approach_factor for p in pads) else (  # (no factor: the capacities at no angle, once)
-            *(np.array([float(c) for c in col]) for col in zip(*(p.capacities() for p in pads))),
-            np.array([p.friction for p in pads]))
+        caps = None if any(p.approach_factor for p in pads) else capacities_of(pads)  # (no factor: once)
         warm = self.warm_start(tuple(st.legs.tolist()))
         kernel = None
         if self.fused:
@@ -252,8 +250,7 @@ class ContactForceSolver:
 
     def _capacities(self, st, pads, Q: Array, R: Array) -> tuple[Array, Array, Array]:
         beta, _, _ = self.backend.legs_approach(st.legs, Q[st.legs], st.normals @ R)
-        caps = [p.capacities(b if p.approach_factor else None) for p, b in zip(pads, beta)]
-        return (np.array([float(c[0]) for c in caps]), np.array([float(c[1]) for c in caps]), np.array([p.friction for p in pads]))
+        return capacities_of(pads, beta)
 
     def _solve(self, qp, warm: list) -> Array | None:
         if self.solver == "exact":
@@ -272,7 +269,7 @@ class ContactForceSolver:
         A = qp.C[:6]
         return x + A.T @ np.linalg.lstsq(A @ A.T, qp.b[:6] - A @ x, rcond=None)[0]  # the equalities to rounding
 
-    def _result(self, st, frames, Q, R, Jb, tau_g, com, qp, x, pull, shear, mu) -> ContactForces:
+    def _result(self, st, frames, R, Jb, tau_g, com, qp, x, pull, shear, mu) -> ContactForces:
         model = self.model
         n = model.n_legs
         forces = np.zeros((n, 3))

@@ -22,7 +22,7 @@ from .._validate import scalar
 from ..defaults import LIFTOFF_BETA, SUPPORT_BETA
 from ..errors import ValidationError
 
-__all__ = ["Pad", "approach_factor", "pads_for", "OPTIMUM_BETA", "DETACH_BETA"]
+__all__ = ["Pad", "approach_factor", "pads_for", "capacities_of", "OPTIMUM_BETA", "DETACH_BETA"]
 
 #: The approach angle of the largest adhesion (Gao's 30°) and the one where it vanishes (detachment, 70°) [rad].
 OPTIMUM_BETA = SUPPORT_BETA
@@ -108,3 +108,14 @@ def pads_for(model, legs, pad: Pad | Mapping | None) -> list[Pad]:
                 raise ValidationError(f"pads must be spidersym.statics.Pad values, got {type(p).__name__}")
         return out
     raise ValidationError(f"pad must be a Pad, a mapping leg -> Pad, or None, got {type(pad).__name__}")
+
+
+def capacities_of(pads: list[Pad], beta: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Pull-off and shear capacities [N] and friction coefficients of the pads ``(g,)`` at approach angles
+    ``beta (..., g)`` [rad] (``None``: no angle, the factor off), each ``(..., g)`` (:meth:`Pad.capacities`)."""
+    b = None if beta is None else np.asarray(beta, dtype=np.float64)
+    shape = (() if b is None else b.shape[:-1]) + (len(pads),)
+    pull, shear = np.empty(shape), np.empty(shape)
+    for i, pad in enumerate(pads):
+        pull[..., i], shear[..., i] = pad.capacities(None if b is None else b[..., i])
+    return pull, shear, np.broadcast_to(np.array([p.friction for p in pads], dtype=np.float64), shape).copy()

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..surfaces import contact_rotation
-from .pad import pads_for
+from .pad import capacities_of, pads_for
 from .qp import contact_qps, pyramid_gauge
 
 if TYPE_CHECKING:
@@ -176,14 +176,10 @@ def _fused_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArr
 
 
 def _capacities(solver, pads, legs, Q, R, normals) -> tuple[Array, Array, Array]:
-    """Each pose's pad capacities ``(m, g)``: pull-off, shear [N], friction."""
-    m = len(Q)
-    pull = np.tile([p.pull_off for p in pads], (m, 1)).astype(np.float64)
-    shear = np.tile([p.shear for p in pads], (m, 1)).astype(np.float64)
-    mu = np.tile([p.friction for p in pads], (m, 1)).astype(np.float64)
+    """Each pose's pad capacities ``(m, g)``: pull-off, shear [N], friction (the approach angles only where a pad has
+    the factor)."""
+    beta = np.zeros((len(Q), len(pads)))
     for i, (k, pad) in enumerate(zip(legs.tolist(), pads)):
         if pad.approach_factor:
-            beta = solver.backend.leg_approach(k, Q[:, k], np.einsum("mji,mj->mi", R, normals[:, i]))[0]
-            caps = [pad.capacities(b) for b in beta.tolist()]
-            pull[:, i], shear[:, i] = [c[0] for c in caps], [c[1] for c in caps]
-    return pull, shear, mu
+            beta[:, i] = solver.backend.leg_approach(k, Q[:, k], np.einsum("mji,mj->mi", R, normals[:, i]))[0]
+    return capacities_of(pads, beta)

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ...errors import CodegenError, ValidationError
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
 from .binding import Binding, load_binding, make_params
-from .signatures import ERRORS
+from .signatures import CODES, ERRORS
 from .statics import StaticsKernel, statics_batch
 
 __all__ = ["CBackend", "PARALLEL_MIN"]
@@ -23,8 +23,7 @@ PARALLEL_MIN = 20_000
 _MEANING = {value: doc for _, value, doc in ERRORS}
 _DOUBLES = "double[]"
 _ND, _F64, _INTC, _tuple = np.ndarray, np.dtype(np.float64), np.dtype(np.intc), tuple.__new__
-_EINPUT = -4
-_EINFEASIBLE = 3
+_EINPUT, _EINFEASIBLE = CODES["EINPUT"], CODES["EINFEASIBLE"]
 
 
 def _c(a, lead: tuple[int, ...], tail: tuple[int, ...]) -> NDArray[np.float64]:

@@ -41,6 +41,8 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
     ("EINTERNAL", -3, "a kernel failed"),
     ("EINPUT", -4, "an input that is NaN or infinite, a rotation that is not orthonormal, or a normal that is not a unit vector"),
 )
+#: The codes by name (``CODES["EINFEASIBLE"]``).
+CODES = {name: value for name, value, _ in ERRORS}
 
 
 @dataclass(frozen=True)

@@ -14,13 +14,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from .signatures import CODES
+
 if TYPE_CHECKING:
     from .backend import CBackend
 
 __all__ = ["StaticsKernel", "statics_batch", "unpack", "out_size", "warm_state"]
 
 Array = NDArray[np.float64]
-_EINFEASIBLE = 3
+_EINFEASIBLE = CODES["EINFEASIBLE"]
 
 
 def out_size(n_legs: int) -> int:

@@ -71,17 +71,18 @@ def save_trajectory(traj: Trajectory, path: str | os.PathLike[str]) -> None:
 
 
 def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animation: bool = False, figures: bool = True,
-                  what: str = "--out", painter: Painter | None = None) -> Path:
+                  what: str = "--out", painter: Painter | None = None, run_summary: dict | None = None) -> Path:
     """Write the run's files into ``out_dir``, whole or not at all (:func:`spidersym.output_folder.output_folder`):
-    the trajectory and summary, the four figures unless ``figures`` is false, the animation where asked; returns
-    the folder. The figures are drawn here, or by ``painter`` into the staged folder before it is swapped in."""
+    the trajectory and summary (``run_summary`` where the caller has made it already, else :func:`summary`), the four
+    figures unless ``figures`` is false, the animation where asked; returns the folder. The figures are drawn here, or
+    by ``painter`` into the staged folder before it is swapped in."""
     jobs = figure_jobs(figures=figures, animation=animation)
     with output_folder(out_dir, what) as stage:
         try:
             if painter is not None and jobs:
                 painter.begin(traj, stage, jobs)  # (drawing elsewhere while the files below are written)
             save_trajectory(traj, stage / "trajectory.npz")
-            (stage / "summary.json").write_text(json.dumps(summary(traj), indent=2) + "\n")
+            (stage / "summary.json").write_text(json.dumps(summary(traj) if run_summary is None else run_summary, indent=2) + "\n")
             if painter is None:
                 for job in jobs:
                     job.draw(traj, stage / job.name)
