@@ -3,7 +3,11 @@
 Run:  python benchmarks/main_job.py [--runs 5]
 
 - ``spidersym simulate --slope-deg 30 --cycles 3 --out DIR``: median of ``--runs`` runs with the compiled library
-  cached, and one run on a fresh cache (a new ``$SPIDERSYM_CACHE``: the C built first);
+  cached, and one run on a fresh cache (a new ``$SPIDERSYM_CACHE``: the C built first). Python's bytecode is cached
+  as Python does by default (written at a module's first import; pip writes it at a non-editable install), into a
+  folder of the benchmark's own (``$PYTHONPYCACHEPREFIX``), whatever the shell says; where the shell sets
+  ``PYTHONDONTWRITEBYTECODE`` (an editable install then compiles every module of the package at every run), the
+  command is also timed as the shell runs it;
 - the same run in one process (as where it cannot fork), split into its parts (imports, the walk with its statics,
   Matplotlib's import, the files and the figures);
 - the same with ``--no-figures`` (median of ``--runs``): what the figure processes add;
@@ -31,7 +35,18 @@ def wall(args: list[str], env: dict | None = None) -> float:
     return time.perf_counter() - t
 
 
-def parts(out: Path) -> None:
+def bytecode_cached(tmp: Path) -> dict[str, str]:
+    """The environment with Python's bytecode written and read as by default, in a folder under ``tmp``."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(tmp / "bytecode")
+    return env
+
+
+def spread(times: list[float]) -> str:
+    return f"{statistics.median(times):.2f} s median of {len(times)} (range {min(times):.2f}..{max(times):.2f} s)"
+
+
+def parts(out: Path, env: dict[str, str]) -> None:
     code = f"""
 import time
 t0 = time.perf_counter()
@@ -50,7 +65,7 @@ t4 = time.perf_counter()
 print(f"in one process: imports {{t1 - t0:.2f}} s, the walk with its statics {{t2 - t1:.2f}} s, Matplotlib's import {{t3 - t2:.2f}} s, "
       f"files and figures {{t4 - t3:.2f}} s")
 """
-    subprocess.run([sys.executable, "-c", code], check=True)
+    subprocess.run([sys.executable, "-c", code], check=True, env=env)
 
 
 def importtime() -> None:
@@ -74,17 +89,21 @@ def main() -> int:
     print("load average (1, 5, 15 min) before: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        wall([*COMMAND, "--out", str(tmp / "warm")])  # (the library built or found)
-        cached = [wall([*COMMAND, "--out", str(tmp / f"run{i}")]) for i in range(args.runs)]
-        fresh = wall([*COMMAND, "--out", str(tmp / "fresh")], env=dict(os.environ, SPIDERSYM_CACHE=str(tmp / "cache")))
-        bare = [wall([*COMMAND, "--no-figures", "--out", str(tmp / f"bare{i}")]) for i in range(args.runs)]
-        helps = [wall(["--help"]) for _ in range(10)]
-        print(f"spidersym {' '.join(COMMAND)} --out DIR: {statistics.median(cached):.2f} s median of {args.runs} "
-              f"(range {min(cached):.2f}..{max(cached):.2f} s) with the library cached; {fresh:.2f} s on a fresh cache")
-        print(f"the same with --no-figures: {statistics.median(bare):.2f} s median of {args.runs} "
-              f"(range {min(bare):.2f}..{max(bare):.2f} s)")
+        env = bytecode_cached(tmp)
+        wall([*COMMAND, "--out", str(tmp / "warm")], env)  # (the library built or found, the bytecode written)
+        cached = [wall([*COMMAND, "--out", str(tmp / f"run{i}")], env) for i in range(args.runs)]
+        fresh = wall([*COMMAND, "--out", str(tmp / "fresh")], env=dict(env, SPIDERSYM_CACHE=str(tmp / "cache")))
+        bare = [wall([*COMMAND, "--no-figures", "--out", str(tmp / f"bare{i}")], env) for i in range(args.runs)]
+        helps = [wall(["--help"], env) for _ in range(10)]
+        print(f"spidersym {' '.join(COMMAND)} --out DIR: {spread(cached)} with the library and the bytecode cached; "
+              f"{fresh:.2f} s on a fresh library cache")
+        print(f"the same with --no-figures: {spread(bare)}")
         print(f"spidersym --help: {statistics.median(helps) * 1e3:.0f} ms median of 10")
-        parts(tmp / "parts")
+        if os.environ.get("PYTHONDONTWRITEBYTECODE"):
+            shell = [wall([*COMMAND, "--out", str(tmp / f"shell{i}")]) for i in range(args.runs)]
+            print(f"as this shell runs it (PYTHONDONTWRITEBYTECODE is set: the package's modules compiled at every run "
+                  f"unless their bytecode is there): {spread(shell)}")
+        parts(tmp / "parts", env)
     importtime()
     print("load average (1, 5, 15 min) after: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     return 0

@@ -22,9 +22,9 @@ from PIL import Image
 
 from spidersym import SpiderModel
 from spidersym.cli import EXIT, main
-from spidersym.cli.figure_workers import share
+from spidersym.cli.figure_workers import pack, share
 from spidersym.gait import simulate
-from spidersym.gait.outputs import FIGURES, FigureJob
+from spidersym.gait.outputs import FIGURES, FigureJob, figure_data
 from spidersym.surfaces import Cylinder
 
 QUICK = ("--dt", "0.05", "--cycles", "1", "--quiet")
@@ -189,6 +189,43 @@ def test_a_trajectory_pickles_whole_without_its_library_handle():
             assert np.array_equal(getattr(back, field), getattr(traj, field)), field
         assert type(back.plan.backend) is type(traj.plan.backend)  # the model's again, rebuilt
         assert back.slip_events() == traj.slip_events()
+
+UNPACK = """
+import pickle, sys
+folder, shares = pickle.loads(sys.stdin.buffer.read())
+walk = sorted(m for m in sys.modules if m.startswith("spidersym.") and m not in ("spidersym.walk_figures", "spidersym._version"))
+print(folder, [[name for name, _, _ in part] for part in shares], walk)
+"""
+
+
+def test_the_four_figures_travel_as_plain_arrays_needing_none_of_the_walks_modules(tmp_path):
+    traj = simulate(SpiderModel.default(), slope=np.radians(90), cycles=1, dt=0.05)
+    work = pack(traj, tmp_path, FIGURES, 2)
+    done = subprocess.run([sys.executable, "-c", UNPACK], input=work, capture_output=True, check=True)
+    # forces + gait and angles + torques, by cost; unpickled with spidersym.walk_figures alone (and its package)
+    assert done.stdout.decode().split() == [str(tmp_path), "[['forces.png',", "'gait.png'],", "['angles.png',",
+                                            "'torques.png']]", "[]"]
+
+
+def test_figure_data_is_what_the_trajectory_says(tmp_path):
+    traj = simulate(SpiderModel.default(), slope=np.radians(90), cycles=1, dt=0.05)
+    d = figure_data(traj)
+    n = traj.model.n_legs
+    assert d.order == (0, 1, 2, 3, 7, 6, 5, 4)  # left front to back, then right front to back
+    for name, runs in d.phase_runs.items():  # every tick of a phase in exactly one run, none of another phase
+        mask = np.zeros_like(traj.phase, dtype=bool)
+        for k, i, j in runs:
+            assert not mask[i : j + 1, k].any()
+            mask[i : j + 1, k] = True
+        code = {"support": 0, "detach": 1, "preload": 4, "drag": 5}[name]
+        assert np.array_equal(mask, traj.phase == code), name
+    assert np.allclose(d.margin_deg, np.degrees(np.minimum(traj.q - traj.model.lower, traj.model.upper - traj.q).min(axis=-1)))
+    normal = np.sum(traj.force * traj.normal, axis=-1)
+    assert np.allclose(d.force_normal, normal)
+    assert np.allclose(d.force_shear, np.linalg.norm(traj.force - normal[..., None] * traj.normal, axis=-1))
+    assert d.pull_off.shape == d.shear_capacity.shape == d.friction.shape == (n,)
+    assert d.slip_spans == tuple((ev["t_start"], ev["t_end"]) for ev in traj.slip_events())
+
 
 
 # ---------------------------------------------------------------------------------------------------- failures

@@ -1,10 +1,12 @@
 """``simulate``'s figures drawn beside the walk, in processes of their own.
 
 Matplotlib's import (about 0.4 s) and the four figures (about 0.5 s) would take longer than the walk itself. So
-before the walk the command forks a figure process, which imports Matplotlib (and draws a tiny figure, to load its
-PNG writer and font) while the walk runs; when the walk is done it gets the trajectory, pickled, through a pipe,
-forks one sibling per further core, and each draws its share of the figures into the output folder's staging
-folder, which is swapped in once every figure is there (:func:`spidersym.gait.outputs.write_outputs`).
+at its start, before it imports the walk's modules, the command forks a figure process, which imports Matplotlib and
+:mod:`spidersym.walk_figures` (and draws a tiny figure, to load its PNG writer and font) while the command imports
+and walks. When the walk is done the figure process gets, pickled through a pipe, what each figure shows (plain
+arrays, :func:`spidersym.gait.outputs.figure_data`; the trajectory itself only for the animation), forks one
+sibling per further core, and each draws its share of the figures into the output folder's staging folder, which
+is swapped in once every figure is there (:func:`spidersym.gait.outputs.write_outputs`).
 
 - A figure process' error comes back as one line (:class:`FigureError`); the staged folder goes.
 - Every way out of the command (an error, SIGTERM, Ctrl-C) kills the figure processes (their own process group,
@@ -26,9 +28,9 @@ import pickle
 import signal
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..errors import SpiderSymError, SpiderSymWarning
 from ..output_folder import deferred_signals
@@ -37,7 +39,11 @@ if TYPE_CHECKING:
     from ..gait.outputs import FigureJob
     from ..gait.trajectory import Trajectory
 
-__all__ = ["FigureError", "FigureWorkers", "share", "start_figure_workers"]
+__all__ = ["FigureError", "FigureWorkers", "pack", "share", "start_figure_workers"]
+
+
+#: A figure as sent to a figure process: its file's name, the function that draws it, and what that function takes.
+Sent = tuple[str, Callable[[Any, Path], None], Any]
 
 
 class FigureError(SpiderSymError):
@@ -54,6 +60,23 @@ def share(jobs: Sequence[FigureJob], n: int) -> list[list[FigureJob]]:
         shares[i].append(job)
         loads[i] += job.cost
     return shares
+
+
+def pack(traj: Trajectory, folder: Path, jobs: Sequence[FigureJob], n: int) -> bytes:
+    """The work of ``n`` figure processes, pickled: ``(folder, shares)``, each share a list of :data:`Sent` (the four
+    figures carry plain arrays only, so that unpickling them imports none of the walk's modules).
+
+    Raises:
+        FigureError: the work does not pickle.
+    """
+    from ..gait.outputs import job_inputs
+
+    inputs = {job.name: what for job, what in zip(jobs, job_inputs(traj, jobs))}
+    shares = [[(job.name, job.draw, inputs[job.name]) for job in part] for part in share(jobs, n)]
+    try:
+        return pickle.dumps((Path(folder), shares), protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError) as exc:  # (e.g. a plan on a backend of its own)
+        raise FigureError(f"the run cannot be sent to the figure processes: {_one_line(exc)}") from exc
 
 
 def _cpus() -> int:
@@ -130,13 +153,10 @@ class FigureWorkers:
         self.cancel()
 
     def begin(self, traj: Trajectory, folder: Path, jobs: Sequence[FigureJob]) -> None:
-        """Hand the trajectory and the figures to draw into ``folder`` to the figure processes."""
+        """Hand the figures to draw into ``folder`` to the figure processes: for each, its name, its ``draw`` and what
+        it draws (:func:`~spidersym.gait.outputs.job_inputs`: plain arrays for the four figures)."""
         self._jobs = [job.name for job in jobs]
-        try:
-            payload = pickle.dumps((traj, Path(folder), share(jobs, _cpus())), protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:  # (e.g. a plan on a backend of its own)
-            raise FigureError(f"the run cannot be sent to the figure processes: {_one_line(exc)}") from exc
-        view = memoryview(payload)
+        view = memoryview(pack(traj, folder, jobs, _cpus()))
         try:
             while view:
                 view = view[os.write(self._data, view):]
@@ -223,8 +243,11 @@ def _child_signals() -> None:
 
 
 def _warm_up() -> None:
-    """Matplotlib imported, its PNG writer and its font loaded: once, for every figure process."""
+    """Matplotlib and the figures' module imported, its PNG writer and its font loaded: once, for every figure
+    process (which imports nothing of the walk's to draw the four figures: they come as plain arrays)."""
     from matplotlib.figure import Figure
+
+    from .. import walk_figures  # noqa: F401  (what the figures' payload names)
 
     fig = Figure(figsize=(1.0, 1.0))
     fig.add_subplot().set_title("t [s]")
@@ -249,18 +272,18 @@ def _first(data: int, results: int) -> None:
         if not chunks:  # the command ended without figures to draw (or has gone)
             code = 0
             return
-        traj, folder, shares = pickle.loads(b"".join(chunks))
+        folder, shares = pickle.loads(b"".join(chunks))
         siblings = []
         for jobs in shares[1:]:
             pid = os.fork()
             if pid == 0:
-                _sibling(traj, folder, jobs, results)  # never returns
+                _sibling(folder, jobs, results)  # never returns
             siblings.append((pid, jobs))
-        code = _draw(traj, folder, shares[0], results)
+        code = _draw(folder, shares[0], results)
         for pid, jobs in siblings:
             status = os.waitpid(pid, 0)[1]
             if status != 0:
-                _report(results, f"lost {', '.join(j.name for j in jobs)}\t{_ended(status)}")
+                _report(results, f"lost {', '.join(name for name, _, _ in jobs)}\t{_ended(status)}")
                 code = 1
     except BaseException as exc:  # (to the command, as one line: a figure process never returns into its stack)
         _report(results, f"error -\t{_one_line(exc)}")
@@ -268,21 +291,21 @@ def _first(data: int, results: int) -> None:
         os._exit(code)
 
 
-def _sibling(traj: Trajectory, folder: Path, jobs: Sequence[FigureJob], results: int) -> None:
+def _sibling(folder: Path, jobs: Sequence[Sent], results: int) -> None:
     code = 1
     try:
-        code = _draw(traj, folder, jobs, results)
+        code = _draw(folder, jobs, results)
     finally:
         os._exit(code)
 
 
-def _draw(traj: Trajectory, folder: Path, jobs: Sequence[FigureJob], results: int) -> int:
+def _draw(folder: Path, jobs: Sequence[Sent], results: int) -> int:
     """Draw ``jobs`` into ``folder``, each reported to the command; the exit code (1: one failed, the rest not drawn)."""
-    for job in jobs:
+    for name, draw, what in jobs:
         try:
-            job.draw(traj, folder / job.name)
+            draw(what, folder / name)
         except BaseException as exc:  # (to the command, as one line)
-            _report(results, f"error {job.name}\t{_one_line(exc)}")
+            _report(results, f"error {name}\t{_one_line(exc)}")
             return 1
-        _report(results, f"done {job.name}")
+        _report(results, f"done {name}")
     return 0

@@ -124,24 +124,27 @@ def run(args) -> int:
     terrain = _terrain(args)
     sigma = slope(30.0 if args.slope_deg is None else args.slope_deg) if terrain is None else 0.0
     check_output_folder(args.out)  # (before the run: a bad folder fails at once)
-    model = load_model(args.model)
-    waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
-    progress = progress_or_none(args.quiet, "simulating", then="statics and files")
-    with progress if progress is not None else contextlib.nullcontext():
-        from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
-        from ..gait.outputs import summary, write_outputs
-        from .figure_workers import start_figure_workers
+    import numpy  # noqa: F401  (before the fork: the figure process needs it too, and inherits it)
 
-        params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
-                            preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
-        pad = pad_from(args)
-        # the figures' processes start now: Matplotlib's import runs beside the walk (docs/benchmarks.md)
-        painter = start_figure_workers() if args.animate or not args.no_figures else None
-        with painter if painter is not None else contextlib.nullcontext():
+    from .figure_workers import start_figure_workers
+
+    # the figures' process starts now, before the walk's modules are imported: Matplotlib's import runs beside
+    # them and the walk (docs/benchmarks.md); every way out of the block below stops it
+    painter = start_figure_workers() if args.animate or not args.no_figures else None
+    with painter if painter is not None else contextlib.nullcontext():
+        model = load_model(args.model)
+        waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
+        progress = progress_or_none(args.quiet, "simulating", then="statics and files")
+        with progress if progress is not None else contextlib.nullcontext():
+            from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
+            from ..gait.outputs import summary, write_outputs
+
+            params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
+                                preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
             traj = simulate(
                 model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
                 dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
-                gait=args.gait, pad=pad, terrain=terrain, posture=args.posture, progress=progress,
+                gait=args.gait, pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
             )
             s = summary(traj)
             write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, painter=painter,

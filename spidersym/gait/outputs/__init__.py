@@ -2,8 +2,8 @@
 
 from .animation import animate
 from .clearance import leg_clearance
-from .figures import plot_angles, plot_forces, plot_gait, plot_torques
-from .files import FIGURES, OUTPUTS, FigureJob, Painter, figure_jobs, save_trajectory, write_outputs
+from .figures import figure_data, plot_angles, plot_forces, plot_gait, plot_torques
+from .files import FIGURES, OUTPUTS, FigureJob, Painter, figure_jobs, job_inputs, save_trajectory, write_outputs
 from .summary import summary
 
 __all__ = [
@@ -12,7 +12,9 @@ __all__ = [
     "FigureJob",
     "Painter",
     "animate",
+    "figure_data",
     "figure_jobs",
+    "job_inputs",
     "leg_clearance",
     "plot_angles",
     "plot_forces",

@@ -6,33 +6,38 @@ import json
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
+from ... import walk_figures
 from ...output_folder import output_folder
 from ..trajectory import Trajectory
 from .animation import animate
-from .figures import plot_angles, plot_forces, plot_gait, plot_torques
+from .figures import figure_data
 from .summary import summary
 
-__all__ = ["write_outputs", "save_trajectory", "figure_jobs", "FigureJob", "Painter", "OUTPUTS", "FIGURES"]
+__all__ = ["write_outputs", "save_trajectory", "figure_jobs", "job_inputs", "FigureJob", "Painter", "OUTPUTS", "FIGURES"]
 
 
 class FigureJob(NamedTuple):
-    """A drawn file of a run: its name, the function that draws it (``draw(traj, path)``), and its rough cost
-    relative to the others (to share the figures among processes)."""
+    """A drawn file of a run: its name; the function that draws it, ``draw(what, path)``; its rough cost relative to
+    the others (to share the figures among processes); and ``prepare(traj)``, which gives the ``what`` that ``draw``
+    takes (``None``: the trajectory itself). A figure process needs only ``draw``'s module and ``what``."""
 
     name: str
-    draw: Callable[[Trajectory, Path], None]
+    draw: Callable[[Any, Path], None]
     cost: float
+    prepare: Callable[[Trajectory], Any] | None = None
 
 
 #: The figures of a run (costs: the wall time of each in hundredths of a second, drawn alone after a figure process'
 #: warm-up, for the main job's run: forces 0.17-0.24 s, angles 0.15-0.16, torques 0.10-0.13, gait 0.08-0.20; two figure
 #: processes then draw forces + gait and angles + torques).
-FIGURES = (FigureJob("gait.png", plot_gait, 9.0), FigureJob("angles.png", plot_angles, 16.0),
-           FigureJob("forces.png", plot_forces, 20.0), FigureJob("torques.png", plot_torques, 12.0))
+FIGURES = (FigureJob("gait.png", walk_figures.draw_gait, 9.0, figure_data),
+           FigureJob("angles.png", walk_figures.draw_angles, 16.0, figure_data),
+           FigureJob("forces.png", walk_figures.draw_forces, 20.0, figure_data),
+           FigureJob("torques.png", walk_figures.draw_torques, 12.0, figure_data))
 
 #: The animation of a run (``--animate``).
 ANIMATION = FigureJob("animation.gif", animate, 60.0)
@@ -57,6 +62,15 @@ class Painter(Protocol):
 def figure_jobs(*, figures: bool = True, animation: bool = False) -> list[FigureJob]:
     """The figures a run draws: the four of :data:`FIGURES` unless ``figures`` is false, the animation where asked."""
     return [*(FIGURES if figures else ()), *((ANIMATION,) if animation else ())]
+
+
+def job_inputs(traj: Trajectory, jobs: Sequence[FigureJob]) -> list[Any]:
+    """What each of ``jobs`` draws from ``traj`` (each ``prepare`` called once, its result shared)."""
+    made: dict[Callable | None, Any] = {None: traj}
+    for job in jobs:
+        if job.prepare not in made:
+            made[job.prepare] = job.prepare(traj)
+    return [made[job.prepare] for job in jobs]
 
 
 def save_trajectory(traj: Trajectory, path: str | os.PathLike[str]) -> None:
@@ -84,8 +98,8 @@ def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animatio
             save_trajectory(traj, stage / "trajectory.npz")
             (stage / "summary.json").write_text(json.dumps(summary(traj) if run_summary is None else run_summary, indent=2) + "\n")
             if painter is None:
-                for job in jobs:
-                    job.draw(traj, stage / job.name)
+                for job, what in zip(jobs, job_inputs(traj, jobs)):
+                    job.draw(what, stage / job.name)
             elif jobs:
                 painter.finish()
         finally:
