@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "SUPPORT_BETA_DEG", "WINDOW_DEG",
+__all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "C3_SNAP", "SUPPORT_BETA_DEG", "WINDOW_DEG",
            "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG"]
 
 #: The approach angle of touch-down and the optimum of support (Gao's 30°) [deg].
@@ -27,6 +27,11 @@ DETACH_BETA = math.radians(DETACH_BETA_DEG)
 
 #: The body origin's least height over a surface [m]: the body plate's half thickness.
 BODY_CLEARANCE = 0.005
+
+#: |cos(theta3)| within this of 1 is taken as exactly 1 (stretched / folded knee, sin theta3 = 0): one IK solution
+#: per side instead of two a few 1e-8 rad apart (the symbolic IK program and its NumPy post-processing alike).
+#: Moves the ankle by at most ``len_f len_t C3_SNAP / |P4|`` (~3e-14 m for the default model).
+C3_SNAP = 1e-12
 
 #: The default distance of a corner's face ahead of the body centre [m] (``--terrain corner``, sweeps).
 CORNER_DISTANCE = 0.6

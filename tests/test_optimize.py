@@ -10,7 +10,7 @@ import qpsolvers
 from spidersym import ContactError, Plane, SolverError, SpiderModel, ValidationError
 from spidersym.cli import main
 from spidersym.kinematics import nominal_stance
-from spidersym.optimize import BodyPoseProblem, QPWorkspace, Stance, Status, build_qp, linearize, solve_body_pose
+from spidersym.optimize import BodyPoseProblem, BodyPoseTracker, QPWorkspace, Stance, Status, build_qp, linearize, solve_body_pose
 from spidersym.optimize.terms import (
     ApproachAngle,
     ApproachWindow,
@@ -227,6 +227,12 @@ def test_a_stance_on_another_candidate_keeps_it():
         ({"q0": np.zeros((7, 4))}, ValidationError, r"q0 must have shape \(8, 4\)"),
         ({"terms": ["heavy"]}, ValidationError, "terms must be spidersym.optimize.terms.Term objects"),
         ({"contacts": [[0, 0, 0]]}, ValidationError, "stance must be a spidersym.stance.Stance or a mapping"),
+        ({"max_iter": 0}, ValidationError, "max_iter must be an integer from 1 to 10,000, got 0"),
+        ({"max_iter": 10**9}, ValidationError, "max_iter must be an integer from 1 to 10,000, got 1000000000"),
+        ({"max_iter": 2.5}, ValidationError, "max_iter must be an integer"),
+        ({"max_iter": True}, ValidationError, "max_iter must be an integer"),
+        ({"target_tol": np.nan}, ValidationError, "target_tol must be a finite positive residual"),
+        ({"target_tol": 0.0}, ValidationError, "target_tol must be a finite positive residual"),
     ],
 )
 def test_bad_input(kwargs, error, message):
@@ -234,6 +240,12 @@ def test_bad_input(kwargs, error, message):
     args = {"target": T0, "contacts": feet} | kwargs
     with pytest.raises(error, match=message):
         solve_body_pose(MODEL, args.pop("target"), args.pop("contacts"), substrate=plane, **args)
+
+
+def test_a_tracker_refuses_a_bad_iteration_cap():
+    plane, T0, feet = stance(0.0)
+    with pytest.raises(ValidationError, match="max_iter must be an integer from 1 to 10,000, got -3"):
+        BodyPoseTracker(MODEL, feet, substrate=plane, T0=T0, max_iter=-3)
 
 
 def test_bad_terms():

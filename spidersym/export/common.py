@@ -18,6 +18,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..defaults import BODY_CLEARANCE
 from ..dh import FREE_FLIGHT_TABLE, LENGTH_NAMES
 from ..model import LINK_RADIUS, SpiderModel
 
@@ -25,9 +26,9 @@ __all__ = ["SEGMENTS", "LegPlacement", "leg_placements", "segment_masses", "RADI
 
 #: Links moved by theta1..theta4 and the length each carries (None: the massless coxa).
 SEGMENTS = (("coxa", None), ("femur", "len_f"), ("tibia", "len_t"), ("metatarsus", "len_m"))
-#: Capsule radius of the leg segments [m] and the body plate's half-thickness [m].
+#: Capsule radius of the leg segments [m] and the body plate's half-thickness [m] (the body origin's least clearance).
 RADIUS = LINK_RADIUS
-BODY_HALF_THICKNESS = 0.005
+BODY_HALF_THICKNESS = BODY_CLEARANCE
 
 
 def attr(value: str) -> str:

@@ -27,7 +27,7 @@ from ..errors import ContactError, JointLimitError, SpiderSymError, UnreachableE
 from ..kernels import kernel
 from ..pose import as_transform, compose, invert, so3_log
 from ..surfaces import Plane, contact_rotation
-from .ik import Branch, Pitch, best_beta
+from .ik import Branch, Pitch, ankle_offset, best_beta
 
 __all__ = [
     "ContactSolution",
@@ -155,8 +155,7 @@ def _unreachable(model: ModelLike, k: int, T, p, b, n) -> UnreachableError:
         )
     phi, _ = model.backend.pitch(k, p_body, b, n_body)
     lo, hi = model.reach
-    radii = [float(kernel("leg_ik")(model.mount_angles[k], p_body, ph, model.lengths)["ankle_radius"][0]) for ph in phi]
-    off = [r - hi if r > hi else lo - r for r in radii]
+    radii, off = zip(*(ankle_offset(model, k, p_body, ph) for ph in phi))
     return UnreachableError(
         f"leg {name}: p_world = {np.round(p, 6).tolist()} m is out of reach at beta = {np.degrees(b):.4g} deg: with either "
         f"pitch ({np.degrees(phi[0]):.4g} or {np.degrees(phi[1]):.4g} deg) the ankle P4 would be {radii[0]:.6g} or "

@@ -14,14 +14,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import joints, scalar, unit_vector, vector
 from ..backends.base import ModelLike
+from ..defaults import C3_SNAP
 from ..errors import JointLimitError, UnreachableError, ValidationError
 from ..kernels import kernel
 from ..pose import as_transform
 
-__all__ = ["Branch", "Pitch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle", "best_beta", "C3_SNAP"]
+__all__ = ["Branch", "Pitch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle", "best_beta", "ankle_offset"]
 
-#: |cos(theta3)| within this of 1 counts as a stretched or folded knee (one solution per side).
-C3_SNAP = 1e-12
 
 
 class Branch(Enum):
@@ -175,11 +174,19 @@ def leg_ik(
     return q
 
 
+def ankle_offset(model: ModelLike, k: int, p_body: NDArray[np.float64], phi: float) -> tuple[float, float]:
+    """``(radius, distance)`` [m]: how far the ankle P4 of leg ``k`` would be from the hip for the body-frame foot
+    target ``p_body`` at pitch ``phi``, and by how much that lies outside the reachable annulus :attr:`reach`
+    (positive outside)."""
+    lo, hi = model.reach
+    radius = float(kernel("leg_ik")(model.mount_angles[k], p_body, phi, model.lengths)["ankle_radius"][0])
+    return radius, (radius - hi if radius > hi else lo - radius)
+
+
 def _out_of_reach(model: ModelLike, k: int, p: NDArray[np.float64], phi: float) -> UnreachableError:
     """The free-flight target ``p`` (body frame) with pitch ``phi`` puts the ankle outside its annulus: by how far [m]."""
     lo, hi = model.reach
-    radius = float(kernel("leg_ik")(model.mount_angles[k], p, phi, model.lengths)["ankle_radius"][0])
-    distance = radius - hi if radius > hi else lo - radius
+    radius, distance = ankle_offset(model, k, p, phi)
     name = model.leg_names[k]
     return UnreachableError(
         f"leg {name}: target p_body = {np.round(p, 6).tolist()} m with phi = {np.degrees(phi):.4g} deg is out of reach: "

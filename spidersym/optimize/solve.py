@@ -8,6 +8,7 @@ that reaches it) only the stance legs' redundant DOF remain: the held QP (:mod:`
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 
@@ -15,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..backends import Backend
+from ..errors import ValidationError
 from ..model import SpiderModel
 from ..pose import difference
 from ..stance import Stance
@@ -29,12 +31,25 @@ from .sqp import TARGET_TOL, sqp
 from .start import feasible_start, warm_start
 from .terms import Limit, Term
 
-__all__ = ["solve_body_pose", "solve_problem", "solver_options", "result_of", "NEAR", "PRIORITY"]
+__all__ = ["solve_body_pose", "solve_problem", "solver_options", "check_iterations", "result_of", "NEAR", "PRIORITY",
+           "MAX_ITER"]
 
 #: Within this of the target [m, rad] the target is held as a hard constraint from the start.
 NEAR = 0.02
 #: The secondary terms' scale while the target has priority.
 PRIORITY = 1e-6
+#: The most SQP iterations a solve may be given (a default solve takes a few; 50 is the default cap).
+MAX_ITER = 10_000
+
+
+def check_iterations(max_iter: int, target_tol: float = TARGET_TOL) -> None:
+    """Raise :class:`~spidersym.ValidationError` unless ``max_iter`` is an integer in ``1 .. MAX_ITER`` and
+    ``target_tol`` a finite positive residual [m, rad]."""
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or not 1 <= max_iter <= MAX_ITER:
+        raise ValidationError(f"max_iter must be an integer from 1 to {MAX_ITER:,}, got {max_iter!r}")
+    if isinstance(target_tol, bool) or not isinstance(target_tol, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(target_tol) or target_tol <= 0:
+        raise ValidationError(f"target_tol must be a finite positive residual [m, rad] (e.g. {TARGET_TOL:g}), got {target_tol!r}")
 
 
 def solver_options(solver: str, options: Mapping | None) -> dict:
@@ -143,8 +158,8 @@ def solve_body_pose(
         swing_posture: (4,) or (n_legs, 4) posture of the swing legs (default ``q0`` or nominal).
         solver: any qpsolvers backend name for the full QP (default ``"osqp"``).
         solver_options: extra keyword arguments for the QP solver.
-        max_iter: SQP iterations at most.
-        target_tol: target residual [m, rad] that counts as met.
+        max_iter: SQP iterations at most (1 .. :data:`MAX_ITER`).
+        target_tol: target residual [m, rad] that counts as met (finite, positive).
         workspace: a :class:`~spidersym.optimize.QPWorkspace` to keep OSQP set up between calls (the full QP solved
             by OSQP's own API instead of through qpsolvers; for repeated nearby solves).
         reduced: from a start at the target itself, solve the held QP in the stance legs' redundant DOF alone (the
@@ -160,6 +175,7 @@ def solve_body_pose(
         SolverError: the QP backend failed where a step must exist.
     """
     start = time.perf_counter()
+    check_iterations(max_iter, target_tol)
     problem = BodyPoseProblem.create(
         model, target, stance, substrate=substrate, q0=q0, terms=terms, limits=limits, hard=hard,
         swing_targets=swing_targets, swing_posture=swing_posture, backend=backend,

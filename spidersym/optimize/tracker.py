@@ -17,7 +17,7 @@ from .held import solve_held
 from .osqp_session import QPWorkspace
 from .problem import BodyPoseProblem
 from .result import BodyPoseResult, Status
-from .solve import result_of, solve_problem
+from .solve import check_iterations, result_of, solve_problem
 from .solve import solver_options as solve_options
 from .start import at_target, stance_feet
 from .terms import Limit, Term
@@ -66,6 +66,7 @@ class BodyPoseTracker:
         workspace: QPWorkspace | None = None,
         backend: Backend | None = None,
     ):
+        check_iterations(max_iter)
         start = np.eye(4) if T0 is None else as_transform(T0, "T0")
         self._problem = BodyPoseProblem.create(model, start, stance, substrate=substrate, q0=q0, terms=terms, limits=limits,
                                                swing_posture=swing_posture, backend=backend)

@@ -22,13 +22,13 @@ from functools import cache
 
 import sympy as sp
 
+from ..defaults import C3_SNAP
 from .chain import leg_frames
 from .program import Program, ProgramBuilder
 from .symbols import LENGTHS, THETA
 
 __all__ = [
     "C3_TOL",
-    "C3_SNAP",
     "YAW_AXIS_TOL",
     "BETA_TOL",
     "ZYZ_TOL",
@@ -47,10 +47,6 @@ __all__ = [
 
 #: |cos(theta3)| may exceed 1 by this much (rounding) and still count as reachable.
 C3_TOL = 1e-9
-#: |cos(theta3)| within this of 1 is taken as exactly 1 (stretched / folded knee, sin theta3 = 0):
-#: one solution per side instead of two a few 1e-8 rad apart. Moves the ankle by at most
-#: ``len_f len_t C3_SNAP / |P4|`` (~3e-14 m for the default model).
-C3_SNAP = 1e-12
 #: A target closer than this to the yaw axis [m] gets theta1 = 0 (facing) / pi (folded).
 YAW_AXIS_TOL = 1e-12
 #: Slack on |sin(beta)| <= R when an approach angle is turned into a pitch.

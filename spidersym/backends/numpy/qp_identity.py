@@ -2,7 +2,7 @@
 
 Minimise ``1/2 |x|^2 - d^T x`` subject to ``C[j] . x = b[j]`` for ``j < meq`` and ``>= b[j]`` for the rest (rows of
 unit length), by Goldfarb and Idnani's dual method for the identity Hessian (see
-``spidersym/codegen/templates/spidersym_statics.c``), then the least-norm correction of the equality rows.
+``spidersym/codegen/templates/spidersym_qp.c``), then the least-norm correction of the equality rows.
 :func:`qp_identity_warm` first tries a guessed active set (``spidersym_qp_identity_warm``).
 """
 
