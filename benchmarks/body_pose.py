@@ -1,5 +1,5 @@
 """Body-pose solver benchmark: warm-started per-tick solves, cold solves, and SciPy SLSQP on the
-same problem.
+same problem; the tracker's rows for the hexapod (``SpiderModel(n_legs=6)``) beside the spider's.
 
 Run:  python benchmarks/body_pose.py
 """
@@ -14,14 +14,24 @@ from scipy.optimize import minimize
 
 from spidersym import Plane, SpiderModel
 from spidersym.optimize import BodyPoseTracker, QPWorkspace, solve_body_pose
+from spidersym.legs import alternating_groups
 from spidersym.pose import difference, make_transform, retract
 
-MODEL = SpiderModel.default()
 PLANE = Plane.incline(np.radians(30))
-HEIGHT = -MODEL.leg_fk(0, MODEL.nominal)[2, 3]
-T0 = make_transform(PLANE.rotation, PLANE.n * HEIGHT)
-FEET = {k: (T0 @ MODEL.leg_fk(k, MODEL.nominal))[:3, 3] for k in range(8)}
+
+
+def nominal_stance(model: SpiderModel) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """The body pose at the nominal height on :data:`PLANE` and every foot's world point there."""
+    T = make_transform(PLANE.rotation, PLANE.n * -model.leg_fk(0, model.nominal)[2, 3])
+    return T, {k: (T @ model.leg_fk(k, model.nominal))[:3, 3] for k in range(model.n_legs)}
+
+
+MODEL = SpiderModel.default()
+T0, FEET = nominal_stance(MODEL)
 TETRAPOD = {k: FEET[k] for k in (7, 5, 1, 3)}
+HEXAPOD = SpiderModel(n_legs=6)
+HEX_T0, HEX_FEET = nominal_stance(HEXAPOD)
+TRIPOD = {k: HEX_FEET[k] for k in alternating_groups(6)[0]}
 
 
 def targets(n: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -35,19 +45,19 @@ def _options(solver: str) -> tuple[str, QPWorkspace | None, bool]:
     return ("osqp" if solver in ("osqp+workspace", "osqp full QP", "tracker") else solver), workspace, solver != "osqp full QP"
 
 
-def warm_ticks(solver: str, contacts, steps: int = 100) -> tuple[float, float]:
+def warm_ticks(solver: str, contacts, steps: int = 100, model: SpiderModel = MODEL, start=T0) -> tuple[float, float]:
     """A body sliding 0.1 mm per tick: the per-tick case of a gait. Returns (median, p90) [ms]."""
     backend, ws, reduced = _options(solver)
-    r = solve_body_pose(MODEL, T0, contacts, substrate=PLANE, q0=MODEL.nominal_robot_q(), T0=T0, solver=backend, workspace=ws)
-    tracker = BodyPoseTracker(MODEL, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, workspace=ws) if solver == "tracker" else None
+    r = solve_body_pose(model, start, contacts, substrate=PLANE, q0=model.nominal_robot_q(), T0=start, solver=backend, workspace=ws)
+    tracker = BodyPoseTracker(model, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, workspace=ws) if solver == "tracker" else None
     times = []
     for i in range(steps):
-        target = retract(T0, [1e-4 * i, 0.0, 0.0, 0.0, 0.0, 2e-4 * i])
+        target = retract(start, [1e-4 * i, 0.0, 0.0, 0.0, 0.0, 2e-4 * i])
         t = time.perf_counter()
         if tracker is not None:
             r = tracker.solve(target)
         else:
-            r = solve_body_pose(MODEL, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=backend,
+            r = solve_body_pose(model, target, contacts, substrate=PLANE, q0=r.q, T0=r.T_world_body, solver=backend,
                                 workspace=ws, reduced=reduced)
         times.append(time.perf_counter() - t)
         assert r.status.value == "optimal"
@@ -118,6 +128,9 @@ def main() -> int:
             wm, wp = warm_ticks(solver, contacts)
             cm, ok = cold(solver, contacts, tgts)
             print(f"{solver:14s} {label:8s} {wm:12.2f} {wp:9.2f} {cm:12.2f} {ok:>10d}/{len(tgts)}")
+    for label, contacts in (("6 legs", HEX_FEET), ("tripod", TRIPOD)):
+        wm, wp = warm_ticks("tracker", contacts, model=HEXAPOD, start=HEX_T0)
+        print(f"{'tracker':14s} {label:8s} {wm:12.2f} {wp:9.2f} {'':>12s} {'':>13s}  (hexapod)")
     print("\nSciPy SLSQP on the same problems (8 legs, same targets, started from the same feasible pose):")
     ours, theirs, worst_ours, worst_theirs = [], [], {}, {}
     for target in tgts[:10]:
