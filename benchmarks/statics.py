@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from spidersym import Plane, SpiderModel
+from spidersym.defaults import TIE
 from spidersym.gait import simulate
 from spidersym.kinematics import nominal_stance
 from spidersym.stance import Stance
@@ -97,7 +98,7 @@ def tick_cost() -> None:
 
 
 def slopes() -> None:
-    print(f"\n{'slope':>6} {'lf, 4 feet':>11} {'binding':>14} {'lf, 8 feet':>11} {'binding':>14} {'peak torque':>12}")
+    print(f"\n{'slope':>6} {'lf, 4 feet':>11} {'binding':>21} {'lf, 8 feet':>11} {'binding':>21} {'peak torque':>12}")
     for slope in (0, 30, 45, 90, 135, 180):
         plane = Plane.incline(math.radians(slope))
         T, feet = nominal_stance(MODEL, plane)
@@ -107,10 +108,14 @@ def slopes() -> None:
         def lf(r):
             return "unlimited" if math.isinf(r.load_factor) else f"{r.load_factor:.3g}"
 
-        def bind(r):
-            return "-" if r.binding is None else f"{r.binding[0]} {r.binding[1]}"
+        def bind(r):  # the binding foot and limit, and how many feet tie with it (within TIE: the first is named)
+            if r.binding is None:
+                return "-"
+            u = r.utilisation
+            tied = int((u >= u.max() * (1 - TIE)).sum())
+            return f"{r.binding[0]} {r.binding[1]}" + (f" ({tied} tie)" if tied > 1 else "")
 
-        print(f"{slope:4d} d {lf(rows[0]):>11} {bind(rows[0]):>14} {lf(rows[1]):>11} {bind(rows[1]):>14} "
+        print(f"{slope:4d} d {lf(rows[0]):>11} {bind(rows[0]):>21} {lf(rows[1]):>11} {bind(rows[1]):>21} "
               f"{rows[0].peak_torque:9.3f} N m")
 
 

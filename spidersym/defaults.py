@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "C3_SNAP", "SUPPORT_BETA_DEG", "WINDOW_DEG",
+__all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "C3_SNAP", "TIE", "SUPPORT_BETA_DEG", "WINDOW_DEG",
            "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG"]
 
 #: The approach angle of touch-down and the optimum of support (Gao's 30°) [deg].
@@ -27,6 +27,10 @@ DETACH_BETA = math.radians(DETACH_BETA_DEG)
 
 #: The body origin's least height over a surface [m]: the body plate's half thickness.
 BODY_CLEARANCE = 0.005
+
+#: Figures within this relative difference of an extreme are the same (rounding): the first of them is the one named
+#: (the tick of a run's smallest load factor; a tick's binding foot, in stance order, in NumPy and in C alike).
+TIE = 1e-9
 
 #: |cos(theta3)| within this of 1 is taken as exactly 1 (stretched / folded knee, sin theta3 = 0): one IK solution
 #: per side instead of two a few 1e-8 rad apart (the symbolic IK program and its NumPy post-processing alike).

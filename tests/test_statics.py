@@ -433,7 +433,9 @@ def test_equilibrium_and_utilisation(model, rng, backend):
             assert largest <= 1e-12 and r.binding is None
         else:
             assert largest == pytest.approx(1.0 / r.load_factor, rel=1e-12)
-            assert r.utilisation[model.leg_index(r.binding[0])] == largest  # the binding foot is a most utilised one
+            # the binding foot: the first in stance order within 1e-9 (relative) of the most utilised
+            tied = [k for k in sorted(legs) if r.utilisation[k] >= largest * (1 - 1e-9)]
+            assert model.leg_index(r.binding[0]) == tied[0]
         assert r.holds == (r.load_factor >= 1.0)
         if r.holds:
             assert np.all(r.utilisation <= 1 + 1e-9)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from test_statics import G, kkt_check, random_pads, random_qp, random_stance
 
-from spidersym import ValidationError
+from spidersym import Plane, ValidationError
 from spidersym.backends import NumpyBackend
 from spidersym.gait import simulate
 from spidersym.stance import Stance
@@ -197,8 +197,7 @@ def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
     assert np.array_equal(series.balanced, numpy_series.balanced)
     for t in range(len(traj.t)):
         assert_binds(model, series.binding[t], series.utilisation[t], numpy_series.utilisation[t])
-        if numpy_series.binding[t] is not None and series.binding[t][0] == numpy_series.binding[t][0]:
-            assert series.binding[t][1] == numpy_series.binding[t][1]
+    assert series.binding == numpy_series.binding  # (feet tied to rounding: the first in stance order, on both)
     hits = 0
     for t in range(0, len(traj.t)):
         r = warm.solve(traj.T_world_body[t], traj.q[t], stances[t], checked=False)
@@ -210,3 +209,28 @@ def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
         assert_binds(model, r.binding, r.utilisation, series.utilisation[t])
         np.testing.assert_allclose(r.torques, series.torques[t], atol=1e-9)
     assert hits > len(traj.t) // 2  # the warm start is exercised, not only the fallback
+
+
+@pytest.mark.parametrize("backend_kind", ["c", "numpy"])
+def test_feet_tied_to_rounding_name_the_first_stance_foot(model, cbackend, backend_kind):
+    """On the 30 deg incline the supporting tetrapod's four feet tie (to 1e-15): the binding foot is the first of
+    them in stance order (leg index), the walk's own statics, the series and one pose alike, on either backend."""
+    traj = simulate(model, slope=math.radians(30), cycles=1)
+    backend = cbackend if backend_kind == "c" else NumpyBackend(model)
+    series = ContactForceSolver(model, backend=backend).solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot,
+                                                                    traj.normal)
+    tied = 0
+    for t in range(len(traj.t)):
+        u = series.utilisation[t]
+        if series.binding[t] is None:
+            continue
+        legs = np.flatnonzero(traj.contact[t])
+        top = u[legs].max()
+        first = next(k for k in legs if u[k] >= top * (1 - 1e-9))
+        assert series.binding[t][0] == model.leg_names[first], t
+        assert traj.binding[t][0] == series.binding[t][0], t
+        tied += int((u[legs] >= top * (1 - 1e-9)).sum() > 1)
+    assert tied > len(traj.t) // 2  # (the ties are exercised: most ticks here have them)
+    stance = Stance.on(Plane.incline(math.radians(30)), {model.leg_names[k]: traj.foot[20, k] for k in np.flatnonzero(traj.contact[20])})
+    one = ContactForceSolver(model, backend=backend).solve(traj.T_world_body[20], traj.q[20], stance)
+    assert one.binding == series.binding[20] == ("L2", "shear")

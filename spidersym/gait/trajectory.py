@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ..defaults import TIE
 from ..model import SpiderModel
 from ..statics import Pad
 from ..surfaces import Surface
@@ -19,9 +20,6 @@ if TYPE_CHECKING:
     from .posture import Posture
 
 __all__ = ["Trajectory", "TIE"]
-
-#: Load factors within this relative difference of the smallest are the same (rounding): the first names it.
-TIE = 1e-9
 
 Array = NDArray[np.float64]
 

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ..defaults import TIE
 from ..surfaces import contact_rotation
 from .pad import capacities_of, pads_for
 from .qp import contact_qps, pyramid_gauge
@@ -54,7 +55,8 @@ def feet_figures(f: Array, frames: Array, pull: Array, shear: Array, mu: Array, 
                  facets: int) -> tuple[Array, Array, Array, Array, NDArray[np.intp]]:
     """For stance forces ``f (m, g, 3)`` [N] in frames ``(m, g, 3, 3)``: normal components and shear magnitudes
     ``(m, g)`` [N], utilisations ``(m, g)`` (inf where unbalanced), load factors ``(m,)`` and each pose's binding
-    foot ``(m,)`` (its stance index; -1 where nothing binds)."""
+    foot ``(m,)`` (its stance index, the first within :data:`~spidersym.defaults.TIE` of the largest utilisation;
+    -1 where nothing binds)."""
     n = frames[..., 2]
     N = np.einsum("mij,mij->mi", f, n)
     shear_mag = np.linalg.norm(f - N[..., None] * n, axis=-1)
@@ -63,7 +65,8 @@ def feet_figures(f: Array, frames: Array, pull: Array, shear: Array, mu: Array, 
     largest = gauge.max(axis=1)
     with np.errstate(divide="ignore"):
         load = np.where(~balanced, 0.0, np.where(largest <= 1e-12, math.inf, 1.0 / largest))
-    binding = np.where(balanced & (largest > 1e-12), np.argmax(gauge, axis=1), -1)
+    first = np.argmax(gauge >= largest[:, None] * (1.0 - TIE), axis=1)  # (feet tied to rounding: the first names it)
+    binding = np.where(balanced & (largest > 1e-12), first, -1)
     return N, shear_mag, gauge, load, binding
 
 

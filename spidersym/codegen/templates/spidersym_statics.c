@@ -119,6 +119,11 @@ static void feet_gauges(int g, int K, const double *u, const double *f, const do
       best = i;
     }
   }
+  for (i = 0; i < g; ++i) /* feet tied to rounding (spidersym.defaults.TIE, relative): the first names it */
+    if (util[i] >= largest * (1.0 - 1e-9)) {
+      best = i;
+      break;
+    }
   *load = !balanced ? 0.0 : (largest <= 1e-12 ? STATICS_INF : 1.0 / largest);
   *binding = balanced && largest > 1e-12 ? best : -1;
 }
