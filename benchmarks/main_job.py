@@ -12,7 +12,9 @@ Run:  python benchmarks/main_job.py [--runs 5]
   Matplotlib's import, the files and the figures);
 - the same with ``--no-figures`` (median of ``--runs``): what the figure processes add;
 - ``spidersym --help``: median of ten;
-- ``python -X importtime``: the slowest imports of the command's own modules.
+- ``python -X importtime``: the slowest imports of the command's own modules;
+- with ``--timeline N``: N runs of the command with time stamps from inside its processes (the fork, the figure
+  process ready, the work sent, each share of the figures drawn, ``main`` returning), instead of the above.
 """
 
 from __future__ import annotations
@@ -68,9 +70,56 @@ print(f"in one process: imports {{t1 - t0:.2f}} s, the walk with its statics {{t
     subprocess.run([sys.executable, "-c", code], check=True, env=env)
 
 
-def importtime() -> None:
-    done = subprocess.run([sys.executable, "-X", "importtime", "-c", "import spidersym.cli.simulate, spidersym.gait"],
-                          capture_output=True, text=True, check=True)
+TIMELINE = """
+import os, sys, time
+T0 = time.perf_counter()
+
+MARKS = os.open(os.environ["TIMELINE_MARKS"], os.O_WRONLY | os.O_APPEND | os.O_CREAT)
+
+def mark(what):  # (to a file: a figure process' stderr goes back to the command as warnings)
+    os.write(MARKS, f"{time.perf_counter() - T0:.3f} {what}\\n".encode())
+
+import spidersym.cli.figure_children as children
+import spidersym.cli.figure_workers as workers
+
+def wrap(owner, name, before, after=None):
+    inner = getattr(owner, name)
+    def wrapped(*args, **kwargs):
+        mark(before(*args) if callable(before) else before)
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            if after:
+                mark(after)
+    setattr(owner, name, wrapped)
+
+wrap(workers, "start_figure_workers", "fork")
+wrap(children, "_warm_up", "figure process: Matplotlib's import begins", "figure process: ready")
+wrap(children, "_draw", lambda folder, jobs, results: "draws " + ", ".join(j[0] for j in jobs), "a share drawn")
+wrap(workers.FigureWorkers, "begin", "command: the walk done, the work sent")
+from spidersym.cli.main import main
+code = main(sys.argv[1:])
+mark("main returned")
+sys.exit(code)
+"""
+
+
+def timeline(runs: int, tmp: Path, env: dict[str, str]) -> None:
+    """``runs`` runs of the command, each with its time stamps [s from the command's first line of Python]."""
+    wall([*COMMAND, "--out", str(tmp / "warm")], env)
+    for i in range(runs):
+        marks = tmp / f"marks{i}"
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", TIMELINE, *COMMAND, "--out", str(tmp / f"t{i}")],
+                       env=dict(env, TIMELINE_MARKS=str(marks)), capture_output=True, check=True)
+        stamps = sorted(marks.read_text().splitlines(), key=lambda line: float(line.split()[0]))
+        print(f"run {i + 1} ({time.perf_counter() - t:.2f} s wall):\n    " + "\n    ".join(stamps))
+
+
+def importtime(env: dict[str, str]) -> None:
+    """The slowest imports (cumulative) of the command's process: the model, the gait and its outputs."""
+    done = subprocess.run([sys.executable, "-X", "importtime", "-c", "import spidersym.cli.simulate, spidersym.model, "
+                           "spidersym.gait, spidersym.gait.outputs"], capture_output=True, text=True, check=True, env=env)
     rows = []
     for line in done.stderr.splitlines():
         if line.startswith("import time:") and "|" in line:
@@ -85,7 +134,12 @@ def importtime() -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--timeline", type=int, metavar="N", help="N runs with time stamps from inside the processes")
     args = parser.parse_args()
+    if args.timeline:
+        with tempfile.TemporaryDirectory() as tmp:
+            timeline(args.timeline, Path(tmp), bytecode_cached(Path(tmp)))
+        return 0
     print("load average (1, 5, 15 min) before: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -104,7 +158,7 @@ def main() -> int:
             print(f"as this shell runs it (PYTHONDONTWRITEBYTECODE is set: the package's modules compiled at every run "
                   f"unless their bytecode is there): {spread(shell)}")
         parts(tmp / "parts", env)
-    importtime()
+        importtime(env)
     print("load average (1, 5, 15 min) after: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     return 0
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -23,8 +24,8 @@ _DPI = 90
 #: PNG compression: zlib's fastest level (the same pixels; the files 10-32 % larger, encoded some 30 % quicker).
 _PNG = {"compress_level": 1}
 
-#: The gait diagram's colour of each phase a foot spends on its surface.
-PHASE_COLOURS = {"support": "#2b6cb0", "detach": "#90cdf4", "preload": "#f6ad55", "drag": "#c05621"}
+#: The gait diagram's colour of each phase a foot spends on its surface (by the phase's name, lower case).
+PHASE_COLOURS = MappingProxyType({"support": "#2b6cb0", "detach": "#90cdf4", "preload": "#f6ad55", "drag": "#c05621"})
 
 
 @dataclass(frozen=True, eq=False)

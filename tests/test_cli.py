@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import errno
 import io
+import re
 import json
 import os
 import signal
@@ -658,7 +659,8 @@ def test_progress_in_a_log_is_a_start_and_an_end_line():
             progress(i, 1000)
         assert stream.getvalue() == "simulating: 1,000 steps\n"  # the end line waits for the statics and files
     lines = stream.getvalue().splitlines()
-    assert len(lines) == 2 and lines[1].startswith("simulating: done, 1,000 steps in ")
+    assert len(lines) == 2 and re.fullmatch(r"simulating: done, 1,000 steps in \d+\.\d\d s, statics and files \d+\.\d\d s",
+                                            lines[1]), lines  # (the steps' time apart from what follows them)
 
 
 def _option_entries(help_text: str) -> dict[str, str]:

@@ -24,7 +24,10 @@ from spidersym import SpiderModel
 from spidersym.cli import EXIT, main
 from spidersym.cli.figure_workers import pack, share
 from spidersym.gait import simulate
-from spidersym.gait.outputs import FIGURES, FigureJob, figure_data
+from spidersym.gait import Phase
+from spidersym.gait.outputs import FIGURES, FigureJob, figure_data, plot_gait
+from spidersym.statics import Pad
+from spidersym.walk_figures import draw_gait
 from spidersym.surfaces import Cylinder
 
 QUICK = ("--dt", "0.05", "--cycles", "1", "--quiet")
@@ -193,8 +196,10 @@ def test_a_trajectory_pickles_whole_without_its_library_handle():
 UNPACK = """
 import pickle, sys
 folder, shares = pickle.loads(sys.stdin.buffer.read())
+for names, share in shares:
+    assert [name for name, _, _ in pickle.loads(share)] == list(names)
 walk = sorted(m for m in sys.modules if m.startswith("spidersym.") and m not in ("spidersym.walk_figures", "spidersym._version"))
-print(folder, [[name for name, _, _ in part] for part in shares], walk)
+print(folder, [list(names) for names, _ in shares], walk)
 """
 
 
@@ -202,29 +207,110 @@ def test_the_four_figures_travel_as_plain_arrays_needing_none_of_the_walks_modul
     traj = simulate(SpiderModel.default(), slope=np.radians(90), cycles=1, dt=0.05)
     work = pack(traj, tmp_path, FIGURES, 2)
     done = subprocess.run([sys.executable, "-c", UNPACK], input=work, capture_output=True, check=True)
-    # forces + gait and angles + torques, by cost; unpickled with spidersym.walk_figures alone (and its package)
+    # forces + gait and angles + torques, by cost; each share unpickled on its own, with spidersym.walk_figures alone
     assert done.stdout.decode().split() == [str(tmp_path), "[['forces.png',", "'gait.png'],", "['angles.png',",
                                             "'torques.png']]", "[]"]
 
 
-def test_figure_data_is_what_the_trajectory_says(tmp_path):
-    traj = simulate(SpiderModel.default(), slope=np.radians(90), cycles=1, dt=0.05)
+FORK_POINT = """
+import os, sys
+fork = os.fork
+def recording_fork():
+    if not os.environ.get("SEEN"):
+        os.environ["SEEN"] = "1"
+        print("at the fork:", sorted(m for m in ("spidersym.gait", "spidersym.model", "spidersym.statics", "numpy")
+                                      if m in sys.modules), file=sys.stderr)
+    return fork()
+os.fork = recording_fork
+from spidersym.cli.main import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_the_figure_process_forks_before_the_walks_modules_are_imported(tmp_path):
+    done = subprocess.run([sys.executable, "-c", FORK_POINT, "simulate", *QUICK, "--out", "run"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines()[0] == "at the fork: ['numpy']"
+
+
+@pytest.mark.parametrize("mistake, message", [
+    (("--stride", "-1"), "stride"),
+    (("--model", "no-such-model.json"), "cannot read model file 'no-such-model.json'"),
+])
+def test_a_mistake_found_after_the_fork_is_one_line_and_leaves_nothing(tmp_path, mistake, message):
+    """The figure process is importing Matplotlib when the mistake is found: it ends by itself, quietly, and what
+    Matplotlib made for itself in a temporary folder goes with it (its own folder unwritable here)."""
+    env = dict(os.environ, MPLCONFIGDIR=str(tmp_path / "a-file" / "mpl"), TMPDIR=str(tmp_path / "tmp"))
+    (tmp_path / "a-file").write_text("not a folder")
+    (tmp_path / "tmp").mkdir()
+    (tmp_path / "work").mkdir()
+    done = subprocess.run([sys.executable, "-m", "spidersym", "simulate", *QUICK, *mistake, "--out", "run"],
+                          cwd=tmp_path / "work", env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == EXIT["error"]
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(ERROR) and message in lines[0], done.stderr  # (nothing of Matplotlib's)
+    assert list((tmp_path / "work").iterdir()) == [] and list((tmp_path / "tmp").iterdir()) == []
+
+
+def test_what_a_figure_process_writes_to_stderr_comes_back_as_warnings(tmp_path):
+    env = dict(os.environ, MPLCONFIGDIR=str(tmp_path / "a-file" / "mpl"), TMPDIR=str(tmp_path / "tmp"))
+    (tmp_path / "a-file").write_text("not a folder")
+    (tmp_path / "tmp").mkdir()
+    done = subprocess.run([sys.executable, "-m", "spidersym", "simulate", *QUICK, "--out", "run"], cwd=tmp_path,
+                          env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    said = [line for line in done.stderr.splitlines() if line.startswith("spidersym: warning: a figure process said: ")]
+    assert any("Matplotlib created a temporary" in line for line in said), done.stderr
+    assert list((tmp_path / "tmp").iterdir()) == []  # (Matplotlib's temporary folder removed with the process)
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == sorted([".spidersym-run", "trajectory.npz", "summary.json", *SIZES])
+
+
+def test_without_fork_a_mistake_is_the_one_line_said(tmp_path, capsys, monkeypatch):
+    monkeypatch.delattr(os, "fork")
+    assert main(["simulate", *QUICK, "--stride", "-1", "--out", str(tmp_path / "run")]) == EXIT["error"]
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(ERROR), err
+
+
+def test_figure_data_is_what_the_trajectory_says():
+    """Every field of the figures' data against the trajectory, on a run that slips (a weak pull-off at 120 deg) with
+    one foot's pad of its own."""
+    model = SpiderModel.default()
+    pads = {leg: Pad(0.5, 10.0, 0.3) for leg in model.leg_names} | {"R2": Pad(0.5, 4.0, 0.5)}
+    traj = simulate(model, slope=np.radians(120), cycles=1, dt=0.05, pad=pads)
     d = figure_data(traj)
-    n = traj.model.n_legs
+    n = model.n_legs
     assert d.order == (0, 1, 2, 3, 7, 6, 5, 4)  # left front to back, then right front to back
+    assert d.gait == "tetrapod" and d.leg_names == model.leg_names and len(d.leg_colours) == n
     for name, runs in d.phase_runs.items():  # every tick of a phase in exactly one run, none of another phase
         mask = np.zeros_like(traj.phase, dtype=bool)
         for k, i, j in runs:
             assert not mask[i : j + 1, k].any()
             mask[i : j + 1, k] = True
-        code = {"support": 0, "detach": 1, "preload": 4, "drag": 5}[name]
-        assert np.array_equal(mask, traj.phase == code), name
-    assert np.allclose(d.margin_deg, np.degrees(np.minimum(traj.q - traj.model.lower, traj.model.upper - traj.q).min(axis=-1)))
+        assert np.array_equal(mask, traj.phase == Phase[name.upper()].code), name
+    assert np.array_equal(d.t, traj.t) and np.array_equal(d.contact, traj.contact)
+    assert np.allclose(d.approach_deg, np.degrees(traj.approach), equal_nan=True)
+    assert np.allclose(d.margin_deg, np.degrees(np.minimum(traj.q - model.lower, model.upper - traj.q).min(axis=-1)))
+    assert d.window_deg == (25.0, 35.0) and d.liftoff_deg == 70.0
     normal = np.sum(traj.force * traj.normal, axis=-1)
     assert np.allclose(d.force_normal, normal)
     assert np.allclose(d.force_shear, np.linalg.norm(traj.force - normal[..., None] * traj.normal, axis=-1))
-    assert d.pull_off.shape == d.shear_capacity.shape == d.friction.shape == (n,)
-    assert d.slip_spans == tuple((ev["t_start"], ev["t_end"]) for ev in traj.slip_events())
+    for k, leg in enumerate(model.leg_names):
+        pad = pads[leg]
+        assert (d.pull_off[k], d.shear_capacity[k], d.friction[k]) == (pad.pull_off, pad.shear, pad.friction), leg
+    assert np.array_equal(d.load_factor, traj.load_factor) and np.array_equal(d.torque, traj.torque)
+    assert d.torque_limits == tuple(model.torque_limits)
+    events = traj.slip_events()
+    assert events and d.slip_spans == tuple((ev["t_start"], ev["t_end"]) for ev in events)
+
+
+def test_plot_functions_draw_what_the_figure_processes_draw(tmp_path):
+    traj = simulate(SpiderModel.default(), slope=np.radians(30), cycles=1, dt=0.05)
+    plot_gait(traj, tmp_path / "a.png")
+    draw_gait(figure_data(traj), tmp_path / "b.png")
+    with Image.open(tmp_path / "a.png") as a, Image.open(tmp_path / "b.png") as b:
+        assert a.size == SIZES["gait.png"] and np.array_equal(np.asarray(a), np.asarray(b))
 
 
 

@@ -67,7 +67,8 @@ class Progress:
     """A progress display: on a terminal a bar with rate and ETA; elsewhere (a log, a pipe) a start and an end line.
 
     Called as ``progress(step, steps)``. With ``then`` (what follows the last step, e.g. "statics and files"),
-    the display stays open after the last step and :meth:`close` ends it; without, the last step ends it. Use it
+    the display stays open after the last step and :meth:`close` ends it (its end line gives the steps' time and
+    then that of ``then``); without, the last step ends it. Use it
     as a context manager: on success it is closed, on an error a terminal's bar line is ended (so the error
     starts a line of its own) and no end line is written.
     """
@@ -82,6 +83,7 @@ class Progress:
         self.first: tuple[int, float] | None = None  # (step, time) of the first call: the rate counts from there
         self.last = -1.0
         self.n = 0
+        self.steps_done: float | None = None  # (time of the last step: the end line splits the steps from ``then``)
         self.open = False  # a terminal line without its newline yet
         self.closed = False
         self.width = 0
@@ -113,6 +115,8 @@ class Progress:
         """Step ``i`` of ``n`` is done."""
         now = time.perf_counter()
         self.n = n
+        if i == n:
+            self.steps_done = now
         if self.first is None:
             self.first = (i - 1, now) if i > 0 else (0, now)
             if not self.tty:
@@ -135,7 +139,10 @@ class Progress:
             self._end(now)
 
     def _end(self, now: float) -> None:
-        text = f"{self.what}: done, {self.n:,} steps in {now - self.start:.2f} s"
+        steps = self.steps_done if self.then and self.steps_done is not None else now
+        text = f"{self.what}: done, {self.n:,} steps in {steps - self.start:.2f} s"
+        if steps is not now:
+            text += f", {self.then} {now - steps:.2f} s"
         if self.tty:
             self._line(text, "\n")
         else:

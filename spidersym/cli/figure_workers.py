@@ -8,42 +8,46 @@ arrays, :func:`spidersym.gait.outputs.figure_data`; the trajectory itself only f
 sibling per further core, and each draws its share of the figures into the output folder's staging folder, which
 is swapped in once every figure is there (:func:`spidersym.gait.outputs.write_outputs`).
 
-- A figure process' error comes back as one line (:class:`FigureError`); the staged folder goes.
+- A figure process' error comes back as one line (:class:`FigureError`); the staged folder goes. What the figure
+  processes write to stderr (Matplotlib's warnings) comes back as warnings, once they had work; a user's mistake
+  caught after the fork ends them quietly (:mod:`spidersym.cli.figure_children`).
 - Every way out of the command (an error, SIGTERM, Ctrl-C) kills the figure processes (their own process group,
   SIGKILL) and waits until the last has gone before the staged folder is removed: nothing is left on disk.
 - A figure process does not outlive the command for long: waiting, it reads the command's pipe, which ends when
   the command does; drawing, it finishes its share, and its report to the command fails. Ctrl-C at a terminal goes
   to the command only (the figure processes' own group), which stops them.
 - Where the platform cannot fork, the figures are drawn in the command's process after the walk (said once, with
-  the reason).
+  the reason, when they are drawn: a mistake found before then is the one line said).
 """
 
 from __future__ import annotations
 
 import contextlib
-import gc
-import io
 import os
 import pickle
+import select
 import signal
 import sys
+import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from ..errors import SpiderSymError, SpiderSymWarning
 from ..output_folder import deferred_signals
+from .figure_children import ended, first, one_line
 
 if TYPE_CHECKING:
     from ..gait.outputs import FigureJob
     from ..gait.trajectory import Trajectory
 
-__all__ = ["FigureError", "FigureWorkers", "pack", "share", "start_figure_workers"]
+__all__ = ["FigureError", "FigureWorkers", "pack", "share", "start_figure_workers", "drawn_here", "GENTLE_WAIT"]
 
 
-#: A figure as sent to a figure process: its file's name, the function that draws it, and what that function takes.
-Sent = tuple[str, Callable[[Any, Path], None], Any]
+#: How long [s] a figure process stopped by a user's mistake may take to end by itself (it is importing Matplotlib:
+#: killed there, it would leave what Matplotlib removes at exit) before it is killed.
+GENTLE_WAIT = 5.0
 
 
 class FigureError(SpiderSymError):
@@ -63,8 +67,9 @@ def share(jobs: Sequence[FigureJob], n: int) -> list[list[FigureJob]]:
 
 
 def pack(traj: Trajectory, folder: Path, jobs: Sequence[FigureJob], n: int) -> bytes:
-    """The work of ``n`` figure processes, pickled: ``(folder, shares)``, each share a list of :data:`Sent` (the four
-    figures carry plain arrays only, so that unpickling them imports none of the walk's modules).
+    """The work of ``n`` figure processes, pickled: ``(folder, shares)``, each share ``(names, pickled)`` where
+    ``pickled`` is a list of :data:`~spidersym.cli.figure_children.Sent` pickled on its own (each process unpickles
+    only its share; the four figures carry plain arrays, which import none of the walk's modules).
 
     Raises:
         FigureError: the work does not pickle.
@@ -72,30 +77,34 @@ def pack(traj: Trajectory, folder: Path, jobs: Sequence[FigureJob], n: int) -> b
     from ..gait.outputs import job_inputs
 
     inputs = {job.name: what for job, what in zip(jobs, job_inputs(traj, jobs))}
-    shares = [[(job.name, job.draw, inputs[job.name]) for job in part] for part in share(jobs, n)]
     try:
+        shares = [(tuple(job.name for job in part),
+                   pickle.dumps([(job.name, job.draw, inputs[job.name]) for job in part], protocol=pickle.HIGHEST_PROTOCOL))
+                  for part in share(jobs, n)]
         return pickle.dumps((Path(folder), shares), protocol=pickle.HIGHEST_PROTOCOL)
     except (pickle.PicklingError, TypeError, AttributeError) as exc:  # (e.g. a plan on a backend of its own)
-        raise FigureError(f"the run cannot be sent to the figure processes: {_one_line(exc)}") from exc
+        raise FigureError(f"the run cannot be sent to the figure processes: {one_line(exc)}") from exc
 
 
 def _cpus() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def start_figure_workers() -> FigureWorkers | None:
-    """The figure processes, started now (to import Matplotlib while the walk runs); ``None``, said once with the
-    reason, where no process can be forked: the figures are then drawn in this process."""
+def start_figure_workers() -> tuple[FigureWorkers | None, str | None]:
+    """The figure processes, started now (to import Matplotlib while the walk runs), and ``None``; or ``None`` and
+    the reason where no process can be forked: the figures are then drawn in this process (:func:`drawn_here`)."""
     if not hasattr(os, "fork"):
-        reason = "os.fork is not available on this platform"
-    else:
-        try:
-            return FigureWorkers()
-        except OSError as exc:
-            reason = f"no figure process could be started: {exc.strerror or exc}"
+        return None, "os.fork is not available on this platform"
+    try:
+        return FigureWorkers(), None
+    except OSError as exc:
+        return None, f"no figure process could be started: {exc.strerror or exc}"
+
+
+def drawn_here(reason: str) -> None:
+    """Say (once, as a warning) that the figures are drawn in this process after the walk, and why."""
     warnings.warn(f"the figures are drawn after the walk, in this process, which takes longer ({reason})",
                   SpiderSymWarning, stacklevel=2)
-    return None
 
 
 class FigureWorkers:
@@ -135,7 +144,7 @@ class FigureWorkers:
                 if self.pid == 0:
                     os.close(self._data)
                     os.close(self._results)
-                    _first(data_r, results_w)  # never returns
+                    first(data_r, results_w)  # never returns
                 with contextlib.suppress(OSError):  # (the child does the same: whichever comes first)
                     os.setpgid(self.pid, self.pid)
         except BaseException:
@@ -149,8 +158,10 @@ class FigureWorkers:
     def __enter__(self) -> FigureWorkers:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.cancel()
+    def __exit__(self, exc_type, exc, tb) -> None:
+        # a user's mistake before the work was sent: the figure processes end by themselves (quietly, their
+        # temporary files removed); anything else (a signal, an error while drawing): killed at once
+        self.cancel(gentle=exc_type is not None and issubclass(exc_type, SpiderSymError))
 
     def begin(self, traj: Trajectory, folder: Path, jobs: Sequence[FigureJob]) -> None:
         """Hand the figures to draw into ``folder`` to the figure processes: for each, its name, its ``draw`` and what
@@ -181,7 +192,7 @@ class FigureWorkers:
         self._reap()
         missing = [name for name in self._jobs if name not in self._done]
         if missing:
-            how = "; ".join(self._lost) or f"the figure process drawing {'it' if len(missing) == 1 else 'them'} {_ended(self._status)}"
+            how = "; ".join(self._lost) or f"the figure process drawing {'it' if len(missing) == 1 else 'them'} {ended(self._status)}"
             raise FigureError(f"could not draw {', '.join(missing)}: {how}")
 
     def _take(self, line: str) -> None:
@@ -194,22 +205,43 @@ class FigureWorkers:
         elif kind == "lost":
             names, _, how = rest.partition("\t")
             self._lost.append(f"the figure process drawing {names} {how}")
+        elif kind == "said":
+            warnings.warn(f"a figure process said: {rest}", SpiderSymWarning, stacklevel=3)
 
-    def cancel(self) -> None:
-        """Stop the figure processes (SIGKILL to their group) and return once the last has gone."""
-        with deferred_signals():
-            if self._data is not None:
+    def cancel(self, gentle: bool = False) -> None:
+        """Stop the figure processes and return once the last has gone: SIGKILL to their group, or, ``gentle`` and
+        the work not sent yet, first the end of the work's pipe, which they see once Matplotlib is imported, and end
+        by themselves (the rest killed after :data:`GENTLE_WAIT` seconds, or at a signal meanwhile)."""
+        try:
+            if gentle and self._data is not None and self.pid is not None and self._status is None:
                 os.close(self._data)
                 self._data = None
-            if self.pid is not None and self._status is None:  # (unreaped: its pid, the group's id, is still ours)
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(self.pid, signal.SIGKILL)
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(self.pid, signal.SIGKILL)
-            if self._results is not None:
-                while os.read(self._results, 1 << 16):  # the end of the pipe: every figure process has gone
-                    pass
-            self._reap()
+                self._gone(GENTLE_WAIT)
+        finally:
+            with deferred_signals():
+                if self._data is not None:
+                    os.close(self._data)
+                    self._data = None
+                if self.pid is not None and self._status is None:  # (unreaped: its pid, the group's id, is still ours)
+                    with contextlib.suppress(ProcessLookupError):
+                        os.killpg(self.pid, signal.SIGKILL)
+                    with contextlib.suppress(ProcessLookupError):
+                        os.kill(self.pid, signal.SIGKILL)
+                if self._results is not None:
+                    while os.read(self._results, 1 << 16):  # the end of the pipe: every figure process has gone
+                        pass
+                self._reap()
+
+    def _gone(self, timeout: float) -> bool:
+        """Whether every figure process ends within ``timeout`` [s] (the end of the results pipe); reports ignored."""
+        if self._results is None:
+            return True
+        deadline = time.monotonic() + timeout
+        while (left := deadline - time.monotonic()) > 0:
+            ready, _, _ = select.select([self._results], [], [], left)
+            if ready and not os.read(self._results, 1 << 16):
+                return True
+        return False
 
     def _reap(self) -> None:
         if self._results is not None:
@@ -217,95 +249,3 @@ class FigureWorkers:
             self._results = None
         if self.pid is not None and self._status is None:
             self._status = os.waitpid(self.pid, 0)[1]
-
-
-def _ended(status: int | None) -> str:
-    code = 0 if status is None else os.waitstatus_to_exitcode(status)
-    return f"was killed by {signal.Signals(-code).name}" if code < 0 else f"ended with exit code {code}"
-
-
-# ---------------------------------------------------------------------------------------------------- the children
-def _report(fd: int, line: str) -> None:
-    """One line to the command (atomic: at most ``PIPE_BUF`` bytes); a command that has gone is no error here."""
-    data = " ".join(line.split("\n")).encode("utf-8", "replace")[:4000].decode("utf-8", "ignore").encode() + b"\n"
-    with contextlib.suppress(OSError):
-        os.write(fd, data)
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(f"{type(exc).__name__}: {exc}".split())
-
-
-def _child_signals() -> None:
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # (killed: the command cleans up)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # (Ctrl-C is the command's to handle)
-    signal.signal(signal.SIGTTOU, signal.SIG_IGN)  # (a warning to the terminal from a background group goes out)
-
-
-def _warm_up() -> None:
-    """Matplotlib and the figures' module imported, its PNG writer and its font loaded: once, for every figure
-    process (which imports nothing of the walk's to draw the four figures: they come as plain arrays)."""
-    from matplotlib.figure import Figure
-
-    from .. import walk_figures  # noqa: F401  (what the figures' payload names)
-
-    fig = Figure(figsize=(1.0, 1.0))
-    fig.add_subplot().set_title("t [s]")
-    fig.savefig(io.BytesIO(), format="png", dpi=30)
-
-
-def _first(data: int, results: int) -> None:
-    """The first figure process: Matplotlib imported, then the work awaited, shared with its siblings and drawn."""
-    code = 1
-    try:
-        _child_signals()
-        with contextlib.suppress(OSError):
-            os.setpgid(0, 0)
-        gc.disable()  # (Matplotlib's import makes no garbage worth a collection: 10-20 % quicker without)
-        _warm_up()
-        gc.freeze()  # (what is there now stays: no collection walks it, no page of it is copied into a sibling)
-        gc.enable()
-        chunks = []
-        while chunk := os.read(data, 1 << 20):
-            chunks.append(chunk)
-        os.close(data)
-        if not chunks:  # the command ended without figures to draw (or has gone)
-            code = 0
-            return
-        folder, shares = pickle.loads(b"".join(chunks))
-        siblings = []
-        for jobs in shares[1:]:
-            pid = os.fork()
-            if pid == 0:
-                _sibling(folder, jobs, results)  # never returns
-            siblings.append((pid, jobs))
-        code = _draw(folder, shares[0], results)
-        for pid, jobs in siblings:
-            status = os.waitpid(pid, 0)[1]
-            if status != 0:
-                _report(results, f"lost {', '.join(name for name, _, _ in jobs)}\t{_ended(status)}")
-                code = 1
-    except BaseException as exc:  # (to the command, as one line: a figure process never returns into its stack)
-        _report(results, f"error -\t{_one_line(exc)}")
-    finally:
-        os._exit(code)
-
-
-def _sibling(folder: Path, jobs: Sequence[Sent], results: int) -> None:
-    code = 1
-    try:
-        code = _draw(folder, jobs, results)
-    finally:
-        os._exit(code)
-
-
-def _draw(folder: Path, jobs: Sequence[Sent], results: int) -> int:
-    """Draw ``jobs`` into ``folder``, each reported to the command; the exit code (1: one failed, the rest not drawn)."""
-    for name, draw, what in jobs:
-        try:
-            draw(what, folder / name)
-        except BaseException as exc:  # (to the command, as one line)
-            _report(results, f"error {name}\t{_one_line(exc)}")
-            return 1
-        _report(results, f"done {name}")
-    return 0

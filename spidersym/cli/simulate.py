@@ -126,15 +126,17 @@ def run(args) -> int:
     check_output_folder(args.out)  # (before the run: a bad folder fails at once)
     import numpy  # noqa: F401  (before the fork: the figure process needs it too, and inherits it)
 
-    from .figure_workers import start_figure_workers
+    from .figure_workers import drawn_here, start_figure_workers
 
     # the figures' process starts now, before the walk's modules are imported: Matplotlib's import runs beside
     # them and the walk (docs/benchmarks.md); every way out of the block below stops it
-    painter = start_figure_workers() if args.animate or not args.no_figures else None
+    painter, unforked = start_figure_workers() if args.animate or not args.no_figures else (None, None)
     with painter if painter is not None else contextlib.nullcontext():
         model = load_model(args.model)
         waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
-        progress = progress_or_none(args.quiet, "simulating", then="statics and files")
+        drawn = [*(() if args.no_figures else ("figures",)), *(("animation",) if args.animate else ())]
+        then = " and ".join([", ".join(["statics", "files", *drawn][:-1]), ["statics", "files", *drawn][-1]])
+        progress = progress_or_none(args.quiet, "simulating", then=then)  # (its end line: the walk's time, then this)
         with progress if progress is not None else contextlib.nullcontext():
             from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
             from ..gait.outputs import summary, write_outputs
@@ -147,6 +149,8 @@ def run(args) -> int:
                 gait=args.gait, pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
             )
             s = summary(traj)
+            if unforked:
+                drawn_here(unforked)
             write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, painter=painter,
                           run_summary=s)
     st = s["statics"]

@@ -98,8 +98,8 @@ def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animatio
             save_trajectory(traj, stage / "trajectory.npz")
             (stage / "summary.json").write_text(json.dumps(summary(traj) if run_summary is None else run_summary, indent=2) + "\n")
             if painter is None:
-                for job, what in zip(jobs, job_inputs(traj, jobs)):
-                    job.draw(what, stage / job.name)
+                for job, data in zip(jobs, job_inputs(traj, jobs)):
+                    job.draw(data, stage / job.name)
             elif jobs:
                 painter.finish()
         finally:
