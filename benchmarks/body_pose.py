@@ -13,8 +13,8 @@ import qpsolvers
 from scipy.optimize import minimize
 
 from spidersym import Plane, SpiderModel
-from spidersym.optimize import BodyPoseTracker, QPWorkspace, solve_body_pose
 from spidersym.legs import alternating_groups
+from spidersym.optimize import BodyPoseTracker, QPWorkspace, solve_body_pose
 from spidersym.pose import difference, make_transform, retract
 
 PLANE = Plane.incline(np.radians(30))

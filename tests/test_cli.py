@@ -10,9 +10,9 @@ from __future__ import annotations
 import csv
 import errno
 import io
-import re
 import json
 import os
+import re
 import signal
 import subprocess
 import sys

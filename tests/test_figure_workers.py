@@ -23,12 +23,11 @@ from PIL import Image
 from spidersym import SpiderModel
 from spidersym.cli import EXIT, main
 from spidersym.cli.figure_workers import pack, share
-from spidersym.gait import simulate
-from spidersym.gait import Phase
+from spidersym.gait import Phase, simulate
 from spidersym.gait.outputs import FIGURES, FigureJob, figure_data, plot_gait
 from spidersym.statics import Pad
-from spidersym.walk_figures import draw_gait
 from spidersym.surfaces import Cylinder
+from spidersym.walk_figures import draw_gait
 
 QUICK = ("--dt", "0.05", "--cycles", "1", "--quiet")
 ERROR = "spidersym: error:"

@@ -10,7 +10,16 @@ import qpsolvers
 from spidersym import ContactError, Plane, SolverError, SpiderModel, ValidationError
 from spidersym.cli import main
 from spidersym.kinematics import nominal_stance
-from spidersym.optimize import BodyPoseProblem, BodyPoseTracker, QPWorkspace, Stance, Status, build_qp, linearize, solve_body_pose
+from spidersym.optimize import (
+    BodyPoseProblem,
+    BodyPoseTracker,
+    QPWorkspace,
+    Stance,
+    Status,
+    build_qp,
+    linearize,
+    solve_body_pose,
+)
 from spidersym.optimize.terms import (
     ApproachAngle,
     ApproachWindow,
