@@ -27,7 +27,7 @@ from pathlib import Path
 
 from .errors import ValidationError
 
-__all__ = ["MARKER", "Terminated", "check_output_folder", "check_output_file", "output_folder", "write_file",
+__all__ = ["MARKER", "Terminated", "check_output_folder", "check_output_file", "output_folder", "write_file", "raise_received",
            "signals_as_exceptions", "deferred_signals"]
 
 #: The file that marks a folder written by spidersym.
@@ -117,21 +117,50 @@ def check_output_file(path: str | os.PathLike[str], what: str = "--out") -> Path
     return out
 
 
+#: The signals the handlers of :func:`signals_as_exceptions` received (while one is active): Python ignores an
+#: exception raised where it cannot propagate (a finaliser, an import lock's release), so the output is checked
+#: against this before it is put in place (:func:`raise_received`).
+_RECEIVED: list[int] = []
+_DEPTH = [0]  # (how many are active: the record is cleared when the outermost ends)
+
+
 @contextlib.contextmanager
 def signals_as_exceptions() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` in the main thread while this is active (so cleanups run)."""
+    """SIGTERM raises :class:`Terminated` in the main thread while this is active (so cleanups run), and SIGINT
+    :class:`KeyboardInterrupt` as by default; both are recorded for :func:`raise_received`."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum, _frame):
+        _RECEIVED.append(signum)
         raise Terminated(signum)
 
+    def interrupt(signum, frame):
+        _RECEIVED.append(signum)
+        signal.default_int_handler(signum, frame)
+
+    _DEPTH[0] += 1
     previous = signal.signal(signal.SIGTERM, handler)
+    previous_int = signal.getsignal(signal.SIGINT)
+    if previous_int is signal.default_int_handler:  # (a handler of the caller's own is left alone)
+        signal.signal(signal.SIGINT, interrupt)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if previous_int is signal.default_int_handler:
+            signal.signal(signal.SIGINT, previous_int)
+        _DEPTH[0] -= 1
+        if not _DEPTH[0]:
+            _RECEIVED.clear()
+
+
+def raise_received() -> None:
+    """Raise :class:`Terminated` where a signal came while :func:`signals_as_exceptions` was active, even though the
+    exception it raised was ignored on the way (see :data:`_RECEIVED`)."""
+    if _RECEIVED:
+        raise Terminated(_RECEIVED[0])
 
 
 @contextlib.contextmanager
@@ -206,6 +235,7 @@ def output_folder(path: str | os.PathLike[str], what: str = "--out") -> Iterator
                 (stage / MARKER).write_text("written by spidersym\n")
             except OSError as exc:
                 raise _fail(out, exc) from exc
+            raise_received()  # (a signal whose exception was swallowed on the way: nothing is put in place)
         with deferred_signals(written=out):
             try:
                 _swap(stage, out, mount)
@@ -270,6 +300,7 @@ def write_file(path: str | os.PathLike[str], data: str | bytes, what: str = "--o
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())
+        raise_received()  # (a signal whose exception was swallowed on the way: nothing is put in place)
         with deferred_signals(written=out):
             if exclusive:
                 _link_new(tmp, out, what, path)

@@ -765,3 +765,39 @@ def test_out_on_a_mount_point_is_written_from_inside(tmp_path, monkeypatch):
         assert stage.parent == out  # staged on the target's own filesystem
         (stage / "summary.json").write_text("{}")
     assert sorted(p.name for p in out.iterdir()) == sorted([of.MARKER, "summary.json"])
+
+
+class _SignalInAFinaliser:
+    """A signal that arrives while Python runs a finaliser: the exception its handler raises is ignored (printed as
+    "Exception ignored in ..."), as happens when Ctrl-C lands on an import lock's release."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+
+    def __del__(self):
+        os.kill(os.getpid(), self.signum)
+        for _ in range(10_000):  # (the handler runs at the next bytecode boundaries, here)
+            pass
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_whose_exception_was_swallowed_still_puts_nothing_in_place(tmp_path, signum, monkeypatch):
+    swallowed = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda what: swallowed.append(what.exc_type))
+    with pytest.raises(of.Terminated) as stopped:
+        with of.output_folder(tmp_path / "run") as stage:
+            (stage / "a.txt").write_text("half of a run")
+            guard = _SignalInAFinaliser(signum)
+            del guard  # (the handler's exception is swallowed here; the block goes on)
+            (stage / "b.txt").write_text("the rest")
+    assert stopped.value.signum == signum and swallowed == [of.Terminated if signum == signal.SIGTERM else KeyboardInterrupt]
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(of.Terminated):
+        with of.signals_as_exceptions():
+            guard = _SignalInAFinaliser(signum)
+            del guard
+            of.write_file(tmp_path / "one.txt", "data")
+    assert list(tmp_path.iterdir()) == [] and len(swallowed) == 2
+    with of.output_folder(tmp_path / "later") as stage:  # the record is cleared once the outermost block ends
+        (stage / "c.txt").write_text("a later run")
+    assert (tmp_path / "later" / "c.txt").exists()
