@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 from dataclasses import dataclass, fields
 from functools import cached_property
 from os import PathLike
@@ -20,12 +19,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as _kin
-from ._validate import as_float_array, finite, joints, scalar
+from . import model_checks as checks
+from ._validate import as_float_array, finite, joints
 from .backends import default_backend
-from .backends.c.signatures import MAX_LEGS
-from .errors import SpiderSymWarning, UnknownLegError, ValidationError
+from .dh import JOINT_NAMES, LENGTH_NAMES
+from .errors import UnknownLegError, ValidationError
 from .kinematics.contact import preferred as _contact_preferred
 from .legs import alternating_groups, default_leg_names, default_mount_angles
+from .model_checks import LINK_RADIUS, N_JOINTS
 
 if TYPE_CHECKING:
     from .backends import Backend
@@ -44,14 +45,6 @@ __all__ = [
     "alternating_groups",
 ]
 
-#: Actuated joints per leg, and their names: q = (theta1, theta2, theta3, theta4).
-N_JOINTS = 4
-JOINT_NAMES: tuple[str, ...] = ("theta1", "theta2", "theta3", "theta4")
-#: The legs' segments are capsules of this radius [m] (leg clearance, hip spacing, URDF/MJCF geometry).
-LINK_RADIUS = 0.004
-#: Lengths outside this range [m] draw a plausibility warning (millimetres given for metres, say).
-PLAUSIBLE_LENGTH = (1e-3, 1.0)
-
 #: A leg, by index 0…n-1 or by name ("L1" … "R1").
 Leg = Union[int, str, np.integer]
 
@@ -62,24 +55,7 @@ LEG_NAMES: tuple[str, ...] = default_leg_names(8)
 GROUP_A: tuple[str, ...] = ("R1", "R3", "L2", "L4")
 GROUP_B: tuple[str, ...] = ("R2", "R4", "L1", "L3")
 
-_LENGTHS = ("len_hip", "len_f", "len_t", "len_m")
 _DERIVED = ("backend", "_hash", "_lookup", "mount_angles_array", "lower", "upper", "nominal", "nominal_height")
-
-
-def _floats(value: Any, name: str, shape: tuple[int, ...]) -> tuple:
-    arr = as_float_array(value, name)
-    if arr.shape != shape:
-        raise ValidationError(f"{name} must have shape {shape}, got shape {arr.shape}")
-    finite(arr, name)
-    return tuple(map(tuple, arr.tolist())) if len(shape) == 2 else tuple(arr.tolist())
-
-
-def _positive(value: Any, name: str, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValidationError(f"{name} must be a number in {unit}, got {value!r}")
-    if not math.isfinite(value) or value <= 0:
-        raise ValidationError(f"{name} must be a positive finite number in {unit}, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -124,88 +100,21 @@ class SpiderModel:
     torque_limits: tuple[float, ...] = (0.25, 0.25, 0.25, 0.25)
 
     def __post_init__(self) -> None:
-        for name in _LENGTHS:
-            object.__setattr__(self, name, _positive(getattr(self, name), name, "m"))
-        object.__setattr__(self, "mass", _positive(self.mass, "mass", "kg"))
-        n = self._count()
+        """Every field checked (:mod:`spidersym.model_checks`) and stored normalised: plain floats and tuples."""
+        for name in LENGTH_NAMES:
+            object.__setattr__(self, name, checks.positive(getattr(self, name), name, "m"))
+        object.__setattr__(self, "mass", checks.positive(self.mass, "mass", "kg"))
+        n = checks.leg_count(self.n_legs, self.mount_angles, self.leg_names)
         object.__setattr__(self, "n_legs", n)
-        mounts = default_mount_angles(n) if self.mount_angles is None else _floats(self.mount_angles, "mount_angles", (n,))
+        mounts = default_mount_angles(n) if self.mount_angles is None else checks.floats(self.mount_angles, "mount_angles", (n,))
         object.__setattr__(self, "mount_angles", mounts)
-        object.__setattr__(self, "joint_limits", self._limits())
-        object.__setattr__(self, "nominal_q", self._nominal())
-        if self.leg_names is not None and (isinstance(self.leg_names, str) or np.ndim(self.leg_names) != 1):
-            raise ValidationError(f"leg_names must be {n} distinct non-empty strings (case-insensitive), got {self.leg_names!r}")
-        names = default_leg_names(n) if self.leg_names is None else tuple(self.leg_names)
-        if len(names) != n or not all(isinstance(s, str) and s for s in names) or len({s.upper() for s in names}) != n:
-            raise ValidationError(f"leg_names must be {n} distinct non-empty strings (case-insensitive), got {names!r}")
-        object.__setattr__(self, "leg_names", names)
-        frac = scalar(self.body_mass_fraction, "body_mass_fraction")
-        if not 0.0 <= frac <= 1.0:
-            raise ValidationError(f"body_mass_fraction must be in [0, 1], got {frac!r}")
-        object.__setattr__(self, "body_mass_fraction", frac)
-        limits = _floats(self.torque_limits, "torque_limits", (N_JOINTS,))
-        if min(limits) <= 0:
-            raise ValidationError(f"torque_limits must be > 0 N m for every joint, got {limits!r}")
-        object.__setattr__(self, "torque_limits", limits)
-        self._check_mounts()
-        self._check_plausible()
-
-    # ------------------------------------------------------------------ validation
-    def _count(self) -> int:
-        n = self.n_legs
-        for other in (self.mount_angles, self.leg_names):
-            if n is None and other is not None and not isinstance(other, str) and np.ndim(other) == 1:
-                n = len(other)  # (anything else: its own check names it)
-        if n is None:
-            return 8
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4 or n % 2 or n > MAX_LEGS:
-            raise ValidationError(f"n_legs must be an even integer in 4..{MAX_LEGS}, got {n!r}")
-        return int(n)
-
-    def _limits(self) -> tuple[tuple[float, float], ...]:
-        limits = _floats(self.joint_limits, "joint_limits", (N_JOINTS, 2))
-        for j, (lo, hi) in enumerate(limits):
-            if not lo < hi:
-                raise ValidationError(f"joint_limits of {JOINT_NAMES[j]}: lower {lo!r} rad must be below upper {hi!r} rad")
-            if lo < -math.pi or hi > math.pi:
-                raise ValidationError(f"joint_limits of {JOINT_NAMES[j]} must lie within [-pi, pi] rad, got ({lo!r}, {hi!r})")
-        return limits
-
-    def _nominal(self) -> tuple[float, ...]:
-        nominal = _floats(self.nominal_q, "nominal_q", (N_JOINTS,))
-        for j, value in enumerate(nominal):
-            lo, hi = self.joint_limits[j]
-            if not lo <= value <= hi:
-                raise ValidationError(f"nominal_q {JOINT_NAMES[j]} = {value!r} rad lies outside its limits [{lo!r}, {hi!r}] rad")
-        return nominal
-
-    def _check_mounts(self) -> None:
-        """Mount angles counter-clockwise within one turn, neighbouring hips apart by more than a leg's thickness."""
-        a = self.mount_angles
-        n = self.n_legs
-        steps = [a[k + 1] - a[k] for k in range(n - 1)] + [a[0] + 2 * math.pi - a[-1]]
-        for k, step in enumerate(steps):
-            j = (k + 1) % n
-            gap = 2.0 * self.len_hip * math.sin(max(step, 0.0) / 2.0)
-            if step <= 0 or gap < 2.0 * LINK_RADIUS:
-                raise ValidationError(
-                    f"mount angles of {self.leg_names[k]} ({math.degrees(a[k]):.4g} deg) and {self.leg_names[j]} "
-                    f"({math.degrees(a[j]):.4g} deg) put their hips {gap * 1e3:.3g} mm apart: they must increase "
-                    f"counter-clockwise within one turn, with neighbouring hips more than a leg's thickness "
-                    f"({2e3 * LINK_RADIUS:g} mm, two link radii) apart"
-                )
-
-    def _check_plausible(self) -> None:
-        lo, hi = PLAUSIBLE_LENGTH
-        for name in _LENGTHS:
-            value = getattr(self, name)
-            if not lo <= value <= hi:
-                warnings.warn(
-                    f"spidersym: {name} = {value:g} m is not a plausible leg segment (expected {lo:g}..{hi:g} m); "
-                    f"lengths are in metres (60 mm is 0.06)",
-                    SpiderSymWarning,
-                    stacklevel=4,
-                )
+        object.__setattr__(self, "joint_limits", checks.joint_limits(self.joint_limits))
+        object.__setattr__(self, "nominal_q", checks.nominal_posture(self.nominal_q, self.joint_limits))
+        object.__setattr__(self, "leg_names", checks.leg_names(self.leg_names, n, default_leg_names(n)))
+        object.__setattr__(self, "body_mass_fraction", checks.fraction(self.body_mass_fraction, "body_mass_fraction"))
+        object.__setattr__(self, "torque_limits", checks.torque_limits(self.torque_limits))
+        checks.check_mounts(self.mount_angles, self.len_hip, self.leg_names)
+        checks.warn_implausible(self.lengths, stacklevel=4)
 
     def __hash__(self) -> int:
         # computed once: models key caches looked up in inner loops
