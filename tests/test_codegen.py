@@ -17,7 +17,7 @@ from spidersym.codegen import c_sources, check_sources, package_files, write_sou
 GENERATED = REPO / "generated"
 SOURCES = REPO / "spidersym" / "backends" / "c" / "src"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
-UNITS = ("spidersym.c", "spidersym_qp.c", "spidersym_statics.c", "spidersym_kinematics.c")
+UNITS = ("spidersym.c", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c", "spidersym_kinematics.c")
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_one_signature_table_makes_header_binding_and_manifest(files):
 
 def test_the_c_templates_are_files_not_strings():
     templates = REPO / "spidersym" / "codegen" / "templates"
-    assert {p.name for p in templates.iterdir()} >= {"spidersym.c", "spidersym.h", "spidersym_qp.c", "spidersym_statics.c", "Makefile"}
+    assert {p.name for p in templates.iterdir()} >= {"spidersym.c", "spidersym.h", "spidersym_internal.h", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c", "Makefile"}
     body = (templates / "spidersym.c").read_text()
     assert (SOURCES / "spidersym.c").read_text().endswith(body)  # copied as it stands (no prefix)
 
@@ -119,7 +119,7 @@ def test_c_api_program(folder, tmp_path):
 
 def test_prefix():
     files = c_sources(SpiderModel.default(), prefix="acme_")
-    assert {"acme_spidersym.h", "acme_spidersym_kinematics.c", "acme_spidersym.c", "acme_spidersym_qp.c", "acme_spidersym_statics.c"} <= set(files)
+    assert {"acme_spidersym.h", "acme_spidersym_kinematics.c", "acme_spidersym.c", "acme_spidersym_robot.c", "acme_spidersym_internal.h", "acme_spidersym_qp.c", "acme_spidersym_statics.c"} <= set(files)
     assert re.search(r"\bint acme_spidersym_k_leg_fk\(", files["acme_spidersym_kinematics.h"])
     assert "int acme_spidersym_leg_fk(const acme_spidersym_params *P, int leg" in files["acme_spidersym.h"]
     assert "ACME_SPIDERSYM_OK" in files["acme_spidersym.h"] and '#include "acme_spidersym.h"' in files["acme_spidersym.c"]

@@ -210,6 +210,8 @@ def c_sources(model: SpiderModel, *, specialise: bool = False, prefix: str = "")
     functions = kernel_functions(model if specialise else None)
     kin_c, kin_h = _kernels_c(functions, banner)
     api_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym.c").read_text(encoding="utf-8")
+    robot_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym_robot.c").read_text(encoding="utf-8")
+    internal_h = f"/* {banner} */\n" + (TEMPLATES / "spidersym_internal.h").read_text(encoding="utf-8")
     qp_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym_qp.c").read_text(encoding="utf-8")
     statics_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym_statics.c").read_text(encoding="utf-8")
     makefile = (TEMPLATES / "Makefile").read_text(encoding="utf-8").replace("# @BANNER@", f"# {banner}")
@@ -218,6 +220,8 @@ def c_sources(model: SpiderModel, *, specialise: bool = False, prefix: str = "")
         "spidersym_kinematics.h": kin_h,
         "spidersym.h": _header(model, specialise, banner),
         "spidersym.c": api_c,
+        "spidersym_internal.h": internal_h,
+        "spidersym_robot.c": robot_c,
         "spidersym_qp.c": qp_c,
         "spidersym_statics.c": statics_c,
         "Makefile": makefile,

@@ -33,7 +33,7 @@ SOURCES = Path(__file__).parent / "src"
 CFLAGS = ("-O2", "-std=c99", "-fPIC")
 #: The name of the cffi extension module.
 MODULE = "_spidersym_cffi"
-_UNITS = ("spidersym_kinematics.c", "spidersym.c", "spidersym_qp.c", "spidersym_statics.c")
+_UNITS = ("spidersym_kinematics.c", "spidersym.c", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c")
 #: How many builds this process compiled (tests count them).
 BUILDS = {"count": 0}
 

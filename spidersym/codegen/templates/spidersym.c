@@ -1,4 +1,5 @@
-/* The spidersym C API (spidersym.h) around the CasADi kernels of spidersym_kinematics.c.
+/* The spidersym C API (spidersym.h) around the CasADi kernels of spidersym_kinematics.c: the model's checks and
+ * one leg's functions (the robot's, the stance's and the batched ones are in spidersym_robot.c).
  *
  * This file is a template of `spidersym codegen`, copied into every generated bundle as it stands (a
  * prefix renames the spidersym_ / SPIDERSYM_ identifiers). Every function uses fixed-size stack arrays:
@@ -7,28 +8,14 @@
  *
  * A parametric build takes the model as `const spidersym_params *P`; a specialised build
  * (SPIDERSYM_SPECIALISED, `spidersym codegen --specialise`) has the model's lengths folded into the
- * kernels and its parameters in a constant here.
+ * kernels and its parameters in a constant (spidersym_internal.h).
  */
 #include <math.h>
 #include <stddef.h>
 
 #include "spidersym.h"
+#include "spidersym_internal.h"
 #include "spidersym_kinematics.h"
-
-#ifdef SPIDERSYM_SPECIALISED
-static const spidersym_params spidersym_model_params = SPIDERSYM_MODEL_PARAMS;
-#define P (&spidersym_model_params)
-#define PARAMS_ONLY void
-#define PARAMS_ARG
-#define PARAMS_PASS
-#define CHECK_P
-#else
-#define PARAMS_ONLY const spidersym_params *P
-#define PARAMS_ARG const spidersym_params *P,
-#define PARAMS_PASS P,
-#define CHECK_P \
-  if (!P) return SPIDERSYM_EBADARG
-#endif
 
 #define CHECK_LEG(leg)                                   \
   CHECK_P;                                               \
@@ -39,8 +26,6 @@ static const spidersym_params spidersym_model_params = SPIDERSYM_MODEL_PARAMS;
   casadi_real *res[SPIDERSYM_K_SZ_RES];       \
   casadi_int iw[SPIDERSYM_K_SZ_IW];           \
   casadi_real w[SPIDERSYM_K_SZ_W]
-
-#define TWO_PI 6.28318530717958647692
 
 typedef int (*kernel_fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
 
@@ -340,257 +325,3 @@ int spidersym_stance_tangent(PARAMS_ARG int leg, const double q[4], const double
   return SPIDERSYM_OK;
 }
 
-int spidersym_robot_fk(PARAMS_ARG const double *Q, double *feet) {
-  double T[16];
-  int k, j, rc;
-  CHECK_P;
-  if (!Q || !feet) return SPIDERSYM_EBADARG;
-  for (k = 0; k < P->n_legs; ++k) {
-    if ((rc = spidersym_leg_fk(PARAMS_PASS k, Q + 4 * k, T)) != SPIDERSYM_OK) return rc;
-    for (j = 0; j < 3; ++j) feet[3 * k + j] = T[4 * j + 3];
-  }
-  return SPIDERSYM_OK;
-}
-
-int spidersym_robot_kinematics(PARAMS_ARG const double *Q, double *T, double *J, double *Ja) {
-  int k, rc;
-  CHECK_P;
-  if (!Q || !T || !J || !Ja) return SPIDERSYM_EBADARG;
-  for (k = 0; k < P->n_legs; ++k) {
-    if ((rc = spidersym_leg_fk(PARAMS_PASS k, Q + 4 * k, T + 16 * k)) != SPIDERSYM_OK) return rc;
-    if ((rc = spidersym_leg_jacobian(PARAMS_PASS k, Q + 4 * k, J + 12 * k, Ja + 12 * k)) != SPIDERSYM_OK) return rc;
-  }
-  return SPIDERSYM_OK;
-}
-
-int spidersym_robot_gravity(PARAMS_ARG const double *Q, const double gravity_body[3], double *tau, double com[3]) {
-  double moment[3], total[3] = {0.0, 0.0, 0.0}, mass;
-  int k, j, rc;
-  CHECK_P;
-  if (!Q || !gravity_body || !tau || !com) return SPIDERSYM_EBADARG;
-  mass = P->body_mass + P->n_legs * (P->link_mass[0] + P->link_mass[1] + P->link_mass[2]);
-  if (!(mass > 0.0)) return SPIDERSYM_EBADARG;
-  for (k = 0; k < P->n_legs; ++k) {
-    if ((rc = spidersym_leg_gravity(PARAMS_PASS k, Q + 4 * k, gravity_body, tau + 4 * k, moment)) != SPIDERSYM_OK)
-      return rc;
-    for (j = 0; j < 3; ++j) total[j] += moment[j];
-  }
-  for (j = 0; j < 3; ++j) com[j] = total[j] / mass; /* the body plate's own centre of mass is the origin */
-  return SPIDERSYM_OK;
-}
-
-int spidersym_legs_approach(PARAMS_ARG int n, const int *legs, const double *q, const double *normal_body, double *beta,
-                            double *grad_q, double *grad_w) {
-  int i, rc;
-  CHECK_P;
-  if (n < 0 || !legs || !q || !normal_body || !beta || !grad_q || !grad_w) return SPIDERSYM_EBADARG;
-  for (i = 0; i < n; ++i)
-    if ((rc = spidersym_leg_approach(PARAMS_PASS legs[i], q + 4 * i, normal_body + 3 * i, beta + i, grad_q + 4 * i,
-                                     grad_w + 3 * i)) != SPIDERSYM_OK)
-      return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_stance_tangents(PARAMS_ARG int n, const int *legs, const double *q, const double *normal_body,
-                              double *tangent, double *beta, double *conditioning) {
-  int i, rc;
-  CHECK_P;
-  if (n < 0 || !legs || !q || !normal_body || !tangent || !beta || !conditioning) return SPIDERSYM_EBADARG;
-  for (i = 0; i < n; ++i)
-    if ((rc = spidersym_stance_tangent(PARAMS_PASS legs[i], q + 4 * i, normal_body + 3 * i, tangent + 4 * i, beta + i,
-                                       conditioning + i)) != SPIDERSYM_OK)
-      return rc;
-  return SPIDERSYM_OK;
-}
-
-/* The changes of beta along tangent g that keep every joint of q inside its limits tightened by margin
- * (linearised), no joint moving more than trust: lo <= 0 <= hi. A joint whose rate is below 1e-12 of the largest one
- * is taken not to move. */
-static void beta_room(PARAMS_ARG const double *q, const double *g, double margin, double trust, double *lo_out,
-                      double *hi_out) {
-  double lo, hi, room_lo = -HUGE_VAL, room_hi = HUGE_VAL, scale = 0.0;
-  int j;
-  for (j = 0; j < 4; ++j) scale = fmax(scale, fabs(g[j]));
-  scale *= 1e-12; /* a joint whose rate is below this share of the largest does not move (rounding noise) */
-  for (j = 0; j < 4; ++j) {
-    lo = fmin(fmax(P->lower[j] + margin - q[j], -trust), 0.0); /* lo <= g_j dbeta <= hi */
-    hi = fmax(fmin(P->upper[j] - margin - q[j], trust), 0.0);
-    if (g[j] > scale) {
-      room_lo = fmax(room_lo, lo / g[j]);
-      room_hi = fmin(room_hi, hi / g[j]);
-    } else if (g[j] < -scale) {
-      room_lo = fmax(room_lo, hi / g[j]);
-      room_hi = fmin(room_hi, lo / g[j]);
-    }
-  }
-  *lo_out = room_lo;
-  *hi_out = room_hi;
-}
-
-int spidersym_stance_legs(PARAMS_ARG int n, const int *legs, const int *candidates, const double T_world_body[16],
-                          const double *p_world, const double *beta, const double *normals, const double *q_ref,
-                          double max_jump, double margin, double trust, double min_conditioning, double *q, int *ok,
-                          double *tangent, double *approach, double *conditioning, double *dbeta_lo,
-                          double *dbeta_hi) {
-  const double *R = T_world_body, *ni;
-  double nb[3], sph[3], *qi, *gi;
-  int i, j, rc, count = 0;
-  CHECK_P;
-  if (n < 0 || !legs || !candidates || !T_world_body || !p_world || !beta || !normals || !q || !ok || !tangent ||
-      !approach || !conditioning || !dbeta_lo || !dbeta_hi)
-    return SPIDERSYM_EBADARG;
-  for (i = 0; i < n; ++i) {
-    qi = q + 4 * i;
-    gi = tangent + 4 * i;
-    ni = normals + 3 * i;
-    rc = spidersym_contact_ik_candidate(PARAMS_PASS legs[i], candidates[i], T_world_body, p_world + 3 * i, beta[i], ni,
-                                        qi, sph);
-    if (rc < 0) return rc;
-    ok[i] = rc == SPIDERSYM_OK; /* reached, inside the limits */
-    for (j = 0; j < 4; ++j)
-      if (q_ref && !(fabs(remainder(qi[j] - q_ref[4 * i + j], TWO_PI)) < max_jump)) ok[i] = 0;
-    for (j = 0; j < 3; ++j) nb[j] = R[j] * ni[0] + R[4 + j] * ni[1] + R[8 + j] * ni[2]; /* R^T n */
-    rc = spidersym_stance_tangent(PARAMS_PASS legs[i], qi, nb, gi, approach + i, conditioning + i);
-    if (rc < 0) return rc;
-    if (!(conditioning[i] > min_conditioning)) ok[i] = 0;
-    for (j = 0; j < 4; ++j)
-      if (!isfinite(gi[j])) ok[i] = 0;
-    count += ok[i];
-    beta_room(PARAMS_PASS qi, gi, margin, trust, dbeta_lo + i, dbeta_hi + i);
-  }
-  return count;
-}
-
-int spidersym_leg_fk_batch(PARAMS_ARG int leg, long n, const double *q, double *T) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_leg_fk(PARAMS_PASS leg, q + 4 * k, T + 16 * k)) != SPIDERSYM_OK) return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_leg_jacobian_batch(PARAMS_ARG int leg, long n, const double *q, double *J, double *Ja) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_leg_jacobian(PARAMS_PASS leg, q + 4 * k, J + 12 * k, Ja + 12 * k)) != SPIDERSYM_OK) return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_leg_points_batch(PARAMS_ARG int leg, long n, const double *q, double *points) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_leg_points(PARAMS_PASS leg, q + 4 * k, points + 12 * k)) != SPIDERSYM_OK) return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_leg_approach_batch(PARAMS_ARG int leg, long n, const double *q, const double *normal_body, double *beta,
-                                 double *grad_q, double *grad_w) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_leg_approach(PARAMS_PASS leg, q + 4 * k, normal_body + 3 * k, beta + k, grad_q + 4 * k,
-                                     grad_w + 3 * k)) != SPIDERSYM_OK)
-      return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_leg_gravity_batch(PARAMS_ARG int leg, long n, const double *q, const double *gravity_body, double *tau,
-                                double *moment) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_leg_gravity(PARAMS_PASS leg, q + 4 * k, gravity_body + 3 * k, tau + 4 * k, moment + 3 * k)) !=
-        SPIDERSYM_OK)
-      return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_leg_ik_batch(PARAMS_ARG int leg, long n, const double *p, const double *phi, double *q, int *valid) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_leg_ik(PARAMS_PASS leg, p + 3 * k, phi[k], q + 16 * k, valid + 4 * k)) < 0) return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_pitch_batch(PARAMS_ARG int leg, long n, const double *p, const double *beta, const double *normal_body,
-                          double *phi, int *valid) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k) {
-    rc = spidersym_pitch(PARAMS_PASS leg, p + 3 * k, beta[k], normal_body + 3 * k, phi + 2 * k);
-    if (rc < 0) return rc;
-    valid[k] = rc == SPIDERSYM_OK;
-  }
-  return SPIDERSYM_OK;
-}
-
-int spidersym_contact_ik_batch(PARAMS_ARG int leg, long n, const double *T_world_body, const double *p_world,
-                               const double *beta, const double *normal, double *q, double *spherical, int *candidate,
-                               int *status) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k) {
-    rc = spidersym_contact_ik(PARAMS_PASS leg, T_world_body + 16 * k, p_world + 3 * k, beta[k], normal + 3 * k,
-                              q + 4 * k, spherical + 3 * k, candidate + k);
-    if (rc < 0) return rc;
-    status[k] = rc;
-  }
-  return SPIDERSYM_OK;
-}
-
-int spidersym_contact_ik_candidates_batch(PARAMS_ARG int leg, long n, const double *T_world_body,
-                                          const double *p_world, const double *beta, const double *normal, double *q,
-                                          double *spherical, int *valid, int *inside) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_contact_ik_candidates(PARAMS_PASS leg, T_world_body + 16 * k, p_world + 3 * k, beta[k],
-                                              normal + 3 * k, q + 32 * k, spherical + 24 * k, valid + 8 * k,
-                                              inside + 8 * k)) < 0)
-      return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_stance_tangent_batch(PARAMS_ARG int leg, long n, const double *q, const double *normal_body,
-                                   double *tangent, double *beta, double *conditioning) {
-  long k;
-  int rc;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_stance_tangent(PARAMS_PASS leg, q + 4 * k, normal_body + 3 * k, tangent + 4 * k, beta + k,
-                                       conditioning + k)) != SPIDERSYM_OK)
-      return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_robot_points_batch(PARAMS_ARG long n, const double *Q, double *points) {
-  long k;
-  int rc;
-  CHECK_P;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n * P->n_legs; ++k)
-    if ((rc = spidersym_leg_points(PARAMS_PASS (int)(k % P->n_legs), Q + 4 * k, points + 12 * k)) != SPIDERSYM_OK) return rc;
-  return SPIDERSYM_OK;
-}
-
-int spidersym_robot_fk_batch(PARAMS_ARG long n, const double *Q, double *feet) {
-  long k;
-  int rc;
-  CHECK_P;
-  if (n < 0) return SPIDERSYM_EBADARG;
-  for (k = 0; k < n; ++k)
-    if ((rc = spidersym_robot_fk(PARAMS_PASS Q + 4 * P->n_legs * k, feet + 3 * P->n_legs * k)) != SPIDERSYM_OK) return rc;
-  return SPIDERSYM_OK;
-}
