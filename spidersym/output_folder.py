@@ -122,12 +122,27 @@ def check_output_file(path: str | os.PathLike[str], what: str = "--out") -> Path
 #: against this before it is put in place (:func:`raise_received`).
 _RECEIVED: list[int] = []
 _DEPTH = [0]  # (how many are active: the record is cleared when the outermost ends)
+_OURS: set = set()  # (the SIGTERM handlers of the active ones)
+
+
+@contextlib.contextmanager
+def _blocked() -> Iterator[None]:
+    """SIGINT and SIGTERM held back (delivered at the block's end) while handlers are swapped."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 @contextlib.contextmanager
 def signals_as_exceptions() -> Iterator[None]:
     """SIGTERM raises :class:`Terminated` in the main thread while this is active (so cleanups run), and SIGINT
-    :class:`KeyboardInterrupt` as by default; both are recorded for :func:`raise_received`."""
+    :class:`KeyboardInterrupt` as by default; both are recorded for :func:`raise_received` (SIGINT only where its
+    handler was Python's default: a caller's own is left alone)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -140,26 +155,44 @@ def signals_as_exceptions() -> Iterator[None]:
         _RECEIVED.append(signum)
         signal.default_int_handler(signum, frame)
 
-    _DEPTH[0] += 1
-    previous = signal.signal(signal.SIGTERM, handler)
-    previous_int = signal.getsignal(signal.SIGINT)
-    if previous_int is signal.default_int_handler:  # (a handler of the caller's own is left alone)
-        signal.signal(signal.SIGINT, interrupt)
+    with _blocked():
+        _drop_stale()
+        _DEPTH[0] += 1
+        previous = signal.signal(signal.SIGTERM, handler)
+        _OURS.add(handler)
+        previous_int = signal.getsignal(signal.SIGINT)
+        own_int = previous_int is signal.default_int_handler
+        if own_int:
+            signal.signal(signal.SIGINT, interrupt)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
-        if previous_int is signal.default_int_handler:
-            signal.signal(signal.SIGINT, previous_int)
-        _DEPTH[0] -= 1
-        if not _DEPTH[0]:
-            _RECEIVED.clear()
+        with _blocked():
+            signal.signal(signal.SIGTERM, previous)
+            _OURS.discard(handler)
+            if own_int:
+                signal.signal(signal.SIGINT, previous_int)
+            _DEPTH[0] -= 1
+            if not _DEPTH[0]:
+                _RECEIVED.clear()
+
+
+def _drop_stale() -> None:
+    """Forget a record that no active block owns (left by one that could not end cleanly: a signal in its exit)."""
+    if _DEPTH[0] and signal.getsignal(signal.SIGTERM) not in _OURS:
+        _DEPTH[0] = 0
+        _RECEIVED.clear()
+        _OURS.clear()
 
 
 def raise_received() -> None:
-    """Raise :class:`Terminated` where a signal came while :func:`signals_as_exceptions` was active, even though the
-    exception it raised was ignored on the way (see :data:`_RECEIVED`)."""
+    """Raise :class:`KeyboardInterrupt` (SIGINT) or :class:`Terminated` (SIGTERM) where a signal came while
+    :func:`signals_as_exceptions` was active, even though the exception it raised was ignored on the way (see
+    :data:`_RECEIVED`)."""
+    _drop_stale()
     if _RECEIVED:
+        if _RECEIVED[0] == signal.SIGINT:
+            raise KeyboardInterrupt
         raise Terminated(_RECEIVED[0])
 
 
@@ -213,6 +246,8 @@ def output_folder(path: str | os.PathLike[str], what: str = "--out") -> Iterator
         ValidationError: the checks of :func:`check_output_folder`, or a write that fails.
         Terminated: SIGTERM while writing (nothing is written), or SIGTERM/SIGINT during the swap (``written``
             is the folder: the new run is in place).
+        KeyboardInterrupt: Ctrl-C while writing (nothing is written), also where its exception was swallowed on
+            the way (:func:`raise_received`).
     """
     out = check_output_folder(path, what)
     if out.is_symlink():  # write the folder it points to (renaming the link would leave the old run behind)

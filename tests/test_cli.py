@@ -784,15 +784,16 @@ class _SignalInAFinaliser:
 def test_a_signal_whose_exception_was_swallowed_still_puts_nothing_in_place(tmp_path, signum, monkeypatch):
     swallowed = []
     monkeypatch.setattr(sys, "unraisablehook", lambda what: swallowed.append(what.exc_type))
-    with pytest.raises(of.Terminated) as stopped:
+    stop = of.Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+    with pytest.raises(stop):
         with of.output_folder(tmp_path / "run") as stage:
             (stage / "a.txt").write_text("half of a run")
             guard = _SignalInAFinaliser(signum)
             del guard  # (the handler's exception is swallowed here; the block goes on)
             (stage / "b.txt").write_text("the rest")
-    assert stopped.value.signum == signum and swallowed == [of.Terminated if signum == signal.SIGTERM else KeyboardInterrupt]
+    assert swallowed == [stop]
     assert list(tmp_path.iterdir()) == []
-    with pytest.raises(of.Terminated):
+    with pytest.raises(stop):
         with of.signals_as_exceptions():
             guard = _SignalInAFinaliser(signum)
             del guard
@@ -801,3 +802,14 @@ def test_a_signal_whose_exception_was_swallowed_still_puts_nothing_in_place(tmp_
     with of.output_folder(tmp_path / "later") as stage:  # the record is cleared once the outermost block ends
         (stage / "c.txt").write_text("a later run")
     assert (tmp_path / "later" / "c.txt").exists()
+
+
+def test_a_stale_signal_record_does_not_stop_later_runs(tmp_path, monkeypatch):
+    """A record left by a block that could not end cleanly (a second signal during its exit) is dropped by the next."""
+    monkeypatch.setattr(of, "_RECEIVED", [signal.SIGINT])
+    monkeypatch.setattr(of, "_DEPTH", [1])
+    of.write_file(tmp_path / "one.txt", "data")
+    with of.output_folder(tmp_path / "run") as stage:
+        (stage / "a.txt").write_text("a run")
+    assert (tmp_path / "one.txt").read_text() == "data" and (tmp_path / "run" / "a.txt").exists()
+    assert of._DEPTH == [0] and of._RECEIVED == []

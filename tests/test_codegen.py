@@ -71,6 +71,16 @@ def test_one_signature_table_makes_header_binding_and_manifest(files):
     assert [x["name"] for x in spec["spidersym_k_leg_fk"]["inputs"]] == ["theta0", "q"]  # folded in
 
 
+def test_the_c_statics_tie_is_the_python_one():
+    """The C template's tie of utilisations (its one constant copied from Python) equals spidersym.defaults.TIE."""
+    from spidersym.defaults import TIE
+
+    text = (REPO / "spidersym" / "codegen" / "templates" / "spidersym_statics.c").read_text()
+    assert float(re.search(r"#define STATICS_TIE (\S+)", text).group(1)) == TIE
+    doc = next(fn.doc for fn in C_API if fn.name == "statics")
+    assert float(re.search(r"within (\S+) \(spidersym\.defaults\.TIE\)", doc).group(1)) == TIE
+
+
 def test_the_c_templates_are_files_not_strings():
     templates = REPO / "spidersym" / "codegen" / "templates"
     assert {p.name for p in templates.iterdir()} >= {"spidersym.c", "spidersym.h", "spidersym_internal.h", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c", "Makefile"}

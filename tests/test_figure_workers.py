@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import re
 import signal
 import subprocess
 import sys
@@ -49,6 +50,15 @@ def mark(what):
 
 def savefig(self, fname, **kw):
     name = os.path.basename(str(fname))
+    if mode == "chatty":
+        import warnings
+        from spidersym.errors import SpiderSymWarning
+        warnings.warn("drawing a figure", SpiderSymWarning)
+        for i in range(100):
+            print(f"line {i} of {name}", file=sys.stderr)
+    if mode == "clue" and name == "torques.png":
+        print("a clue to what went wrong", file=sys.stderr)
+        raise RuntimeError("no ink left")
     if mode == "raise" and name == "torques.png":
         raise RuntimeError("no ink left")
     if mode == "kill" and name == "forces.png":
@@ -319,6 +329,28 @@ def test_an_error_in_a_figure_process_is_one_line_and_nothing_is_written(wrapped
     line = one_error(proc, EXIT["error"])
     assert line == f"{ERROR} could not draw torques.png: RuntimeError: no ink left"
     assert list(work.iterdir()) == []  # no run, no staging folder, no parent folder made for it
+
+
+def test_what_a_failing_figure_process_wrote_comes_before_its_error(wrapped):
+    proc, work, _ = wrapped("clue", "simulate", *QUICK, "--out", "run")
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == EXIT["error"] and "Traceback" not in err, err
+    assert err.strip().splitlines() == ["spidersym: warning: a figure process said: a clue to what went wrong",
+                                        f"{ERROR} could not draw torques.png: RuntimeError: no ink left"]
+    assert list(work.iterdir()) == []
+
+
+def test_a_figure_process_said_at_most_twenty_lines_and_once_each(wrapped):
+    """400 lines and four of spidersym's own warnings on the figure processes' stderr: twenty come back, then how
+    many more; a warning of spidersym's keeps one prefix."""
+    proc, work, _ = wrapped("chatty", "simulate", *QUICK, "--out", "run")
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    said = [line for line in err.splitlines() if line.startswith("spidersym: warning: a figure process said")]
+    more = re.fullmatch(r"spidersym: warning: a figure process said (\d+) more line\(s\)", said[-1])
+    assert len(said) == 21 and more and int(more.group(1)) >= 380, said  # (and the warm-up's drawing: its own lines)
+    assert said[0] == "spidersym: warning: a figure process said: drawing a figure"  # (one prefix, not two)
+    assert sorted(p.name for p in (work / "run").iterdir()) == sorted([".spidersym-run", "trajectory.npz", "summary.json", *SIZES])
 
 
 def test_a_figure_process_killed_is_one_line_and_nothing_is_written(wrapped):

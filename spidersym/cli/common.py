@@ -139,9 +139,10 @@ class Progress:
             self._end(now)
 
     def _end(self, now: float) -> None:
-        steps = self.steps_done if self.then and self.steps_done is not None else now
+        split = bool(self.then) and self.steps_done is not None  # (the steps' time, then that of what followed)
+        steps = self.steps_done if split else now
         text = f"{self.what}: done, {self.n:,} steps in {steps - self.start:.2f} s"
-        if steps is not now:
+        if split:
             text += f", {self.then} {now - steps:.2f} s"
         if self.tty:
             self._line(text, "\n")

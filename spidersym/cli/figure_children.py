@@ -6,11 +6,12 @@ each process unpickles only what it draws (the four figures' plain arrays need n
 animation's trajectory does). It forks one sibling per further share, draws its own, and reports to the command one
 line per event on the results pipe:
 
-- ``done NAME``, ``error NAME<TAB>message`` (``-`` for no figure), ``lost NAMES<TAB>how``;
-- ``said TEXT``: a line the figure processes wrote to their stderr (Matplotlib's warnings, say), relayed only when
-  they had work: on a user's mistake the command stops them and nothing of theirs is shown;
-- where Matplotlib made itself a temporary configuration folder (its own folder not writable), the first process
-  removes it on its way out, which ``os._exit`` would otherwise leave behind (Matplotlib removes it at exit).
+- ``done NAME``, ``error NAME<TAB>message`` (``-`` for no figure), ``lost NAMES<TAB>how``.
+
+Their stderr goes into an unnamed file the command made before the fork (Matplotlib's warnings, a crash's
+report), which the command shows as warnings once they have drawn, and drops when it stops them (a user's mistake).
+Where Matplotlib made itself a temporary configuration folder (its own folder not writable), the first process
+removes it on its way out, which ``os._exit`` would otherwise leave behind (Matplotlib removes it at exit).
 
 A figure process never returns into the command's stack: it ends by ``os._exit``.
 """
@@ -25,10 +26,9 @@ import pickle
 import shutil
 import signal
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any
 
 __all__ = ["Sent", "first", "ended", "one_line"]
 
@@ -60,52 +60,32 @@ def _child_signals() -> None:
     signal.signal(signal.SIGTTOU, signal.SIG_IGN)  # (a warning to the terminal from a background group goes out)
 
 
-def _capture_stderr() -> BinaryIO:
-    """This process' (and its siblings') stderr into an unnamed temporary file, read back by :func:`_relay`."""
-    sys.stderr.flush()
-    log = tempfile.TemporaryFile()
-    os.dup2(log.fileno(), 2)
-    return log
-
-
-def _relay(log: BinaryIO, results: int) -> None:
-    with contextlib.suppress(OSError, ValueError):
-        sys.stderr.flush()
-    log.seek(0)
-    for line in log.read().decode("utf-8", "replace").splitlines():
-        if line.strip():
-            _report(results, f"said {line.strip()}")
-
-
-def _warm_up() -> str | None:
+def _warm_up() -> None:
     """Matplotlib and the figures' module imported, its PNG writer and its font loaded: once, for every figure
-    process (which imports nothing of the walk's to draw the four figures: they come as plain arrays). Returns the
-    temporary configuration folder Matplotlib made for itself, if it did (it says so in ``$MPLCONFIGDIR``)."""
-    before = os.environ.get("MPLCONFIGDIR")
-    try:
-        from matplotlib.figure import Figure
+    process (which imports nothing of the walk's to draw the four figures: they come as plain arrays)."""
+    from matplotlib.figure import Figure
 
-        from .. import walk_figures  # noqa: F401  (what the figures' work names)
+    from .. import walk_figures  # noqa: F401  (what the figures' work names)
 
-        fig = Figure(figsize=(1.0, 1.0))
-        fig.add_subplot().set_title("t [s]")
-        fig.savefig(io.BytesIO(), format="png", dpi=30)
-    finally:
-        after = os.environ.get("MPLCONFIGDIR")
-        made = after if after and after != before else None
-    return made
+    fig = Figure(figsize=(1.0, 1.0))
+    fig.add_subplot().set_title("t [s]")
+    fig.savefig(io.BytesIO(), format="png", dpi=30)
 
 
-def first(data: int, results: int) -> None:
-    """The first figure process: Matplotlib imported, then the work awaited, shared with its siblings and drawn."""
-    code, log, made, worked = 1, None, None, False
+def first(data: int, results: int, log: int | None) -> None:
+    """The first figure process: Matplotlib imported, then the work awaited, shared with its siblings and drawn;
+    ``log`` the file its stderr goes to (``None``: the command's)."""
+    code = 1
+    before = os.environ.get("MPLCONFIGDIR")  # (Matplotlib sets it where it makes itself a temporary folder)
     try:
         _child_signals()
         with contextlib.suppress(OSError):
             os.setpgid(0, 0)
-        log = _capture_stderr()
+        if log is not None:
+            sys.stderr.flush()
+            os.dup2(log, 2)
         gc.disable()  # (Matplotlib's import makes no garbage worth a collection: 10-20 % quicker without)
-        made = _warm_up()
+        _warm_up()
         gc.freeze()  # (what is there now stays: no collection walks it, no page of it is copied into a sibling)
         gc.enable()
         chunks = []
@@ -115,7 +95,6 @@ def first(data: int, results: int) -> None:
         if not chunks:  # the command ended without figures to draw (or has gone)
             code = 0
             return
-        worked = True
         folder, shares = pickle.loads(b"".join(chunks))
         siblings = []
         for names, share in shares[1:]:
@@ -130,14 +109,13 @@ def first(data: int, results: int) -> None:
                 _report(results, f"lost {', '.join(names)}\t{ended(status)}")
                 code = 1
     except BaseException as exc:  # (to the command, as one line: a figure process never returns into its stack)
-        worked = True
         _report(results, f"error -\t{one_line(exc)}")
     finally:
+        made = os.environ.get("MPLCONFIGDIR")
+        if made and made != before:
+            shutil.rmtree(made, ignore_errors=True)
         with contextlib.suppress(BaseException):
-            if worked and log is not None:
-                _relay(log, results)
-            if made is not None:
-                shutil.rmtree(made, ignore_errors=True)
+            sys.stderr.flush()
         os._exit(code)
 
 

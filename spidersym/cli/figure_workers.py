@@ -28,6 +28,7 @@ import pickle
 import select
 import signal
 import sys
+import tempfile
 import time
 import warnings
 from collections.abc import Sequence
@@ -44,6 +45,9 @@ if TYPE_CHECKING:
 
 __all__ = ["FigureError", "FigureWorkers", "pack", "share", "start_figure_workers", "drawn_here", "GENTLE_WAIT"]
 
+
+#: At most this many lines of what the figure processes wrote to stderr come back as warnings.
+RELAYED = 20
 
 #: How long [s] a figure process stopped by a user's mistake may take to end by itself (it is importing Matplotlib:
 #: killed there, it would leave what Matplotlib removes at exit) before it is killed.
@@ -86,6 +90,15 @@ def pack(traj: Trajectory, folder: Path, jobs: Sequence[FigureJob], n: int) -> b
         raise FigureError(f"the run cannot be sent to the figure processes: {one_line(exc)}") from exc
 
 
+def _stderr_file():
+    """An unnamed temporary file for the figure processes' stderr, or ``None`` (said nowhere: they then write to the
+    command's stderr, as any process would) where none can be made."""
+    try:
+        return tempfile.TemporaryFile()
+    except OSError:
+        return None
+
+
 def _cpus() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
@@ -123,6 +136,7 @@ class FigureWorkers:
         self._status: int | None = None  # the first figure process' wait status, once reaped
         self._data: int | None = None  # the write end of the work's pipe, until the work is sent
         self._results: int | None = None  # the read end of the figure processes' reports
+        self._log = _stderr_file()  # the figure processes' stderr (None: they keep the command's)
         sys.stdout.flush()
         sys.stderr.flush()
         import fcntl  # (POSIX: this far only where os.fork is)
@@ -135,8 +149,7 @@ class FigureWorkers:
             self._results, results_w = os.pipe()  # every figure process -> the command: one line per file
         except OSError:
             os.close(data_r)
-            os.close(self._data)
-            self._data = None
+            self._close_data()
             raise
         try:
             with deferred_signals():  # (a figure process is never started without being known here)
@@ -144,7 +157,7 @@ class FigureWorkers:
                 if self.pid == 0:
                     os.close(self._data)
                     os.close(self._results)
-                    first(data_r, results_w)  # never returns
+                    first(data_r, results_w, None if self._log is None else self._log.fileno())  # never returns
                 with contextlib.suppress(OSError):  # (the child does the same: whichever comes first)
                     os.setpgid(self.pid, self.pid)
         except BaseException:
@@ -174,26 +187,46 @@ class FigureWorkers:
         except BrokenPipeError:
             pass  # the first figure process has gone: finish() says how it ended
         finally:
-            os.close(self._data)
-            self._data = None
+            self._close_data()
 
     def finish(self) -> None:
-        """Wait until every figure is written.
+        """Wait until every figure is written; what the figure processes wrote to stderr comes as warnings first.
 
         Raises:
             FigureError: a figure process' error, or a figure process that ended without its figures.
         """
-        buffer = b""
-        while chunk := os.read(self._results, 1 << 16):
+        buffer, failure = b"", None
+        while chunk := os.read(self._results, 1 << 16):  # (to the end: every figure process has gone)
             buffer += chunk
             *lines, buffer = buffer.split(b"\n")
             for line in lines:
-                self._take(line.decode("utf-8", "replace"))
+                try:
+                    self._take(line.decode("utf-8", "replace"))
+                except FigureError as exc:
+                    failure = failure or exc  # (the first error; the rest of the reports read all the same)
         self._reap()
+        self._relay()
+        if failure is not None:
+            raise failure
         missing = [name for name in self._jobs if name not in self._done]
         if missing:
             how = "; ".join(self._lost) or f"the figure process drawing {'it' if len(missing) == 1 else 'them'} {ended(self._status)}"
             raise FigureError(f"could not draw {', '.join(missing)}: {how}")
+
+    def _relay(self) -> None:
+        """The figure processes' stderr as warnings: at most :data:`RELAYED` lines (and how many more there were)."""
+        if self._log is None:
+            return
+        self._log.seek(0)
+        text = self._log.read(1 << 16).decode("utf-8", "replace")
+        self._log.close()
+        self._log = None
+        lines = [line.strip() for line in text.splitlines() if line.strip()]
+        for line in lines[:RELAYED]:
+            line = line.removeprefix("spidersym: warning: ")  # (a warning of spidersym's own, said once)
+            warnings.warn(f"a figure process said: {line}", SpiderSymWarning, stacklevel=3)
+        if len(lines) > RELAYED:
+            warnings.warn(f"a figure process said {len(lines) - RELAYED} more line(s)", SpiderSymWarning, stacklevel=3)
 
     def _take(self, line: str) -> None:
         kind, _, rest = line.partition(" ")
@@ -205,23 +238,19 @@ class FigureWorkers:
         elif kind == "lost":
             names, _, how = rest.partition("\t")
             self._lost.append(f"the figure process drawing {names} {how}")
-        elif kind == "said":
-            warnings.warn(f"a figure process said: {rest}", SpiderSymWarning, stacklevel=3)
 
     def cancel(self, gentle: bool = False) -> None:
         """Stop the figure processes and return once the last has gone: SIGKILL to their group, or, ``gentle`` and
         the work not sent yet, first the end of the work's pipe, which they see once Matplotlib is imported, and end
-        by themselves (the rest killed after :data:`GENTLE_WAIT` seconds, or at a signal meanwhile)."""
+        by themselves (the rest killed after :data:`GENTLE_WAIT` seconds, or at a signal meanwhile). What they
+        wrote to stderr is dropped."""
         try:
             if gentle and self._data is not None and self.pid is not None and self._status is None:
-                os.close(self._data)
-                self._data = None
+                self._close_data()
                 self._gone(GENTLE_WAIT)
         finally:
             with deferred_signals():
-                if self._data is not None:
-                    os.close(self._data)
-                    self._data = None
+                self._close_data()
                 if self.pid is not None and self._status is None:  # (unreaped: its pid, the group's id, is still ours)
                     with contextlib.suppress(ProcessLookupError):
                         os.killpg(self.pid, signal.SIGKILL)
@@ -231,21 +260,30 @@ class FigureWorkers:
                     while os.read(self._results, 1 << 16):  # the end of the pipe: every figure process has gone
                         pass
                 self._reap()
+                if self._log is not None:
+                    self._log.close()
+                    self._log = None
+
+    def _close_data(self) -> None:
+        fd, self._data = self._data, None  # (forgotten first: a signal between the two never closes it twice)
+        if fd is not None:
+            os.close(fd)
 
     def _gone(self, timeout: float) -> bool:
         """Whether every figure process ends within ``timeout`` [s] (the end of the results pipe); reports ignored."""
         if self._results is None:
             return True
+        poller = select.poll()
+        poller.register(self._results, select.POLLIN)
         deadline = time.monotonic() + timeout
         while (left := deadline - time.monotonic()) > 0:
-            ready, _, _ = select.select([self._results], [], [], left)
-            if ready and not os.read(self._results, 1 << 16):
+            if poller.poll(left * 1e3) and not os.read(self._results, 1 << 16):
                 return True
         return False
 
     def _reap(self) -> None:
-        if self._results is not None:
-            os.close(self._results)
-            self._results = None
+        fd, self._results = self._results, None
+        if fd is not None:
+            os.close(fd)
         if self.pid is not None and self._status is None:
             self._status = os.waitpid(self.pid, 0)[1]

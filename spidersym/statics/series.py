@@ -72,10 +72,11 @@ def feet_figures(f: Array, frames: Array, pull: Array, shear: Array, mu: Array, 
 
 def limit_name(N: float, T: float, pull: float, shear: float, mu: float, s: float, tol: float = 0.0) -> str:
     """Which limit binds a foot at utilisation ``s``: the pull-off where ``-N / pull`` attains it, else the shear cone,
-    named by what carries most of its tangential force: the pad's shear (``s * shear``) or friction (``mu * N``).
-    A zero pull-off exceeded by no more than ``tol`` [N] (rounding) is met."""
+    named by what carries most of its tangential force: the pad's shear (``s * shear``) or friction (``mu * N``);
+    the pull-off within :data:`~spidersym.defaults.TIE` of ``s`` ties, and names it. A zero pull-off exceeded by no
+    more than ``tol`` [N] (rounding) is met."""
     pull_term = -N / pull if pull > 0 and N < 0 else (math.inf if N < -tol else 0.0)
-    if pull_term >= s * (1.0 - 1e-9):
+    if pull_term >= s * (1.0 - TIE):
         return "pull_off"
     return "shear" if s * shear >= mu * max(N, 0.0) else "friction"
 

@@ -227,11 +227,11 @@ long spidersym_statics_work(int g, int facets);
  * (R_world_contact, row-major) and pads caps[3 * i ..] (pull-off, shear [N], friction), gravity
  * (world) [m/s^2], mass [kg], the pyramid's facets, the regulariser eps: the contact-force QP built
  * and solved (qp_identity_warm with active, or cold where active is NULL), each foot's gauge, the
- * torques. out (6 + 14 n doubles, n = P->n_legs): load factor, binding stance index (the first foot
- * within 1e-9, relative, of the largest utilisation; -1: none), the rounding tolerance [N], com (3,
- * world) [m], then forces (n x 3, world) [N], normal, shear, utilisation (n each), contact torques J^T
- * f and motor torques -(J^T f + tau_gravity) (n x 4 each) [N m]. Returns OK, EINFEASIBLE (no balance:
- * zero forces, load factor 0), or an error.
+ * torques. out (6 + 14 n doubles, n = P->n_legs): load factor, binding stance index (the first foot,
+ * in the order of legs, within 1e-9 (spidersym.defaults.TIE), relative, of the largest utilisation;
+ * -1: none), the rounding tolerance [N], com (3, world) [m], then forces (n x 3, world) [N], normal,
+ * shear, utilisation (n each), contact torques J^T f and motor torques -(J^T f + tau_gravity) (n x 4
+ * each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error.
  */
 int spidersym_statics(const spidersym_params *P, const double T_world_body[16], const double *Q, int g, const int *legs, const double *points, const double *frames, const double *caps, const double gravity[3], double mass, int facets, double eps, double *work, long n_work, int *active, double *out);
 

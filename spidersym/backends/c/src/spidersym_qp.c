@@ -72,13 +72,69 @@ static void drop_active(double *J, double *R, double *u, int *active, int nv, in
   }
 }
 
+/* The most violated inequality not done (its slack below worst, the most negative): its index and slack, or -1. */
+static int most_violated(int nv, int nc, int meq, const double *C, const double *b, const double *x, const double *done,
+                         double worst, double *slack) {
+  int j, p = -1;
+  for (j = meq; j < nc; ++j) {
+    double s;
+    if (done[j] != 0.0) continue;
+    s = dot_col(C, nv, j, x) - b[j];
+    if (s < worst) {
+      worst = s;
+      p = j;
+    }
+  }
+  *slack = worst;
+  return p;
+}
+
+/* For the constraint normal n_p (times sign): dv = J^T n_p, the primal direction z (n_p projected onto the active
+ * normals' null space) and the dual direction r = R^-1 dv[:q]; returns z . n_p = |J2^T n_p|^2. */
+static double directions(int nv, int q, const double *J, const double *R, const double *np, double sign, double *dv,
+                         double *z, double *r) {
+  double zn = 0.0;
+  int i, k;
+  for (i = 0; i < nv; ++i) {
+    double s = 0.0;
+    for (k = 0; k < nv; ++k) s += J[k + nv * i] * np[k];
+    dv[i] = sign * s;
+  }
+  for (i = 0; i < nv; ++i) {
+    double s = 0.0;
+    for (k = q; k < nv; ++k) s += J[i + nv * k] * dv[k];
+    z[i] = s;
+  }
+  for (k = q; k < nv; ++k) zn += dv[k] * dv[k];
+  for (i = q - 1; i >= 0; --i) {
+    double s = dv[i];
+    for (k = i + 1; k < q; ++k) s -= R[i + nv * k] * r[k];
+    r[i] = s / R[i + nv * i];
+  }
+  return zn;
+}
+
+/* The constraint of dv = J^T n_p joins the q active ones: Givens rotations zero dv below row q (applied to J's
+ * columns alike), and dv[:q + 1] becomes R's column q. */
+static void add_active(double *J, double *R, double *dv, int nv, int q) {
+  double c, s;
+  int i;
+  for (i = nv - 1; i > q; --i) {
+    givens(dv[i - 1], dv[i], &c, &s);
+    dv[i - 1] = c * dv[i - 1] + s * dv[i];
+    dv[i] = 0.0;
+    rotate_cols(J, nv, i - 1, i, c, s);
+  }
+  for (i = 0; i < nv; ++i) R[i + nv * q] = i <= q ? dv[i] : 0.0;
+}
+
 /* The dual active-set QP: minimise 1/2 |x|^2 - d^T x subject to C[:, j]^T x = b_j (j < meq) and >= b_j (the rest),
  * C column-major nv x nc with unit columns. Returns OK with x, or SPIDERSYM_EINFEASIBLE. */
 static int qp_identity(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *x,
                        double *work, int *active, int *n_active) {
   double *J = work, *R = J + (long)nv * nv, *dv = R + (long)nv * nv, *z = dv + nv, *r = z + nv, *u = r + nv;
   double *sgn = u + nv, *done = sgn + nc;
-  int q = 0, next_eq = 0, i, j, k, it, max_it = 10 * (nc + nv) + 100;
+  int q = 0, next_eq = 0, i, j, it, max_it = 10 * (nc + nv) + 100;
   const double tol = 1e-11;
   for (i = 0; i < nv; ++i) {
     x[i] = d[i];
@@ -97,42 +153,14 @@ static int qp_identity(int nv, int nc, int meq, const double *C, const double *b
       sp = dot_col(C, nv, p, x) - b[p];
       sgn[p] = sp > 0.0 ? -1.0 : 1.0;
       sp *= sgn[p];
-    } else { /* else the most violated inequality */
-      double worst = -tol * fmax(1.0, xnorm);
-      for (j = meq; j < nc; ++j) {
-        double s;
-        if (done[j] != 0.0) continue;
-        s = dot_col(C, nv, j, x) - b[j];
-        if (s < worst) {
-          worst = s;
-          p = j;
-        }
-      }
-      if (p < 0) {
-        *n_active = q;
-        return SPIDERSYM_OK;
-      }
-      sp = worst;
+    } else if ((p = most_violated(nv, nc, meq, C, b, x, done, -tol * fmax(1.0, xnorm), &sp)) < 0) {
+      *n_active = q;
+      return SPIDERSYM_OK;
     }
     for (;;) { /* add p, dropping constraints on the way where a multiplier would turn negative */
       double t1 = QP_INF, t2 = QP_INF, t, zn = 0.0;
       int drop = -1;
-      for (i = 0; i < nv; ++i) {
-        double s = 0.0;
-        for (k = 0; k < nv; ++k) s += J[k + nv * i] * C[k + (long)nv * p];
-        dv[i] = sgn[p] * s; /* J^T n_p */
-      }
-      for (i = 0; i < nv; ++i) {
-        double s = 0.0;
-        for (k = q; k < nv; ++k) s += J[i + nv * k] * dv[k];
-        z[i] = s; /* the primal direction: n_p projected onto the active normals' null space */
-      }
-      for (k = q; k < nv; ++k) zn += dv[k] * dv[k]; /* z . n_p = |J2^T n_p|^2 */
-      for (i = q - 1; i >= 0; --i) { /* the dual direction r = R^-1 dv[:q] */
-        double s = dv[i];
-        for (k = i + 1; k < q; ++k) s -= R[i + nv * k] * r[k];
-        r[i] = s / R[i + nv * i];
-      }
+      zn = directions(nv, q, J, R, C + (long)nv * p, sgn[p], dv, z, r);
       for (i = 0; i < q; ++i)
         if (active[i] >= meq && r[i] > 0.0 && u[i] / r[i] < t1) {
           t1 = u[i] / r[i];
@@ -151,15 +179,8 @@ static int qp_identity(int nv, int nc, int meq, const double *C, const double *b
         for (i = 0; i < nv; ++i) x[i] += t * z[i];
         sp += t * zn;
       }
-      if (t == t2) { /* full step: p joins the active set; Givens rotations zero dv below row q */
-        double c, s;
-        for (i = nv - 1; i > q; --i) {
-          givens(dv[i - 1], dv[i], &c, &s);
-          dv[i - 1] = c * dv[i - 1] + s * dv[i];
-          dv[i] = 0.0;
-          rotate_cols(J, nv, i - 1, i, c, s);
-        }
-        for (i = 0; i < nv; ++i) R[i + nv * q] = i <= q ? dv[i] : 0.0;
+      if (t == t2) { /* full step: p joins the active set */
+        add_active(J, R, dv, nv, q);
         active[q] = p;
         u[q] = uplus;
         done[p] = 1.0;

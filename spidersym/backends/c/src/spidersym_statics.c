@@ -14,6 +14,8 @@
 #include "spidersym.h"
 
 #define STATICS_INF HUGE_VAL
+/* Utilisations within this (relative) of the largest tie: spidersym.defaults.TIE (a test keeps the two equal). */
+#define STATICS_TIE 1e-9
 #ifdef SPIDERSYM_SPECIALISED
 static const spidersym_params statics_params = SPIDERSYM_MODEL_PARAMS;
 #define P (&statics_params)
@@ -98,7 +100,7 @@ static void feet_gauges(int g, int K, const double *u, const double *f, const do
                         double tol, int balanced, double *normal, double *shear, double *util, double *load,
                         double *binding) {
   double cK = cos(STATICS_PI / K), largest = 0.0;
-  int i, j, k, best = -1;
+  int i, j, k, best = 0;
   for (i = 0; i < g; ++i) {
     const double *F = frames + 9 * i, *fi = f + 3 * i, *cap = caps + 3 * i;
     double N = 0.0, T1 = 0.0, T2 = 0.0, sh = 0.0, top = -STATICS_INF, excess, a = 0.0, c = 0.0;
@@ -115,13 +117,10 @@ static void feet_gauges(int g, int K, const double *u, const double *f, const do
     normal[i] = N;
     shear[i] = sqrt(sh);
     util[i] = balanced ? fmax(a, c) : STATICS_INF;
-    if (best < 0 || util[i] > largest) {
-      largest = util[i];
-      best = i;
-    }
+    if (i == 0 || util[i] > largest) largest = util[i];
   }
-  for (i = 0; i < g; ++i) /* feet tied to rounding (spidersym.defaults.TIE, relative): the first names it */
-    if (util[i] >= largest * (1.0 - 1e-9)) {
+  for (i = 0; i < g; ++i) /* feet tied to rounding: the first names it */
+    if (util[i] >= largest * (1.0 - STATICS_TIE)) {
       best = i;
       break;
     }
