@@ -9,8 +9,9 @@ sibling per further core, and each draws its share of the figures into the outpu
 is swapped in once every figure is there (:func:`spidersym.gait.outputs.write_outputs`).
 
 - A figure process' error comes back as one line (:class:`FigureError`); the staged folder goes. What the figure
-  processes write to stderr (Matplotlib's warnings) comes back as warnings, once they had work; a user's mistake
-  caught after the fork ends them quietly (:mod:`spidersym.cli.figure_children`).
+  processes write to stderr (Matplotlib's warnings, a crash's report) goes into a file made before the fork and
+  comes back as warnings once they have gone (at most :data:`RELAYED` lines), before any error; a user's mistake
+  caught after the fork ends them quietly, their stderr dropped (:mod:`spidersym.cli.figure_children`).
 - Every way out of the command (an error, SIGTERM, Ctrl-C) kills the figure processes (their own process group,
   SIGKILL) and waits until the last has gone before the staged folder is removed: nothing is left on disk.
 - A figure process does not outlive the command for long: waiting, it reads the command's pipe, which ends when
