@@ -248,3 +248,19 @@ def test_the_posture_for_holding_on_holds_more_than_the_nominal(slope):
     check_kinematics(hold)
     with pytest.raises(ValidationError, match="posture must be one of nominal, hold"):
         simulate(MODEL, posture="crouch")
+
+
+def test_the_summary_names_the_feet_tied_with_the_binding_one():
+    """At 30 deg the supporting tetrapod's four feet tie (the minimax spreads the load evenly): the first in stance
+    order binds, the other three are named with it; each tied foot's utilisation within 1e-9 of the binding one's."""
+    traj = simulate(MODEL, slope=math.radians(30), cycles=1)
+    st = summary(traj)["statics"]
+    i, bind = st["min_load_factor_tick"], st["binding"]
+    assert (bind["leg"], bind["limit"]) == traj.binding[i] == ("L2", "shear")
+    assert bind["tied_with"] == ["L4", "R3", "R1"]
+    u = traj.utilisation[i]
+    top = u[MODEL.leg_index("L2")]
+    for leg in ("L2", *bind["tied_with"]):
+        assert traj.contact[i, MODEL.leg_index(leg)] and u[MODEL.leg_index(leg)] == pytest.approx(top, rel=1e-9)
+    others = [k for k in np.flatnonzero(traj.contact[i]) if MODEL.leg_names[k] not in ("L2", *bind["tied_with"])]
+    assert all(u[k] < top * (1 - 1e-9) for k in others)
