@@ -117,25 +117,10 @@ def check_output_file(path: str | os.PathLike[str], what: str = "--out") -> Path
     return out
 
 
-#: The signals the handlers of :func:`signals_as_exceptions` received (while one is active): Python ignores an
-#: exception raised where it cannot propagate (a finaliser, an import lock's release), so the output is checked
-#: against this before it is put in place (:func:`raise_received`).
-_RECEIVED: list[int] = []
-_DEPTH = [0]  # (how many are active: the record is cleared when the outermost ends)
-_OURS: set = set()  # (the SIGTERM handlers of the active ones)
-
-
-@contextlib.contextmanager
-def _blocked() -> Iterator[None]:
-    """SIGINT and SIGTERM held back (delivered at the block's end) while handlers are swapped."""
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+#: The signal records of the active :func:`signals_as_exceptions` blocks, one list each: a signal goes into every
+#: record, and an exception Python ignored where it could not propagate (a finaliser, an import lock's release) is
+#: found there before an output is put in place (:func:`raise_received`). A record leaves with its block.
+_ACTIVE: list[list[int]] = []
 
 
 @contextlib.contextmanager
@@ -146,54 +131,57 @@ def signals_as_exceptions() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    record: list[int] = []
 
     def handler(signum, _frame):
-        _RECEIVED.append(signum)
+        for r in _ACTIVE:
+            r.append(signum)
         raise Terminated(signum)
 
     def interrupt(signum, frame):
-        _RECEIVED.append(signum)
+        for r in _ACTIVE:
+            r.append(signum)
         signal.default_int_handler(signum, frame)
 
-    with _blocked():
-        _drop_stale()
-        _DEPTH[0] += 1
-        previous = signal.signal(signal.SIGTERM, handler)
-        _OURS.add(handler)
-        previous_int = signal.getsignal(signal.SIGINT)
-        own_int = previous_int is signal.default_int_handler
+    previous = signal.getsignal(signal.SIGTERM)  # (read first: a signal from here on finds the finally below)
+    previous_int = signal.getsignal(signal.SIGINT)
+    own_int = previous_int is signal.default_int_handler
+    try:
+        _ACTIVE.append(record)
+        signal.signal(signal.SIGTERM, handler)
         if own_int:
             signal.signal(signal.SIGINT, interrupt)
-    try:
         yield
     finally:
-        with _blocked():
+        _restore(previous, previous_int if own_int else None, record)
+
+
+def _restore(previous, previous_int, record: list[int]) -> None:
+    """The handlers as they were and ``record`` gone, to the end even where a signal comes meanwhile (its exception,
+    the first of them, is raised once all is done)."""
+    stopped: BaseException | None = None
+    while True:
+        try:
             signal.signal(signal.SIGTERM, previous)
-            _OURS.discard(handler)
-            if own_int:
+            if previous_int is not None:
                 signal.signal(signal.SIGINT, previous_int)
-            _DEPTH[0] -= 1
-            if not _DEPTH[0]:
-                _RECEIVED.clear()
-
-
-def _drop_stale() -> None:
-    """Forget a record that no active block owns (left by one that could not end cleanly: a signal in its exit)."""
-    if _DEPTH[0] and signal.getsignal(signal.SIGTERM) not in _OURS:
-        _DEPTH[0] = 0
-        _RECEIVED.clear()
-        _OURS.clear()
+            if any(r is record for r in _ACTIVE):
+                _ACTIVE[:] = [r for r in _ACTIVE if r is not record]
+            break
+        except (KeyboardInterrupt, Terminated) as exc:
+            stopped = stopped or exc
+    if stopped is not None:
+        raise stopped
 
 
 def raise_received() -> None:
-    """Raise :class:`KeyboardInterrupt` (SIGINT) or :class:`Terminated` (SIGTERM) where a signal came while
-    :func:`signals_as_exceptions` was active, even though the exception it raised was ignored on the way (see
-    :data:`_RECEIVED`)."""
-    _drop_stale()
-    if _RECEIVED:
-        if _RECEIVED[0] == signal.SIGINT:
-            raise KeyboardInterrupt
-        raise Terminated(_RECEIVED[0])
+    """Raise :class:`KeyboardInterrupt` (SIGINT) or :class:`Terminated` (SIGTERM) where a signal came while an active
+    :func:`signals_as_exceptions` block was, even though the exception it raised was ignored on the way."""
+    for record in _ACTIVE:
+        if record:
+            if record[0] == signal.SIGINT:
+                raise KeyboardInterrupt
+            raise Terminated(record[0])
 
 
 @contextlib.contextmanager

@@ -804,12 +804,29 @@ def test_a_signal_whose_exception_was_swallowed_still_puts_nothing_in_place(tmp_
     assert (tmp_path / "later" / "c.txt").exists()
 
 
-def test_a_stale_signal_record_does_not_stop_later_runs(tmp_path, monkeypatch):
-    """A record left by a block that could not end cleanly (a second signal during its exit) is dropped by the next."""
-    monkeypatch.setattr(of, "_RECEIVED", [signal.SIGINT])
-    monkeypatch.setattr(of, "_DEPTH", [1])
+def test_a_signal_while_a_block_ends_still_restores_everything(tmp_path, monkeypatch):
+    """Ctrl-C arriving while the handlers are put back (a second Ctrl-C as the first unwinds): the block still ends
+    whole (handlers back, its record gone), the interrupt is raised, and later writes in the process are not stopped."""
+    real = signal.signal
+    calls = []
+
+    def signal_then_interrupt(signum, handler):
+        calls.append(signum)
+        if len(calls) == 3:  # (the block's first restore: SIGTERM's handler put back, SIGINT's still ours)
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(10_000):  # (the handler runs here)
+                pass
+        return real(signum, handler)
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(of.signal, "signal", signal_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        with of.signals_as_exceptions():
+            pass
+    monkeypatch.setattr(of.signal, "signal", real)
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    assert of._ACTIVE == []
     of.write_file(tmp_path / "one.txt", "data")
     with of.output_folder(tmp_path / "run") as stage:
         (stage / "a.txt").write_text("a run")
     assert (tmp_path / "one.txt").read_text() == "data" and (tmp_path / "run" / "a.txt").exists()
-    assert of._DEPTH == [0] and of._RECEIVED == []

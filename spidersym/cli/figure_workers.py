@@ -137,7 +137,7 @@ class FigureWorkers:
         self._status: int | None = None  # the first figure process' wait status, once reaped
         self._data: int | None = None  # the write end of the work's pipe, until the work is sent
         self._results: int | None = None  # the read end of the figure processes' reports
-        self._log = _stderr_file()  # the figure processes' stderr (None: they keep the command's)
+        self._log = None  # the figure processes' stderr, a file made just before the fork (None: the command's)
         sys.stdout.flush()
         sys.stderr.flush()
         import fcntl  # (POSIX: this far only where os.fork is)
@@ -153,6 +153,7 @@ class FigureWorkers:
             self._close_data()
             raise
         try:
+            self._log = _stderr_file()
             with deferred_signals():  # (a figure process is never started without being known here)
                 self.pid = os.fork()
                 if self.pid == 0:
@@ -216,18 +217,24 @@ class FigureWorkers:
 
     def _relay(self) -> None:
         """The figure processes' stderr as warnings: at most :data:`RELAYED` lines (and how many more there were)."""
-        if self._log is None:
+        log, self._log = self._log, None
+        if log is None:
             return
-        self._log.seek(0)
-        text = self._log.read(1 << 16).decode("utf-8", "replace")
-        self._log.close()
-        self._log = None
-        lines = [line.strip() for line in text.splitlines() if line.strip()]
-        for line in lines[:RELAYED]:
-            line = line.removeprefix("spidersym: warning: ")  # (a warning of spidersym's own, said once)
+        shown, more = [], 0
+        with log:
+            log.seek(0)
+            while raw := log.readline(1 << 12):  # (a line longer than this counts as several)
+                line = raw.decode("utf-8", "replace").strip()
+                if not line:
+                    continue
+                if len(shown) < RELAYED:
+                    shown.append(line.removeprefix("spidersym: warning: "))  # (a warning of spidersym's own: said once)
+                else:
+                    more += 1
+        for line in shown:
             warnings.warn(f"a figure process said: {line}", SpiderSymWarning, stacklevel=3)
-        if len(lines) > RELAYED:
-            warnings.warn(f"a figure process said {len(lines) - RELAYED} more line(s)", SpiderSymWarning, stacklevel=3)
+        if more:
+            warnings.warn(f"a figure process said {more} more line(s)", SpiderSymWarning, stacklevel=3)
 
     def _take(self, line: str) -> None:
         kind, _, rest = line.partition(" ")

@@ -67,17 +67,28 @@ class Trajectory:
 
     def slip_events(self) -> list[dict]:
         """Intervals where the load factor drops below 1 (the pads cannot hold): start, end [s], the smallest load
-        factor, the binding foot and limit at it, the legs in contact."""
+        factor, the binding foot and limit at it (:meth:`binding_at`), the legs in contact."""
         events = []
         for i, j in true_runs(self.load_factor < 1.0):
             worst = i + _lowest(self.load_factor[i : j + 1])
             legs = sorted({self.model.leg_names[k] for r in range(i, j + 1) for k in np.flatnonzero(self.contact[r])})
-            bind = self.binding[worst]
             events.append({
                 "t_start": float(self.t[i]), "t_end": float(self.t[j]), "min_load_factor": float(self.load_factor[worst]),
-                "binding": None if bind is None else {"leg": bind[0], "limit": bind[1]}, "legs_in_contact": legs,
+                "binding": self.binding_at(worst), "legs_in_contact": legs,
             })
         return events
+
+    def binding_at(self, tick: int) -> dict | None:
+        """The binding foot of ``tick`` as ``{"leg", "limit", "tied_with"}``: the feet in contact whose utilisation
+        ties the tick's largest (within :data:`~spidersym.defaults.TIE`) bind together, and the first of them in
+        stance order is the one named; ``None`` where nothing binds."""
+        bind = self.binding[tick]
+        if bind is None:
+            return None
+        u, legs = self.utilisation[tick], np.flatnonzero(self.contact[tick])
+        top = u[legs].max()
+        tied = [self.model.leg_names[k] for k in legs if self.model.leg_names[k] != bind[0] and u[k] >= top * (1.0 - TIE)]
+        return {"leg": bind[0], "limit": bind[1], "tied_with": tied}
 
     @property
     def force_normal(self) -> Array:

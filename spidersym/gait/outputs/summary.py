@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from ...defaults import TIE
 from ...statics import Pad
 from ...surfaces import Plane
 from ..schedule import Phase
@@ -21,19 +20,9 @@ def _finite(x: float) -> float | None:
     return None if math.isinf(x) or math.isnan(x) else float(x)
 
 
-def _tied(traj: Trajectory, tick: int, leg: str) -> list[str]:
-    """The other feet of ``tick`` whose utilisation ties the binding foot's (within :data:`~spidersym.defaults.TIE`):
-    they bind together, and the first in stance order is named."""
-    u = traj.utilisation[tick]
-    top = u[traj.model.leg_index(leg)]
-    return [name for k, name in enumerate(traj.model.leg_names)
-            if traj.contact[tick, k] and name != leg and u[k] >= top * (1.0 - TIE)]
-
-
 def _statics(traj: Trajectory) -> dict:
     model = traj.model
     lf, i = traj.min_load_factor
-    bind = traj.binding[i]
     peak = {}
     for j in range(4):
         tau = np.abs(traj.torque[:, :, j])
@@ -45,8 +34,7 @@ def _statics(traj: Trajectory) -> dict:
     pads = traj.pads
     return {
         "min_load_factor": _finite(lf), "min_load_factor_unlimited": math.isinf(lf), "min_load_factor_tick": i,
-        "min_load_factor_t_s": float(traj.t[i]), "binding": None if bind is None else {"leg": bind[0], "limit": bind[1],
-                                                                                      "tied_with": _tied(traj, i, bind[0])},
+        "min_load_factor_t_s": float(traj.t[i]), "binding": traj.binding_at(i),
         "holds": bool(lf >= 1.0), "peak_torque": peak,
         "peak_torque_nm": float(np.abs(traj.torque).max()),
         "max_torque_utilisation": float((np.abs(traj.torque) / np.array(model.torque_limits)).max()),
