@@ -165,8 +165,7 @@ def _restore(previous, previous_int, record: list[int]) -> None:
             signal.signal(signal.SIGTERM, previous)
             if previous_int is not None:
                 signal.signal(signal.SIGINT, previous_int)
-            if any(r is record for r in _ACTIVE):
-                _ACTIVE[:] = [r for r in _ACTIVE if r is not record]
+            _ACTIVE[:] = [r for r in _ACTIVE if r is not record]
             break
         except (KeyboardInterrupt, Terminated) as exc:
             stopped = stopped or exc

@@ -111,8 +111,8 @@ def test_contact_qp_warm_from_a_neighbouring_stance(model, cbackend, rng):
 
 
 def assert_binds(model, binding, utilisation, reference):
-    """``binding`` names a most utilised foot of ``reference`` (feet tied at the top go either way), or is None as
-    nothing binds there."""
+    """``binding`` names a most utilised foot of ``reference`` (which of the tied ones: the tie rule's own tests), or
+    is None as nothing binds there."""
     assert (binding is None) == (not np.isfinite(reference).all() or reference.max() <= 1e-12)
     if binding is not None:
         assert utilisation[model.leg_index(binding[0])] == pytest.approx(reference.max(), rel=1e-7)

@@ -126,6 +126,8 @@ def _sibling(folder: Path, share: bytes, results: int) -> None:
     except BaseException as exc:  # (to the command, as one line)
         _report(results, f"error -\t{one_line(exc)}")
     finally:
+        with contextlib.suppress(BaseException):
+            sys.stderr.flush()  # (what it wrote, into the command's file: os._exit flushes nothing)
         os._exit(code)
 
 

@@ -12,8 +12,9 @@ is swapped in once every figure is there (:func:`spidersym.gait.outputs.write_ou
   processes write to stderr (Matplotlib's warnings, a crash's report) goes into a file made before the fork and
   comes back as warnings once they have gone (at most :data:`RELAYED` lines), before any error; a user's mistake
   caught after the fork ends them quietly, their stderr dropped (:mod:`spidersym.cli.figure_children`).
-- Every way out of the command (an error, SIGTERM, Ctrl-C) kills the figure processes (their own process group,
-  SIGKILL) and waits until the last has gone before the staged folder is removed: nothing is left on disk.
+- Every other way out of the command (SIGTERM, Ctrl-C, an error once the work is sent) kills the figure processes
+  (their own process group, SIGKILL); every way out waits until the last has gone before the staged folder is
+  removed: nothing is left on disk.
 - A figure process does not outlive the command for long: waiting, it reads the command's pipe, which ends when
   the command does; drawing, it finishes its share, and its report to the command fails. Ctrl-C at a terminal goes
   to the command only (the figure processes' own group), which stops them.
@@ -255,7 +256,7 @@ class FigureWorkers:
         try:
             if gentle and self._data is not None and self.pid is not None and self._status is None:
                 self._close_data()
-                self._gone(GENTLE_WAIT)
+                self._wait_gone(GENTLE_WAIT)
         finally:
             with deferred_signals():
                 self._close_data()
@@ -277,17 +278,17 @@ class FigureWorkers:
         if fd is not None:
             os.close(fd)
 
-    def _gone(self, timeout: float) -> bool:
-        """Whether every figure process ends within ``timeout`` [s] (the end of the results pipe); reports ignored."""
+    def _wait_gone(self, timeout: float) -> None:
+        """Wait until every figure process has ended (the end of the results pipe), ``timeout`` [s] at most; their
+        reports are dropped."""
         if self._results is None:
-            return True
+            return
         poller = select.poll()
         poller.register(self._results, select.POLLIN)
         deadline = time.monotonic() + timeout
         while (left := deadline - time.monotonic()) > 0:
             if poller.poll(left * 1e3) and not os.read(self._results, 1 << 16):
-                return True
-        return False
+                return
 
     def _reap(self) -> None:
         fd, self._results = self._results, None

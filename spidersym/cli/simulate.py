@@ -134,8 +134,8 @@ def run(args) -> int:
     with painter if painter is not None else contextlib.nullcontext():
         model = load_model(args.model)
         waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
-        drawn = [*(() if args.no_figures else ("figures",)), *(("animation",) if args.animate else ())]
-        then = " and ".join([", ".join(["statics", "files", *drawn][:-1]), ["statics", "files", *drawn][-1]])
+        after = ["statics", "files", *(() if args.no_figures else ("figures",)), *(("animation",) if args.animate else ())]
+        then = f"{', '.join(after[:-1])} and {after[-1]}"
         progress = progress_or_none(args.quiet, "simulating", then=then)  # (its end line: the walk's time, then this)
         with progress if progress is not None else contextlib.nullcontext():
             from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)

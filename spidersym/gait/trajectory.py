@@ -19,7 +19,7 @@ from .swing import true_runs
 if TYPE_CHECKING:
     from .posture import Posture
 
-__all__ = ["Trajectory", "TIE"]
+__all__ = ["Trajectory"]
 
 Array = NDArray[np.float64]
 

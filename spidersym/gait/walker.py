@@ -58,7 +58,6 @@ class _Walker:
         self.swing_q, self.swing_ok = swing_candidates(model, backend, samples)
         self.tracker: BodyPoseTracker | None = None
         self.key = None
-        self.planned = True  # whether the last support solve put the body where planned
         self.prev_T = self.prev_q = None
         n = model.n_legs
         self.prev_beta = np.full(n, np.nan)
@@ -73,7 +72,8 @@ class _Walker:
         self.joint_runs: list[tuple[float, int]] = []  # (start time, leg) of every joint-space swing
 
     def support(self, i: int, codes: list[int]):
-        """The body and the stance joints at tick ``i``: the tracker of this tick's footholds."""
+        """The body and the stance joints at tick ``i`` (the tracker of this tick's footholds), and whether the body is
+        where planned."""
         s = self.s
         support = [k for k, c in enumerate(codes) if c == _SUPPORT]
         landing = self.landing[i]
@@ -85,9 +85,8 @@ class _Walker:
             self.key = key
         body = s.body[i]
         res = self.tracker.solve(body, checked=False)  # (planned poses are rigid by construction)
-        self.planned = res.T_world_body is body or np.array_equal(res.T_world_body, body)
         self.candidate[res.problem.stance.rows] = res.candidates
-        return res
+        return res, res.T_world_body is body or np.array_equal(res.T_world_body, body)
 
     def detach(self, i: int, codes: list[int], T: Array, Q: Array, beta_now: Array) -> None:
         """The detaching legs at tick ``i``: their approach-angle ramp, feet on their points."""
@@ -128,15 +127,14 @@ class _Walker:
                                        self.s.normal[i, legs], min_conditioning=-np.inf)
         return out.q, out.ok
 
-    def swing(self, i: int, codes: list[int], T: Array, Q: Array) -> None:
+    def swing(self, i: int, codes: list[int], T: Array, Q: Array, planned: bool) -> None:
         """The legs off their footholds at tick ``i``: their precomputed branch runs, or a solve where the body left
-        its plan."""
+        its plan (``planned``: the body where planned, the precomputed solutions hold)."""
         s = self.s
         legs = [k for k, c in enumerate(codes) if c >= _RETURN]
         if not legs:
             return
         previous = self.prev_q if self.prev_q is not None else Q
-        planned = self.planned  # the body where planned: the precomputed solutions
         for k in legs:
             if (i, k) in self.run_end:  # a run starts: follow its nearest branches from the lift-off joints
                 b = self.run_end[(i, k)]
@@ -231,11 +229,11 @@ def run_plan(model: SpiderModel, plan: GaitPlan, times: Array, *, backend: Backe
     contact = samples.phase <= Phase.DETACH.code
     for i in range(ticks):
         codes = codes_list[i]
-        res = walker.support(i, codes)
+        res, planned = walker.support(i, codes)
         statuses.append(res.status.value)
         T, Q, beta_now = res.T_world_body, res.q.copy(), res.approach.copy()
         walker.detach(i, codes, T, Q, beta_now)
-        walker.swing(i, codes, T, Q)
+        walker.swing(i, codes, T, Q, planned)
         out_T[i], out_q[i] = T, Q
         walker.prev_T, walker.prev_q = T, Q
         walker.prev_beta = np.where(contact[i], beta_now, np.nan)

@@ -22,7 +22,6 @@ from ..pose import as_transform
 __all__ = ["Branch", "Pitch", "leg_ik_branches", "leg_ik", "pitch_for_approach", "approach_angle", "best_beta", "ankle_offset"]
 
 
-
 class Branch(Enum):
     """The four IK branches of a leg, in the order every IK output uses."""
 

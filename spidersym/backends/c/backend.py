@@ -288,6 +288,15 @@ class CBackend(Backend):
 
     def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
         """See :meth:`Backend.qp_identity`."""
+        nv, nc, args, x = self._qp_args(C, b, d)
+        rc = self.lib.spidersym_qp_identity(nv, nc, meq, *args)
+        if rc == _EINFEASIBLE:
+            return None
+        self.check(rc, "qp_identity")
+        return x
+
+    def _qp_args(self, C: Array, b: Array, d: Array):
+        """``(nv, nc, (C, b, d, work, n_work, x) as C arguments, x)`` of a QP of :meth:`qp_identity`'s form."""
         C = np.ascontiguousarray(C, dtype=np.float64)
         nc, nv = C.shape
         b = np.ascontiguousarray(b, dtype=np.float64)
@@ -295,12 +304,7 @@ class CBackend(Backend):
         size = self.lib.spidersym_qp_identity_work(nv, nc)
         work, x = np.empty(size), np.empty(nv)
         dd = self._d
-        rc = self.lib.spidersym_qp_identity(nv, nc, meq, dd("double[]", C), dd("double[]", b), dd("double[]", d),
-                                            dd("double[]", work), size, dd("double[]", x))
-        if rc == _EINFEASIBLE:
-            return None
-        self.check(rc, "qp_identity")
-        return x
+        return nv, nc, (dd(_DOUBLES, C), dd(_DOUBLES, b), dd(_DOUBLES, d), dd(_DOUBLES, work), size, dd(_DOUBLES, x)), x
 
     def statics_kernel(self, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
                        active) -> StaticsKernel:
@@ -314,18 +318,11 @@ class CBackend(Backend):
 
     def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
         """See :meth:`Backend.qp_identity_warm` (``spidersym_qp_identity_warm``)."""
-        C = np.ascontiguousarray(C, dtype=np.float64)
-        nc, nv = C.shape
-        b = np.ascontiguousarray(b, dtype=np.float64)
-        d = np.ascontiguousarray(d, dtype=np.float64)
+        nv, nc, args, x = self._qp_args(C, b, d)
         guess = active_guess(guess, nv)
         active = np.zeros(nv + 2, dtype=np.intc)
         active[0], active[2:2 + len(guess)] = len(guess), guess
-        size = self.lib.spidersym_qp_identity_work(nv, nc)
-        work, x = np.empty(size), np.empty(nv)
-        dd = self._d
-        rc = self.lib.spidersym_qp_identity_warm(nv, nc, meq, dd("double[]", C), dd("double[]", b), dd("double[]", d),
-                                                 dd("double[]", work), size, dd("double[]", x), dd("int[]", active))
+        rc = self.lib.spidersym_qp_identity_warm(nv, nc, meq, *args, self._d("int[]", active))
         if rc == _EINFEASIBLE:
             return None, [], False
         self.check(rc, "qp_identity_warm")

@@ -1,4 +1,5 @@
-/* The model parameter of the C API's units (spidersym.c, spidersym_robot.c): internal to the bundle.
+/* The model parameter of the C API's units (spidersym.c, spidersym_robot.c, spidersym_statics.c): internal to
+ * the bundle.
  *
  * This file is a template of `spidersym codegen`, copied into every generated bundle as it stands (a prefix
  * renames the spidersym_ / SPIDERSYM_ identifiers). A parametric build takes the model as

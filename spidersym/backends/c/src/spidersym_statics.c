@@ -12,22 +12,11 @@
 #include <stddef.h>
 
 #include "spidersym.h"
+#include "spidersym_internal.h"
 
 #define STATICS_INF HUGE_VAL
 /* Utilisations within this (relative) of the largest tie: spidersym.defaults.TIE (a test keeps the two equal). */
 #define STATICS_TIE 1e-9
-#ifdef SPIDERSYM_SPECIALISED
-static const spidersym_params statics_params = SPIDERSYM_MODEL_PARAMS;
-#define P (&statics_params)
-#define STATICS_ARG
-#define STATICS_PASS
-#define STATICS_CHECK_P
-#else
-#define STATICS_ARG const spidersym_params *P,
-#define STATICS_PASS P,
-#define STATICS_CHECK_P \
-  if (!P) return SPIDERSYM_EBADARG
-#endif
 
 #define STATICS_PI 3.14159265358979323846
 
@@ -129,7 +118,7 @@ static void feet_gauges(int g, int K, const double *u, const double *f, const do
 }
 
 /* One tick, inputs checked by the caller (see spidersym_statics). */
-static int statics_tick(STATICS_ARG const double *T, const double *Q, int g, const int *legs, const double *points,
+static int statics_tick(PARAMS_ARG const double *T, const double *Q, int g, const int *legs, const double *points,
                         const double *frames, const double *caps, const double *gravity, double mass, int facets,
                         double eps, double *work, int *active, double *out) {
   int n = P->n_legs, nv = 3 * g + 1, nc = 6 + g * (facets + 1) + 1, i, j, k, rc;
@@ -140,8 +129,8 @@ static int statics_tick(STATICS_ARG const double *T, const double *Q, int g, con
   double *contact = util + n, *torque = contact + 4 * n, f[3 * SPIDERSYM_MAX_LEGS], fmax_abs = 0.0;
   double sn[SPIDERSYM_MAX_LEGS], ss[SPIDERSYM_MAX_LEGS], su[SPIDERSYM_MAX_LEGS];
   for (i = 0; i < 3; ++i) gb[i] = T[i] * gravity[0] + T[4 + i] * gravity[1] + T[8 + i] * gravity[2]; /* R^T g */
-  if ((rc = spidersym_robot_kinematics(STATICS_PASS Q, Tk, Jk, Jak)) != SPIDERSYM_OK) return rc;
-  if ((rc = spidersym_robot_gravity(STATICS_PASS Q, gb, tau, comb)) != SPIDERSYM_OK) return rc;
+  if ((rc = spidersym_robot_kinematics(PARAMS_PASS Q, Tk, Jk, Jak)) != SPIDERSYM_OK) return rc;
+  if ((rc = spidersym_robot_gravity(PARAMS_PASS Q, gb, tau, comb)) != SPIDERSYM_OK) return rc;
   for (i = 0; i < 3; ++i) {
     com[i] = T[4 * i] * comb[0] + T[4 * i + 1] * comb[1] + T[4 * i + 2] * comb[2] + T[4 * i + 3];
     weight[i] = mass * gravity[i];
@@ -180,9 +169,9 @@ static int statics_tick(STATICS_ARG const double *T, const double *Q, int g, con
   return rc;
 }
 
-static int statics_args(STATICS_ARG int g, const int *legs, int facets, double eps, long n_work) {
+static int statics_args(PARAMS_ARG int g, const int *legs, int facets, double eps, long n_work) {
   int i, j;
-  STATICS_CHECK_P;
+  CHECK_P;
   if (g < 1 || g > P->n_legs || !legs || facets < 3 || !(eps > 0.0) || n_work < spidersym_statics_work(g, facets))
     return SPIDERSYM_EBADARG;
   for (i = 0; i < g; ++i) {
@@ -193,30 +182,30 @@ static int statics_args(STATICS_ARG int g, const int *legs, int facets, double e
   return SPIDERSYM_OK;
 }
 
-int spidersym_statics(STATICS_ARG const double T_world_body[16], const double *Q, int g, const int *legs, const double *points,
+int spidersym_statics(PARAMS_ARG const double T_world_body[16], const double *Q, int g, const int *legs, const double *points,
                       const double *frames, const double *caps, const double gravity[3], double mass, int facets,
                       double eps, double *work, long n_work, int *active, double *out) {
-  int rc = statics_args(STATICS_PASS g, legs, facets, eps, n_work);
+  int rc = statics_args(PARAMS_PASS g, legs, facets, eps, n_work);
   if (rc != SPIDERSYM_OK) return rc;
   if (!T_world_body || !Q || !points || !frames || !caps || !gravity || !work || !out) return SPIDERSYM_EBADARG;
   if (active && (active[0] < 0 || active[0] > 3 * g + 1)) return SPIDERSYM_EBADARG;
-  return statics_tick(STATICS_PASS T_world_body, Q, g, legs, points, frames, caps, gravity, mass, facets, eps, work, active,
+  return statics_tick(PARAMS_PASS T_world_body, Q, g, legs, points, frames, caps, gravity, mass, facets, eps, work, active,
                       out);
 }
 
-long spidersym_statics_batch(STATICS_ARG long m, const double *T_world_body, const double *Q, int g, const int *legs,
+long spidersym_statics_batch(PARAMS_ARG long m, const double *T_world_body, const double *Q, int g, const int *legs,
                              const double *points, const double *frames, const double *caps, const double gravity[3],
                              double mass, int facets, double eps, double *work, long n_work, int *active, double *out,
                              int *status) {
   long t, solved = 0;
-  int rc = statics_args(STATICS_PASS g, legs, facets, eps, n_work), n;
+  int rc = statics_args(PARAMS_PASS g, legs, facets, eps, n_work), n;
   if (rc != SPIDERSYM_OK) return rc;
   if (m < 0 || !gravity || !work || !status || (m > 0 && (!T_world_body || !Q || !points || !frames || !caps || !out)))
     return SPIDERSYM_EBADARG;
   if (active && (active[0] < 0 || active[0] > 3 * g + 1)) return SPIDERSYM_EBADARG;
   n = P->n_legs;
   for (t = 0; t < m; ++t) {
-    rc = statics_tick(STATICS_PASS T_world_body + 16 * t, Q + 4L * n * t, g, legs, points + 3L * g * t, frames + 9L * g * t,
+    rc = statics_tick(PARAMS_PASS T_world_body + 16 * t, Q + 4L * n * t, g, legs, points + 3L * g * t, frames + 9L * g * t,
                       caps + 3L * g * t, gravity, mass, facets, eps, work, active, out + (6 + 14L * n) * t);
     if (rc < 0) return rc;
     status[t] = rc;
