@@ -19,6 +19,7 @@ import numpy as np
 from spidersym import SpiderModel
 from spidersym.backends.c import build as c_build
 from spidersym.backends.c.backend import CBackend
+from spidersym.backends.c.signatures import C_UNITS
 from spidersym.backends.numpy.backend import NumpyBackend
 from spidersym.pose import make_transform
 
@@ -43,7 +44,7 @@ def c_harness(src: Path, parametric: bool, tmp: Path) -> dict[str, float]:
     exe = tmp / ("bench_param" if parametric else "bench_spec")
     cc = c_build.find_compiler()
     flags = ["-DPARAMETRIC"] if parametric else []
-    units = [str(src / f) for f in ("spidersym_kinematics.c", "spidersym.c", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c")]
+    units = [str(src / f) for f in C_UNITS]
     subprocess.run([cc, "-O2", "-std=c99", *flags, f"-I{src}", str(HERE / "bench_c.c"), *units, "-lm", "-o", str(exe)], check=True)
     runs = [dict(line.split() for line in subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines())
             for _ in range(3)]

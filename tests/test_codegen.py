@@ -10,14 +10,14 @@ import pytest
 from conftest import REPO, requires_cc
 
 from spidersym import CodegenError, SpiderModel
-from spidersym.backends.c.signatures import C_API, cdef
+from spidersym.backends.c.signatures import C_API, C_UNITS, cdef
 from spidersym.cli import main
 from spidersym.codegen import c_sources, check_sources, package_files, write_sources
 
 GENERATED = REPO / "generated"
 SOURCES = REPO / "spidersym" / "backends" / "c" / "src"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
-UNITS = ("spidersym.c", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c", "spidersym_kinematics.c")
+UNITS = C_UNITS
 
 
 @pytest.fixture(scope="module")
@@ -98,6 +98,7 @@ def test_compiles_with_strict_flags(folder, unit, tmp_path):
 
 @requires_cc
 def test_only_libm_and_no_allocation(tmp_path):
+    assert set(UNITS) == {p.name for p in SOURCES.glob("*.c")} == {p.name for p in GENERATED.glob("*.c")}
     for unit in UNITS:
         text = (SOURCES / unit).read_text()
         for banned in ("malloc", "calloc", "free(", "stdio.h"):

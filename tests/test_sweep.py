@@ -49,7 +49,7 @@ len_t = [0.04, 0.07]
 slope_deg = [0, 45, 90]
 stride = [0.02, 0.04]
 dt = [0.02]
-cycles = [1]
+cycles = [2]
 """
 N_ROWS = 24
 
@@ -179,7 +179,7 @@ def test_a_failed_row_fails_the_same_way_in_the_cli(results, tmp_path):
     model = tmp_path / "model.json"
     model.write_text(model_of(row).to_json())
     argv = [sys.executable, "-m", "spidersym", "simulate", "--model", str(model), "--out", str(tmp_path / "walk"), "--quiet",
-            "--slope-deg", str(row["slope_deg"]), "--cycles", "1", "--dt", str(row["dt"]), "--stride", str(row["stride"])]
+            "--slope-deg", str(row["slope_deg"]), "--cycles", str(row["cycles"]), "--dt", str(row["dt"]), "--stride", str(row["stride"])]
     done = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path)
     assert done.returncode == 2
     assert done.stderr.strip().endswith(row["error"])

@@ -241,6 +241,13 @@ class Backend(ABC):
         active_guess(guess, np.shape(C)[1])
         return self.qp_identity(C, b, d, meq), [], False
 
+    def held_kernel(self, legs: NDArray[np.intc], points: Array, normals: Array, Q_rest: Array, held, *,
+                    max_jump: float, singular: float, halvings: int, converged_step: float):
+        """A tracker's held solve compiled in one call for one stance (legs ``(g,)``, points and normals ``(g, 3)``,
+        world frame; the C API's ``spidersym_held_solve``), or ``None`` (the default): the caller runs it in Python
+        (:func:`~spidersym.optimize.start.at_target`, :func:`~spidersym.optimize.held.solve_held`)."""
+        return None
+
     def robots_statics(self, Q: Array, gravity_body: Array) -> tuple[Array, Array, Array]:
         """For ``m`` robots' joints ``Q (m, n, 4)`` and gravity in each body frame ``(m, 3)``: every foot's position
         Jacobian ``(m, n, 3, 4)`` and gravity's generalised force on every leg ``(m, n, 4)`` [N m] (body frame), and

@@ -22,7 +22,7 @@ import casadi as ca
 import sympy
 
 from .._version import __version__
-from ..backends.c.signatures import C_API, ERRORS, MAX_LEGS, PARAMS_FIELDS
+from ..backends.c.signatures import C_API, C_UNITS, ERRORS, MAX_LEGS, PARAMS_FIELDS
 from ..errors import CodegenError
 from .casadi_bridge import InputSpec, OutputSpec, program_to_function
 from .kernels import C_KERNELS, MODEL_INPUTS
@@ -209,23 +209,18 @@ def c_sources(model: SpiderModel, *, specialise: bool = False, prefix: str = "")
     banner = _banner(model, specialise)
     functions = kernel_functions(model if specialise else None)
     kin_c, kin_h = _kernels_c(functions, banner)
-    api_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym.c").read_text(encoding="utf-8")
-    robot_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym_robot.c").read_text(encoding="utf-8")
     internal_h = f"/* {banner} */\n" + (TEMPLATES / "spidersym_internal.h").read_text(encoding="utf-8")
-    qp_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym_qp.c").read_text(encoding="utf-8")
-    statics_c = f"/* {banner} */\n" + (TEMPLATES / "spidersym_statics.c").read_text(encoding="utf-8")
     makefile = (TEMPLATES / "Makefile").read_text(encoding="utf-8").replace("# @BANNER@", f"# {banner}")
     files = {
         "spidersym_kinematics.c": kin_c,
         "spidersym_kinematics.h": kin_h,
         "spidersym.h": _header(model, specialise, banner),
-        "spidersym.c": api_c,
         "spidersym_internal.h": internal_h,
-        "spidersym_robot.c": robot_c,
-        "spidersym_qp.c": qp_c,
-        "spidersym_statics.c": statics_c,
-        "Makefile": makefile,
+        "Makefile": makefile.replace("@SRC@", " ".join(C_UNITS)),
     }
+    for unit in C_UNITS:  # (the templates, as they stand)
+        if unit not in files:
+            files[unit] = f"/* {banner} */\n" + (TEMPLATES / unit).read_text(encoding="utf-8")
     files = {_rename(name, prefix): _rename(text, prefix) for name, text in files.items()}
     manifest = {
         "generator": f"spidersym {__version__}",

@@ -29,10 +29,12 @@ from .sqp import CONVERGED_STEP
 if TYPE_CHECKING:
     from .problem import BodyPoseProblem
 
-__all__ = ["SINGULAR", "held_state", "solve_held"]
+__all__ = ["SINGULAR", "HALVINGS", "held_state", "solve_held"]
 
 #: A self-motion whose beta rate is below this fraction of its joints' norm counts as singular.
 SINGULAR = 1e-9
+#: Halvings of a step whose joints leave their limits before the iterations stop.
+HALVINGS = 8
 
 Array = NDArray[np.float64]
 
@@ -84,7 +86,7 @@ def solve_held(problem: BodyPoseProblem, Qs: Array, candidates: NDArray[np.intc]
         if np.maximum.reduce(np.abs(tangent * delta[:, None]), None) < converged_step:  # the QP keeps this iterate: the optimum
             break
         accepted = full_step = False
-        for attempt in range(8):
+        for attempt in range(HALVINGS):
             new_beta = problem.admissible_beta(beta + delta)
             legs = backend.stance_legs(st.legs, candidates, T, st.points, new_beta, st.normals, margin=margin,
                                        min_conditioning=-np.inf)

@@ -23,11 +23,13 @@ from .terms import (
     HardTarget,
     JointLimits,
     Limit,
+    Separable,
     SurfaceClearance,
     Term,
     default_limits,
     default_terms,
 )
+from .terms.separable import combine
 
 __all__ = ["BodyPoseProblem"]
 
@@ -60,7 +62,7 @@ class BodyPoseProblem:
 
     def __post_init__(self) -> None:
         for name in ("swing", "swing_rest", "hard", "window", "joint_margin", "checked_limits", "target_first", "held_form",
-                     "stance_names"):
+                     "stance_names", "separable", "shaping_limits"):
             getattr(self, name)  # (computed once: a retargeted problem in a per-tick loop copies them)
 
     # ------------------------------------------------------------------ derived
@@ -111,8 +113,23 @@ class BodyPoseProblem:
         """The terms and the limits with a piece of the held QP (:meth:`~spidersym.optimize.terms.Term.held_objective`,
         :meth:`~spidersym.optimize.terms.Limit.held_box` overridden): the ones :func:`~spidersym.optimize.qp.build_held_qp`
         asks."""
-        return (tuple(t for t in self.terms if type(t).held_objective is not Term.held_objective),
-                tuple(lim for lim in self.limits if type(lim).held_box is not Limit.held_box))
+        return (tuple(t for t in self.terms if type(t).held_objective is not Term.held_objective or t.held_separable()),
+                tuple(lim for lim in self.limits if type(lim).held_box is not Limit.held_box or lim.held_separable()))
+
+    @cached_property
+    def separable(self) -> Separable | None:
+        """The held pieces combined in the separable vocabulary (:mod:`~spidersym.optimize.terms.separable`), or
+        ``None`` where one of them, or a limit that shapes approach angles, is not of that kind (its own
+        :meth:`~spidersym.optimize.terms.Term.held_objective`, :meth:`~spidersym.optimize.terms.Limit.held_box` or
+        :meth:`~spidersym.optimize.terms.Limit.admissible_beta`)."""
+        terms, limits = self.held_pieces
+        own = [type(t).held_objective is not Term.held_objective for t in terms]
+        own += [type(lim).held_box is not Limit.held_box for lim in limits]
+        own += [type(lim).admissible_beta is not Limit.admissible_beta for lim in self.limits]
+        pieces = [p.held_separable() for p in terms + limits]
+        if any(own) or not all(pieces):
+            return None
+        return combine(pieces)
 
     @cached_property
     def checked_limits(self) -> tuple[Limit, ...]:
@@ -134,8 +151,9 @@ class BodyPoseProblem:
     @cached_property
     def shaping_limits(self) -> tuple[Limit, ...]:
         """The limits that restrict approach angles (:meth:`~spidersym.optimize.terms.Limit.admissible_beta`
-        overridden)."""
-        return tuple(lim for lim in self.limits if type(lim).admissible_beta is not Limit.admissible_beta)
+        overridden, or a window in :meth:`~spidersym.optimize.terms.Limit.held_separable`)."""
+        return tuple(lim for lim in self.limits if type(lim).admissible_beta is not Limit.admissible_beta
+                     or _windowed(lim.held_separable()))
 
     def admissible_beta(self, beta: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stance approach angles made admissible by every limit (clipped into the window)."""
@@ -213,6 +231,10 @@ class BodyPoseProblem:
         for t in self.terms:
             if isinstance(t, ApproachAngle) and not lo <= t.beta_opt <= hi:
                 raise ValidationError(f"ApproachAngle.beta_opt = {t.beta_opt} rad must lie in the approach window [{lo}, {hi}] rad")
+
+
+def _windowed(sep: Separable | None) -> bool:
+    return sep is not None and (sep.window_low > -np.inf or sep.window_high < np.inf)
 
 
 def _terms(values, kind: type, name: str, default) -> tuple:

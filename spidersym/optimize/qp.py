@@ -124,6 +124,9 @@ class HeldQP(NamedTuple):
 
 def build_held_qp(problem: BodyPoseProblem, state: HeldState) -> HeldQP:
     """The held QP of ``state`` (every term's and limit's held form, summed)."""
+    sep = problem.separable
+    if sep is not None:  # (the built-in pieces, combined once)
+        return HeldQP(*sep.objective(state), *sep.box(state))
     g = len(state.beta)
     H = c = lb = ub = None
     terms, limits = problem.held_pieces

@@ -60,18 +60,20 @@ def solver_options(solver: str, options: Mapping | None) -> dict:
 
 
 def result_of(problem: BodyPoseProblem, status: Status, T, Q, beta, candidates, iterations: int, start: float,
-              reason: str = "") -> BodyPoseResult:
-    """The result; ``beta`` the stance legs' approach angles ``(g,)`` in the stance's order. A limit's violation the
-    QP cannot express (:meth:`~spidersym.optimize.terms.Limit.violation`) makes it infeasible, with the reason."""
+              reason: str = "", *, approach=None) -> BodyPoseResult:
+    """The result; ``beta`` the stance legs' approach angles ``(g,)`` in the stance's order (or ``approach``: every
+    leg's, NaN for the swing legs). A limit's violation the QP cannot express
+    (:meth:`~spidersym.optimize.terms.Limit.violation`) makes it infeasible, with the reason."""
     if status is not Status.INFEASIBLE:
         for lim in problem.checked_limits:
             why = lim.violation(problem, T, Q)
             if why:
                 status, reason = Status.INFEASIBLE, why
                 break
-    approach = np.empty(problem.model.n_legs)
-    approach.fill(np.nan)
-    approach[problem.stance.rows] = beta
+    if approach is None:
+        approach = np.empty(problem.model.n_legs)
+        approach.fill(np.nan)
+        approach[problem.stance.rows] = beta
     cands = candidates if type(candidates) is np.ndarray and candidates.dtype == np.intc else np.asarray(candidates, dtype=np.intc)
     return BodyPoseResult(status, T, Q, approach, cands, problem.stance_names, iterations,
                           time.perf_counter() - start, problem, reason)

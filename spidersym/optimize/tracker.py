@@ -13,13 +13,14 @@ from ..model import SpiderModel
 from ..pose import as_transform
 from ..stance import Stance
 from ..surfaces import Surface
-from .held import solve_held
+from .held import HALVINGS, SINGULAR, solve_held
 from .osqp_session import QPWorkspace
 from .problem import BodyPoseProblem
 from .result import BodyPoseResult, Status
 from .solve import check_iterations, result_of, solve_problem
 from .solve import solver_options as solve_options
-from .start import at_target, stance_feet
+from .sqp import CONVERGED_STEP
+from .start import WARM_JOINT_STEP, at_target, stance_feet
 from .terms import Limit, Term
 
 __all__ = ["BodyPoseTracker"]
@@ -33,7 +34,10 @@ class BodyPoseTracker:
     point at the new target at its approach angle extrapolated from its last two solutions (the last one, then
     small nudges of it, where a joint limit is in the way; on its candidate, within
     :data:`~spidersym.optimize.start.WARM_JOINT_STEP` of its joints), then the held QP
-    (:mod:`~spidersym.optimize.held`) optimises them with the body at the target. Where that start does not exist
+    (:mod:`~spidersym.optimize.held`) optimises them with the body at the target. Where every held piece is separable
+    (:mod:`~spidersym.optimize.terms.separable`: the built-in ones are) and the backend compiles it (C), those steps
+    are one call, with the same result; it hands the rarer cases (a nudge needed, a singular self-motion) back to
+    Python. Where that start does not exist
     (no ``q0``/``T0``, a target out of reach, terms without a held form), the call is a full
     :func:`~spidersym.optimize.solve_body_pose`, warm-started from the previous solution. Results are those of
     :func:`~spidersym.optimize.solve_body_pose` (same statuses, the same optimum to its tolerance); ``counts`` says
@@ -71,6 +75,7 @@ class BodyPoseTracker:
         self._problem = BodyPoseProblem.create(model, start, stance, substrate=substrate, q0=q0, terms=terms, limits=limits,
                                                swing_posture=swing_posture, backend=backend)
         self._held = self._problem.held()
+        self._kernel = self._held_kernel()
         self._T = None if T0 is None else start
         self._Q = self._problem.q0
         self._candidates = self._problem.stance.candidates
@@ -84,8 +89,20 @@ class BodyPoseTracker:
         self._held_options = solve_options(solver, self._options)  # (the held QP's, as solve_body_pose's)
         self.max_iter = max_iter
         self.workspace = workspace if workspace is not None else QPWorkspace()
-        #: How the calls went: ``"tracked"`` (the held QP from the previous solution) or ``"full"`` solves.
-        self.counts = {"tracked": 0, "full": 0}
+        #: How the calls went: ``"tracked"`` (the held QP from the previous solution) or ``"full"`` solves, and of
+        #: the tracked ones those the backend's compiled held solve did in one call (``"compiled"``).
+        self.counts = {"tracked": 0, "full": 0, "compiled": 0}
+
+    def _held_kernel(self):
+        """The backend's compiled held solve of this stance, where it has one and every held piece is separable."""
+        held = self._held
+        sep = held.separable
+        if sep is None or not held.held_form:
+            return None
+        st = held.stance
+        return held.backend.held_kernel(st.legs, st.points, st.normals, held.swing_rest, sep.packed(),
+                                        max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                        converged_step=CONVERGED_STEP)
 
     @property
     def problem(self) -> BodyPoseProblem:
@@ -123,6 +140,14 @@ class BodyPoseTracker:
         """The held solve from the extrapolated start and its stance approach angles, or ``None`` where that start
         does not exist."""
         held = self._held = self._held.retarget(problem.T_target)  # (kept: its cached properties carry on)
+        if self._kernel is not None:  # (compiled: the same steps as below in one call)
+            out = self._kernel(problem.T_target, self._Q, self._beta, self._beta_before, self._candidates, self.max_iter)
+            if out is not None:
+                Q, approach, iterations = out
+                self.counts["tracked"] += 1
+                self.counts["compiled"] += 1
+                return result_of(problem, Status.OPTIMAL, problem.T_target, Q, None, self._candidates, iterations,
+                                 start, approach=approach), approach[held.stance.rows]
         if self._beta_before is None:
             state = at_target(held, self._Q, self._beta, self._candidates)
         else:  # a leg moving along a joint limit keeps moving: extrapolate, fall back to the last angle

@@ -81,13 +81,17 @@ class Plane(Surface):
         return points @ self.n - self._offset
 
     def distances_from(self, T: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
-        """See :meth:`Surface.distances_from`: the normal taken into the body frame."""
-        n = self.n
-        return points @ (n @ T[:3, :3]) + (float(n @ T[:3, 3]) - self._offset)
+        """See :meth:`Surface.distances_from`: the plane taken into the body frame (``(n, -n . point) T``, ``T`` rigid)."""
+        v = self._homogeneous @ T
+        return points @ v[:3] + v[3]
 
     @cached_property
     def _offset(self) -> float:
         return float(np.dot(self.point, self.normal))
+
+    @cached_property
+    def _homogeneous(self) -> NDArray[np.float64]:
+        return np.append(self.n, -self._offset)
 
     def project(self, x: ArrayLike) -> NDArray[np.float64]:
         """Orthogonal projection of points ``(..., 3)`` onto the plane [m]."""

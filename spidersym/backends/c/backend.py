@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from ...errors import CodegenError, ValidationError
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
 from .binding import Binding, load_binding, make_params
+from .held import HeldKernel
 from .signatures import CODES, ERRORS
 from .statics import StaticsKernel, statics_batch
 
@@ -310,6 +311,12 @@ class CBackend(Backend):
                        active) -> StaticsKernel:
         """One stance's fused statics, one C call a tick (:class:`~spidersym.backends.c.statics.StaticsKernel`)."""
         return StaticsKernel(self, legs, points, frames, caps, gravity, mass, facets, eps, active)
+
+    def held_kernel(self, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float, halvings: int,
+                    converged_step: float) -> HeldKernel:
+        """See :meth:`Backend.held_kernel` (:class:`~spidersym.backends.c.held.HeldKernel`)."""
+        return HeldKernel(self, legs, points, normals, Q_rest, held, max_jump=max_jump, singular=singular,
+                          halvings=halvings, converged_step=converged_step)
 
     def statics_batch(self, T, Q, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
                       active) -> tuple[Array, NDArray[np.bool_]]:

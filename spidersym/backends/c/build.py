@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ..._version import __version__
 from ...errors import CodegenError
-from .signatures import cdef
+from .signatures import C_UNITS, cdef
 
 __all__ = ["SOURCES", "CFLAGS", "MODULE", "Build", "cache_dir", "find_compiler", "build_key", "build"]
 
@@ -33,7 +33,6 @@ SOURCES = Path(__file__).parent / "src"
 CFLAGS = ("-O2", "-std=c99", "-fPIC")
 #: The name of the cffi extension module.
 MODULE = "_spidersym_cffi"
-_UNITS = ("spidersym_kinematics.c", "spidersym.c", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c")
 #: How many builds this process compiled (tests count them).
 BUILDS = {"count": 0}
 
@@ -139,8 +138,8 @@ def build(compiler: str | None = None) -> Build:
 
 
 def _build(cc: str, tmp: Path, folder: Path, library: Path, module: Path, failed: Path) -> Build:
-    objects = [tmp / (unit[:-2] + ".o") for unit in _UNITS]
-    jobs = [([cc, *CFLAGS, "-c", str(SOURCES / unit), "-o", str(obj)], unit) for unit, obj in zip(_UNITS, objects)]
+    objects = [tmp / (unit[:-2] + ".o") for unit in C_UNITS]
+    jobs = [([cc, *CFLAGS, "-c", str(SOURCES / unit), "-o", str(obj)], unit) for unit, obj in zip(C_UNITS, objects)]
     wrapper = _module_sources(tmp)
     includes = ["-I" + str(SOURCES), "-I" + sysconfig.get_paths()["include"]]
     module_job = ([cc, "-O2", "-fPIC", *includes, "-c", str(wrapper), "-o", str(tmp / "wrapper.o")], "the cffi module")

@@ -14,10 +14,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Arg", "CFunction", "C_API", "PARAMS_FIELDS", "MAX_LEGS", "ERRORS", "function", "cdef"]
+__all__ = ["Arg", "CFunction", "C_API", "C_UNITS", "PARAMS_FIELDS", "MAX_LEGS", "ERRORS", "function", "cdef"]
 
 #: Legs a parameter block has room for (``SPIDERSYM_MAX_LEGS``).
 MAX_LEGS = 32
+
+#: The C files of a bundle that are compiled (before a prefix renames them).
+C_UNITS = ("spidersym_kinematics.c", "spidersym.c", "spidersym_robot.c", "spidersym_held.c", "spidersym_qp.c",
+           "spidersym_statics.c")
 
 #: The fields of ``spidersym_params``, in order: (name, C declaration, documentation).
 PARAMS_FIELDS: tuple[tuple[str, str, str], ...] = (
@@ -179,6 +183,25 @@ C_API: tuple[CFunction, ...] = (
               "joint is inside its limits, the conditioning exceeds min_conditioning and, when q_ref is not NULL, every "
               "joint is within max_jump [rad] of q_ref[4 * i ..] (angles wrapped). Returns the number of legs with ok = 1, "
               "or a negative error."),
+    CFunction("held_solve", "int",
+              (_a("int", "n"), _a(_CI, "legs"), _a(_CI, "candidates"), _a(_CD, "T_world_body", 16), _a(_CD, "p_world"),
+               _a(_CD, "normals"), _a(_CD, "Q_last"), _a(_CD, "Q_rest"), _a(_CD, "beta"), _a(_CD, "beta_before"),
+               _a(_CD, "held", 7), _a("double", "max_jump"), _a("double", "singular"), _a("int", "halvings"),
+               _a("int", "max_iter"), _a("double", "converged_step"), _a(_D, "Q"), _a(_D, "approach")),
+              "The body-pose tracker's held solve, the body held at T_world_body (spidersym.optimize.start.at_target and "
+              "spidersym.optimize.held.solve_held in one call): the n stance legs legs[i] (candidate candidates[i], "
+              "points p_world[3 * i ..] on surfaces of outward unit normals normals[3 * i ..], WORLD frame) put at the "
+              "target within max_jump [rad] of the last joints Q_last (P->n_legs x 4) at approach angles beta[i] "
+              "(beta_before not NULL: 2 beta - beta_before, falling back to beta per leg), clipped into the window; then "
+              "up to max_iter QPs of the separable held terms held = {beta_weight [1/rad^2], beta_ref [rad], "
+              "joint_weight [1/rad^2], joint_step [rad] (HUGE_VAL: none), joint margin [rad] (< 0: the limits bound "
+              "nothing), window low, high [rad]} (spidersym.optimize.terms.separable), each solved in closed form and its "
+              "step made exact by the contact IK (halved at most halvings times where a joint leaves its limits), until a "
+              "step or its linearisation error is below converged_step [rad]; a self-motion whose conditioning is not "
+              "above singular ends it. Q (P->n_legs x 4) gets Q_rest with the stance legs' joints, approach (P->n_legs) "
+              "the stance legs' approach angles [rad] (NaN for the others). Returns the QP count (>= 1), 0 where the "
+              "held solve does not apply from this start (a stance leg not reached inside its limits, a singular "
+              "self-motion, a QP without a finite solution: the caller takes the general path), or a negative error."),
     CFunction("qp_identity_work", "long", (_a("int", "nv"), _a("int", "nc")),
               "Work memory [doubles] of spidersym_qp_identity for nv variables and nc constraints.", params=False),
     CFunction("qp_identity", "int",

@@ -7,6 +7,7 @@ from .body_target import COMPONENTS, BodyTarget, HardTarget
 from .clearance import SurfaceClearance
 from .contact import ContactConstraint
 from .joint_limits import LIMIT_MARGIN, JointLimits
+from .separable import Separable
 from .step import StepRegularizer
 from .swing import SwingPosture, SwingTarget
 from .trust_region import TrustRegion
@@ -29,6 +30,7 @@ __all__ = [
     "SwingPosture",
     "SwingTarget",
     "Term",
+    "Separable",
     "TrustRegion",
     "default_terms",
     "default_limits",

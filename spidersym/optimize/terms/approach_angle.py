@@ -5,12 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..._validate import scalar
 from ...defaults import SUPPORT_BETA
 from ...errors import ValidationError
 from .base import Objective, Term, check_fields
+from .separable import Separable
 
 __all__ = ["ApproachAngle"]
 
@@ -40,8 +39,6 @@ class ApproachAngle(Term):
         G = lin.expand(lin.dbeta, lin.problem.stance.legs)
         return Objective(2 * self.weight * G.T @ G, 2 * self.weight * (lin.beta - self.beta_opt) @ G)
 
-    def held_objective(self, state) -> Objective:
+    def held_separable(self) -> Separable:
         """Exact in the held QP: the variable is the approach angle's own increment."""
-        H = np.empty(len(state.beta))
-        H.fill(2.0 * self.weight)
-        return Objective(H, (state.beta - self.beta_opt) * (2.0 * self.weight))
+        return Separable(beta_weight=self.weight, beta_ref=self.beta_opt)

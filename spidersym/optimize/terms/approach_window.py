@@ -10,7 +10,8 @@ import numpy as np
 from ..._validate import scalar
 from ...defaults import WINDOW
 from ...errors import ValidationError
-from .base import Box, Constraint, Limit, check_fields
+from .base import Constraint, Limit, check_fields
+from .separable import Separable
 
 __all__ = ["ApproachWindow"]
 
@@ -45,12 +46,7 @@ class ApproachWindow(Limit):
         G = lin.expand(lin.dbeta, lin.problem.stance.legs)
         return Constraint(G=np.vstack([G, -G]), h=np.concatenate([self.high - lin.beta, lin.beta - self.low]))
 
-    def held_box(self, state) -> Box:
-        """See :class:`~spidersym.optimize.terms.base.Limit` (an iterate a hair outside keeps 0 feasible)."""
-        lb = np.minimum(self.low + self.eps - state.beta, 0.0)
-        ub = np.maximum(self.high - self.eps - state.beta, 0.0)
-        return Box(lb, ub)
-
-    def admissible_beta(self, beta):
-        """Clipped ``eps`` inside the window."""
-        return np.minimum(np.maximum(beta, self.low + self.eps), self.high - self.eps)
+    def held_separable(self) -> Separable:
+        """See :class:`~spidersym.optimize.terms.base.Limit`: the window ``eps`` inside (an iterate a hair outside
+        keeps 0 feasible; the exact steps clip into it)."""
+        return Separable(window_low=self.low + self.eps, window_high=self.high - self.eps)

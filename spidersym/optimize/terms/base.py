@@ -11,7 +11,10 @@ There are two QPs, so a term has two forms:
   linearised in a :class:`~spidersym.optimize.linearization.Linearization`;
 - the *held* QP, the body held at its target: ``x = delta``, one increment of approach angle per stance leg
   along its self-motion (:class:`~spidersym.optimize.linearization.HeldState`). A term without a held form
-  (``held = False``) makes the solver use the full QP.
+  (``held = False``) makes the solver use the full QP. A piece of the separable kind every built-in one is states
+  its numbers (:meth:`Term.held_separable`, :class:`~spidersym.optimize.terms.separable.Separable`) and gets its
+  held form from them; a problem whose held pieces all do is solved by the backend's compiled held solve where it
+  has one.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from ..linearization import HeldState, Linearization
+    from .separable import Separable
 
 __all__ = ["Objective", "Constraint", "Box", "Term", "Limit", "check_fields"]
 
@@ -90,7 +94,12 @@ class Term(ABC):
         """This term's piece of the full QP (``None``: nothing to add at this iterate)."""
 
     def held_objective(self, state: HeldState) -> Objective | None:
-        """This term's piece of the held QP (only where :attr:`held`)."""
+        """This term's piece of the held QP (only where :attr:`held`); by default that of :meth:`held_separable`."""
+        sep = self.held_separable()
+        return None if sep is None else Objective(*sep.objective(state))
+
+    def held_separable(self) -> Separable | None:
+        """This term's held piece as numbers of the separable vocabulary, or ``None`` where it is not of that kind."""
         return None
 
     def scaled(self, factor: float) -> Term:
@@ -112,13 +121,20 @@ class Limit(ABC):
         """This limit's rows or bounds in the full QP."""
 
     def held_box(self, state: HeldState) -> Box | None:
-        """This limit's bounds on the held QP's increments (only where :attr:`held`)."""
+        """This limit's bounds on the held QP's increments (only where :attr:`held`); by default those of
+        :meth:`held_separable`."""
+        sep = self.held_separable()
+        return None if sep is None else Box(*sep.box(state))
+
+    def held_separable(self) -> Separable | None:
+        """This limit's held piece as numbers of the separable vocabulary, or ``None`` where it is not of that kind."""
         return None
 
     def admissible_beta(self, beta: Array) -> Array:
         """Approach angles [rad] made admissible before an exact step puts the legs there (a window clips them);
-        by default unchanged."""
-        return beta
+        by default those of :meth:`held_separable` (unchanged without one)."""
+        sep = self.held_separable()
+        return beta if sep is None else sep.admissible(beta)
 
     def violation(self, problem, T: Array, Q: Array) -> str | None:
         """Why a solution ``(T, Q)`` breaks this limit where the QP cannot express it, or ``None`` (checked on the

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import Box, Limit, check_fields
+from .separable import Separable
 
 __all__ = ["JointLimits", "LIMIT_MARGIN"]
 
@@ -38,7 +39,6 @@ class JointLimits(Limit):
         lb[6:], ub[6:] = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
         return Box(lb, ub)
 
-    def held_box(self, state) -> Box:
+    def held_separable(self) -> Separable:
         """See :class:`~spidersym.optimize.terms.base.Limit`."""
-        room = state.room(self.margin)
-        return Box(room[:, 0], room[:, 1])
+        return Separable(joint_margin=self.margin)

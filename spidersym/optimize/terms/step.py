@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import Objective, Term, check_fields
+from .separable import Separable
 
 __all__ = ["StepRegularizer"]
 
@@ -31,7 +32,6 @@ class StepRegularizer(Term):
         H[6:] = 2 * self.weight
         return Objective(H, np.zeros(n))
 
-    def held_objective(self, state) -> Objective:
+    def held_separable(self) -> Separable:
         """See :class:`~spidersym.optimize.terms.base.Term`."""
-        t = state.tangent
-        return Objective((2.0 * self.weight) * (t * t).sum(axis=1), np.zeros(len(t)))
+        return Separable(joint_weight=self.weight)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import Box, Limit, check_fields
+from .separable import Separable
 
 __all__ = ["TrustRegion"]
 
@@ -34,7 +35,6 @@ class TrustRegion(Limit):
         box[:6][lin.problem.hard] = np.inf
         return Box(-box, box)
 
-    def held_box(self, state) -> Box:
+    def held_separable(self) -> Separable:
         """See :class:`~spidersym.optimize.terms.base.Limit`."""
-        d = (self.joints * state.trust) / np.maximum.reduce(np.abs(state.tangent), 1)  # (a held state's tangents are not 0)
-        return Box(-d, d)
+        return Separable(joint_step=self.joints)

@@ -194,6 +194,26 @@ int spidersym_stance_tangents(const spidersym_params *P, int n, const int *legs,
 int spidersym_stance_legs(const spidersym_params *P, int n, const int *legs, const int *candidates, const double T_world_body[16], const double *p_world, const double *beta, const double *normals, const double *q_ref, double max_jump, double margin, double trust, double min_conditioning, double *q, int *ok, double *tangent, double *approach, double *conditioning, double *dbeta_lo, double *dbeta_hi);
 
 /*
+ * The body-pose tracker's held solve, the body held at T_world_body
+ * (spidersym.optimize.start.at_target and spidersym.optimize.held.solve_held in one call): the n
+ * stance legs legs[i] (candidate candidates[i], points p_world[3 * i ..] on surfaces of outward unit
+ * normals normals[3 * i ..], WORLD frame) put at the target within max_jump [rad] of the last joints
+ * Q_last (P->n_legs x 4) at approach angles beta[i] (beta_before not NULL: 2 beta - beta_before,
+ * falling back to beta per leg), clipped into the window; then up to max_iter QPs of the separable
+ * held terms held = {beta_weight [1/rad^2], beta_ref [rad], joint_weight [1/rad^2], joint_step [rad]
+ * (HUGE_VAL: none), joint margin [rad] (< 0: the limits bound nothing), window low, high [rad]}
+ * (spidersym.optimize.terms.separable), each solved in closed form and its step made exact by the
+ * contact IK (halved at most halvings times where a joint leaves its limits), until a step or its
+ * linearisation error is below converged_step [rad]; a self-motion whose conditioning is not above
+ * singular ends it. Q (P->n_legs x 4) gets Q_rest with the stance legs' joints, approach (P->n_legs)
+ * the stance legs' approach angles [rad] (NaN for the others). Returns the QP count (>= 1), 0 where
+ * the held solve does not apply from this start (a stance leg not reached inside its limits, a
+ * singular self-motion, a QP without a finite solution: the caller takes the general path), or a
+ * negative error.
+ */
+int spidersym_held_solve(const spidersym_params *P, int n, const int *legs, const int *candidates, const double T_world_body[16], const double *p_world, const double *normals, const double *Q_last, const double *Q_rest, const double *beta, const double *beta_before, const double held[7], double max_jump, double singular, int halvings, int max_iter, double converged_step, double *Q, double *approach);
+
+/*
  * Work memory [doubles] of spidersym_qp_identity for nv variables and nc constraints.
  */
 long spidersym_qp_identity_work(int nv, int nc);

@@ -1,0 +1,66 @@
+"""The held solve of the C backend, fused: a tracker tick's stance legs put at the target and the separable held QP's
+iterations in one C call (``spidersym_held_solve``; see :mod:`spidersym.optimize.terms.separable`)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from .backend import CBackend
+
+__all__ = ["HeldKernel"]
+
+Array = NDArray[np.float64]
+_ND, _F64, _INTC = np.ndarray, np.dtype(np.float64), np.dtype(np.intc)
+
+
+def _doubles(a, shape: tuple[int, ...]) -> Array:
+    if type(a) is _ND and a.dtype == _F64 and a.shape == shape and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shape))
+
+
+class HeldKernel:
+    """One stance's held solve: its legs ``(g,)``, points and surface normals ``(g, 3)`` (world) [m], the swing legs'
+    posture ``Q_rest (n, 4)`` [rad], the separable terms ``held`` (7 numbers,
+    :meth:`~spidersym.optimize.terms.separable.Separable.packed`) and the solver's constants bound once. Each call
+    allocates its outputs: two threads may call one kernel at once."""
+
+    def __init__(self, backend: CBackend, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float,
+                 halvings: int, converged_step: float):
+        d = backend.ffi.from_buffer
+        self.legs = np.ascontiguousarray(legs, dtype=np.intc)
+        g, n = len(self.legs), backend.model.n_legs
+        self.points, self.normals = _doubles(points, (g, 3)), _doubles(normals, (g, 3))
+        self.Q_rest, self.held = _doubles(Q_rest, (n, 4)), _doubles(held, (7,))
+        self._backend, self._fn, self._d, self._null = backend, backend.lib.spidersym_held_solve, d, backend.ffi.NULL
+        self._g, self._n = g, n
+        self._head = (g, d("int[]", self.legs))
+        self._tail = (d("double[]", self.points), d("double[]", self.normals))
+        self._rest = (d("double[]", self.Q_rest),)
+        self._consts = (d("double[]", self.held), float(max_jump), float(singular), int(halvings))
+        self._converged = float(converged_step)
+
+    def __call__(self, T_world_body: Array, Q_last: Array, beta: Array, beta_before: Array | None,
+                 candidates: NDArray[np.intc], max_iter: int) -> tuple[Array, Array, int] | None:
+        """``(Q (n, 4), approach (n,), iterations)`` of the held solve at ``T_world_body`` from the last joints
+        ``Q_last`` and stance approach angles ``beta (g,)`` (and those before, to extrapolate): the joints [rad], every
+        leg's approach angle [rad] (NaN for a swing leg) and the QP count; or ``None`` where it leaves the case to
+        :func:`~spidersym.optimize.start.at_target` and :func:`~spidersym.optimize.held.solve_held`."""
+        g, d = self._g, self._d
+        cand = candidates if type(candidates) is _ND and candidates.dtype == _INTC and candidates.shape == (g,) else \
+            np.ascontiguousarray(np.broadcast_to(np.asarray(candidates, dtype=np.intc), (g,)))
+        before = self._null if beta_before is None else d("double[]", _doubles(beta_before, (g,)))
+        Q, approach = np.empty((self._n, 4)), np.empty(self._n)
+        rc = self._fn(self._backend.P, *self._head, d("int[]", cand), d("double[]", _doubles(T_world_body, (4, 4))),
+                      *self._tail, d("double[]", _doubles(Q_last, (self._n, 4))), *self._rest,
+                      d("double[]", _doubles(beta, (g,))), before, *self._consts, int(max_iter), self._converged,
+                      d("double[]", Q), d("double[]", approach))
+        if rc > 0:
+            return Q, approach, rc
+        if rc < 0:
+            self._backend.check(rc, "held_solve")
+        return None

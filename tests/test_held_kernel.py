@@ -1,0 +1,227 @@
+"""The separable held QP and the C backend's compiled held solve (``spidersym_held_solve``) against the Python one."""
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from conftest import requires_cc
+
+from spidersym import Plane, SpiderModel
+from spidersym.backends import NumpyBackend
+from spidersym.kinematics import nominal_stance
+from spidersym.optimize import BodyPoseProblem, BodyPoseTracker, Status, solve_body_pose
+from spidersym.optimize.held import HALVINGS, SINGULAR, held_state
+from spidersym.optimize.qp import build_held_qp
+from spidersym.optimize.sqp import CONVERGED_STEP
+from spidersym.optimize.start import WARM_JOINT_STEP
+from spidersym.optimize.terms import (
+    ApproachAngle,
+    ApproachWindow,
+    Box,
+    JointLimits,
+    Objective,
+    StepRegularizer,
+    TrustRegion,
+    default_limits,
+    default_terms,
+)
+from spidersym.optimize.terms.separable import Separable, combine
+from spidersym.pose import compose, retract
+from spidersym.stance import Stance
+
+MODEL = SpiderModel.default()
+HEXAPOD = SpiderModel(n_legs=6)
+
+
+@dataclass(frozen=True)
+class OwnStep(StepRegularizer):
+    """The step regulariser with its held piece written out here: not separable, so the held solve stays in Python."""
+
+    def held_objective(self, state):
+        t = state.tangent
+        return Objective(2.0 * self.weight * np.einsum("kj,kj->k", t, t), np.zeros(len(t)))
+
+
+def python_terms():
+    return tuple(OwnStep() if isinstance(t, StepRegularizer) else t for t in default_terms())
+
+
+def walk(model, stance, T0, n, rng, step=(5e-4, 3e-3)):
+    xi, out = np.zeros(6), []
+    for _ in range(n):
+        xi = xi + np.concatenate([rng.normal(0, step[0], 3), rng.normal(0, step[1], 3)])
+        out.append(retract(T0, xi))
+    return out
+
+
+def two_planes():
+    floor, wall = Plane.floor(), Plane((0.2, 0.0, 0.0), (-1.0, 0.0, 0.0))
+    T0, feet = nominal_stance(MODEL, floor)
+    T = compose(T0[:3, :3], T0[:3, 3] + [0.055, 0, 0])
+    front = {k: np.array([0.2, (T @ MODEL.leg_fk(k, MODEL.nominal))[1, 3], 0.05]) for k in (7, 0)}
+    return Stance.on(floor, {k: feet[k] + [0.055, 0, 0] for k in (2, 5)}) + Stance.on(wall, front, surface_id=1), T
+
+
+def cases():
+    plane = Plane.incline(np.radians(30))
+    T0, feet = nominal_stance(MODEL, plane)
+    hT0, hfeet = nominal_stance(HEXAPOD, plane)
+    st2, T2 = two_planes()
+    return {
+        "8 legs": (MODEL, Stance.on(plane, dict(enumerate(feet))), T0),
+        "tetrapod": (MODEL, Stance.on(plane, {k: feet[k] for k in (7, 5, 1, 3)}), T0),
+        "tripod": (HEXAPOD, Stance.on(plane, {k: hfeet[k] for k in (0, 2, 4)}), hT0),
+        "two planes": (MODEL, st2, T2),
+    }
+
+
+def compare(model, stance, T0, targets):
+    """Both trackers along ``targets``, tick for tick the same; the QP counts of the compiled ticks and the counts."""
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
+    assert first.status is Status.OPTIMAL
+    compiled = BodyPoseTracker(model, stance, q0=first.q, T0=first.T_world_body)
+    python = BodyPoseTracker(model, stance, q0=first.q, T0=first.T_world_body, terms=python_terms())
+    iterations = []  # of the compiled ticks
+    for T in targets:
+        before = compiled.counts["compiled"]
+        a, b = compiled.solve(T), python.solve(T)
+        assert a.status is b.status and a.iterations == b.iterations
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a.approach, b.approach, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.T_world_body, b.T_world_body)
+        if compiled.counts["compiled"] > before:
+            iterations.append(a.iterations)
+    assert python.counts["compiled"] == 0
+    assert {k: compiled.counts[k] for k in ("tracked", "full")} == {k: python.counts[k] for k in ("tracked", "full")}
+    return iterations, compiled.counts
+
+
+@requires_cc
+@pytest.mark.parametrize("name", ["8 legs", "tetrapod", "tripod", "two planes"])
+def test_the_compiled_held_solve_is_the_python_one(name, rng):
+    """Tick for tick the same joints, angles, statuses and QP counts as the held solve in Python, along a random
+    walk of the target."""
+    model, stance, T0 = cases()[name]
+    iterations, counts = compare(model, stance, T0, walk(model, stance, T0, 200, rng))
+    assert len(iterations) > 50
+
+
+@requires_cc
+def test_compiled_ticks_of_several_qps_and_handed_back_ones_are_the_python_ones(rng):
+    """Random targets on the two planes, where the window and the joint limits bind: ticks of several QPs, ticks
+    handed back to Python, full solves between."""
+    model, stance, T0 = cases()["two planes"]
+    xi = np.concatenate([rng.uniform(-3e-3, 3e-3, (80, 3)), rng.uniform(-0.03, 0.03, (80, 3))], axis=1)
+    iterations, counts = compare(model, stance, T0, [retract(T0, x) for x in xi])
+    assert max(iterations) > 1 and counts["full"] > 0 and len(iterations) > 20
+
+
+@requires_cc
+def test_the_compiled_held_solve_hands_back_what_it_does_not_solve():
+    """A start it cannot make (joints beyond the warm step from the last ones) is None, for the Python path; the
+    tracker then solves it as the Python path does."""
+    model, stance, T0 = cases()["tetrapod"]
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
+    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q).held()
+    st = problem.stance
+    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
+                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                         converged_step=CONVERGED_STEP)
+    beta = first.approach[st.legs]
+    Q, approach, iterations = kernel(T0, first.q, beta, None, st.candidates, 50)
+    np.testing.assert_allclose(Q, first.q, atol=1e-9)  # (the start is the optimum: one QP that keeps it)
+    np.testing.assert_allclose(approach, first.approach, atol=1e-9)  # (NaN where the result has it: the swing legs)
+    assert iterations == 1 and np.isnan(approach).sum() == model.n_legs - len(st)
+    far = first.q.copy()
+    far[st.legs[0], 0] += 2 * WARM_JOINT_STEP
+    assert kernel(T0, far, beta, None, st.candidates, 50) is None
+    assert kernel(T0, far, beta, beta, st.candidates, 50) is None  # (the fallback angle is no nearer)
+    tracker = BodyPoseTracker(model, stance, q0=far, T0=first.T_world_body)
+    assert tracker.solve(T0).status is Status.OPTIMAL and tracker.counts["compiled"] == 0
+
+
+@requires_cc
+def test_two_threads_share_one_compiled_held_solve(rng):
+    model, stance, T0 = cases()["8 legs"]
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
+    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q).held()
+    st = problem.stance
+    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
+                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                         converged_step=CONVERGED_STEP)
+    targets = walk(model, stance, T0, 200, rng, step=(1e-4, 5e-4))
+    beta = first.approach[st.legs]
+
+    def run():
+        return [kernel(T, first.q, beta, None, st.candidates, 50) for T in targets]
+
+    alone = run()
+    results = [None, None]
+    threads = [threading.Thread(target=lambda i=i: results.__setitem__(i, run())) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for got in results:
+        for x, y in zip(got, alone):
+            assert (x is None) == (y is None)
+            if x is not None:
+                np.testing.assert_array_equal(x[0], y[0])
+                np.testing.assert_array_equal(x[1], y[1])
+
+
+def test_only_separable_pieces_are_combined_and_only_the_c_backend_compiles():
+    plane = Plane.incline(np.radians(30))
+    T0, feet = nominal_stance(MODEL, plane)
+    feet = dict(enumerate(feet))
+    problem = BodyPoseProblem.create(MODEL, T0, feet, substrate=plane)
+    assert problem.separable is not None
+    assert BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, terms=python_terms()).separable is None
+    numpy = BodyPoseTracker(MODEL, feet, substrate=plane, backend=NumpyBackend(MODEL))
+    assert NumpyBackend(MODEL).held_kernel(np.arange(8), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 4)),
+                                           Separable().packed(), max_jump=0.5, singular=1e-9, halvings=8,
+                                           converged_step=1e-10) is None
+    first = numpy.solve(T0)
+    numpy.solve(retract(T0, [1e-4, 0, 0, 0, 0, 0]))
+    assert first.status is Status.OPTIMAL and numpy.counts["compiled"] == 0 and numpy.counts["tracked"] == 1
+
+
+def test_combined_pieces_are_the_sum_of_the_pieces():
+    a, b = Separable(beta_weight=1.0, beta_ref=0.5), Separable(beta_weight=3.0, beta_ref=0.1, joint_weight=2e-3)
+    c = combine([a, b, Separable(joint_step=0.3), Separable(joint_step=0.2, joint_margin=1e-7),
+                 Separable(joint_margin=1e-6, window_low=0.4, window_high=0.6), Separable(window_low=0.45)])
+    assert c.beta_weight == 4.0 and c.beta_ref == pytest.approx((0.5 + 3 * 0.1) / 4, abs=1e-15)
+    assert (c.joint_weight, c.joint_step, c.joint_margin, c.window_low, c.window_high) == (2e-3, 0.2, 1e-6, 0.45, 0.6)
+    assert combine([a]) == a and combine([]) == Separable()
+    # w1 (x - r1)^2 + w2 (x - r2)^2 - (w1 + w2)(x - r)^2 does not depend on x
+    x = np.linspace(-1, 1, 5)
+    gap = 1.0 * (x - 0.5) ** 2 + 3.0 * (x - 0.1) ** 2 - c.beta_weight * (x - c.beta_ref) ** 2
+    np.testing.assert_allclose(gap, gap[0], atol=1e-14)
+
+
+def test_the_built_in_held_pieces_are_their_written_out_forms():
+    """The held QP of the default terms against each piece written out here (beta towards 30 deg, the step
+    regulariser, the trust region, the window eps inside, the joint-limit room)."""
+    plane = Plane.incline(np.radians(30))
+    T0, feet = nominal_stance(MODEL, plane)
+    feet = dict(enumerate(feet))
+    problem = BodyPoseProblem.create(MODEL, retract(T0, [0.002, 0, 0, 0, 0, 0.01]), feet, substrate=plane).held()
+    first = solve_body_pose(MODEL, problem.T_target, feet, substrate=plane)
+    state = held_state(problem, first.q[problem.stance.rows])._replace(trust=0.5)
+    qp = build_held_qp(problem, state)
+    terms = {type(t): t for t in default_terms()}
+    limits = {type(lim): lim for lim in default_limits()}
+    t, beta = state.tangent, state.beta
+    w, opt, wq = terms[ApproachAngle].weight, terms[ApproachAngle].beta_opt, terms[StepRegularizer].weight
+    np.testing.assert_allclose(qp.H, 2 * w + 2 * wq * (t ** 2).sum(axis=1), rtol=1e-15)
+    np.testing.assert_allclose(qp.c, 2 * w * (beta - opt), rtol=1e-15)
+    win = limits[ApproachWindow]
+    step = limits[TrustRegion].joints * 0.5 / np.abs(t).max(axis=1)
+    room = state.room(limits[JointLimits].margin)
+    lb = np.max([np.minimum(win.low + win.eps - beta, 0), -step, room[:, 0]], axis=0)
+    ub = np.min([np.maximum(win.high - win.eps - beta, 0), step, room[:, 1]], axis=0)
+    np.testing.assert_array_equal(qp.lb, lb)
+    np.testing.assert_array_equal(qp.ub, ub)
+    box = limits[ApproachWindow].held_box(state)
+    assert isinstance(box, Box) and np.all(box.lb <= 0) and np.all(box.ub >= 0)
