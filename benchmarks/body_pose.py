@@ -127,10 +127,10 @@ def main() -> int:
         for label, contacts in (("8 legs", FEET), ("tetrapod", TETRAPOD)):
             wm, wp = warm_ticks(solver, contacts)
             cm, ok = cold(solver, contacts, tgts)
-            print(f"{solver:14s} {label:8s} {wm:12.2f} {wp:9.2f} {cm:12.2f} {ok:>10d}/{len(tgts)}")
+            print(f"{solver:14s} {label:8s} {wm:12.3f} {wp:9.3f} {cm:12.2f} {ok:>10d}/{len(tgts)}")
     for label, contacts in (("6 legs", HEX_FEET), ("tripod", TRIPOD)):
         wm, wp = warm_ticks("tracker", contacts, model=HEXAPOD, start=HEX_T0)
-        print(f"{'tracker':14s} {label:8s} {wm:12.2f} {wp:9.2f} {'':>12s} {'':>13s}  (hexapod)")
+        print(f"{'tracker':14s} {label:8s} {wm:12.3f} {wp:9.3f} {'':>12s} {'':>13s}  (hexapod)")
     print("\nSciPy SLSQP on the same problems (8 legs, same targets, started from the same feasible pose):")
     ours, theirs, worst_ours, worst_theirs = [], [], {}, {}
     for target in tgts[:10]:

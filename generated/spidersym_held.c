@@ -27,7 +27,11 @@ typedef struct {
   double beta_weight, beta_ref, joint_weight, joint_step, margin, low, high;
 } held_terms;
 
-static double window_clip(const held_terms *h, double beta) { return fmin(fmax(beta, h->low), h->high); }
+/* beta clipped into the window (a NaN stays NaN, as in NumPy: the contact IK then reports the bad input). */
+static double window_clip(const held_terms *h, double beta) {
+  beta = beta < h->low ? h->low : beta;
+  return beta > h->high ? h->high : beta;
+}
 
 /* spidersym_stance_legs of legs [from, from + n) of the stance into s at the same places. */
 static int put_legs(PARAMS_ARG int from, int n, const int *legs, const int *candidates, const double *T,
@@ -73,11 +77,11 @@ static int held_step(const held_terms *h, int n, const held_legs *s, double trus
   return 1;
 }
 
-/* Whether the self-motions of s are regular: every conditioning above singular, every tangent finite. */
+/* Whether the self-motions of s are regular: every conditioning above singular, every tangent and angle finite. */
 static int regular(int n, const held_legs *s, double singular) {
   int i, j;
   for (i = 0; i < n; ++i) {
-    if (!(s->conditioning[i] > singular)) return 0;
+    if (!(s->conditioning[i] > singular) || !isfinite(s->beta[i])) return 0;
     for (j = 0; j < 4; ++j)
       if (!isfinite(s->tangent[4 * i + j])) return 0;
   }
@@ -118,7 +122,7 @@ int spidersym_held_solve(PARAMS_ARG int n, const int *legs, const int *candidate
   held_legs a, b, *s = &a, *next = &b, *swap;
   held_terms h;
   double delta[SPIDERSYM_MAX_LEGS], nb[SPIDERSYM_MAX_LEGS], cur[SPIDERSYM_MAX_LEGS], trust = 1.0, step, error, x;
-  int i, j, k, rc, it = 0, state = 1, accepted, full;
+  int i, j, k, rc, it = 0, state, accepted, full;
   CHECK_P;
   if (n < 1 || n > SPIDERSYM_MAX_LEGS || !legs || !candidates || !T_world_body || !p_world || !normals || !Q_last ||
       !Q_rest || !beta || !held || !Q || !approach || halvings < 1 || max_iter < 1)
@@ -128,7 +132,7 @@ int spidersym_held_solve(PARAMS_ARG int n, const int *legs, const int *candidate
   rc = held_start(PARAMS_PASS n, legs, candidates, T_world_body, p_world, normals, Q_last, beta, beta_before, &h,
                   max_jump, singular, s);
   if (rc != 1) return rc;
-  for (i = 0; i < n; ++i) cur[i] = s->beta[i];
+  state = regular(n, s, singular);
   while (it < max_iter) {
     ++it;
     if (!state) return 0;

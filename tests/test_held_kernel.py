@@ -7,21 +7,24 @@ import numpy as np
 import pytest
 from conftest import requires_cc
 
-from spidersym import Plane, SpiderModel
+from spidersym import Plane, SpiderModel, ValidationError
 from spidersym.backends import NumpyBackend
 from spidersym.kinematics import nominal_stance
 from spidersym.optimize import BodyPoseProblem, BodyPoseTracker, Status, solve_body_pose
-from spidersym.optimize.held import HALVINGS, SINGULAR, held_state
+from spidersym.optimize.held import HALVINGS, SINGULAR, held_state, solve_held
 from spidersym.optimize.qp import build_held_qp
 from spidersym.optimize.sqp import CONVERGED_STEP
-from spidersym.optimize.start import WARM_JOINT_STEP
+from spidersym.optimize.start import WARM_JOINT_STEP, at_target
 from spidersym.optimize.terms import (
     ApproachAngle,
     ApproachWindow,
+    BodyTarget,
     Box,
+    ContactConstraint,
     JointLimits,
-    Objective,
+    Limit,
     StepRegularizer,
+    SwingPosture,
     TrustRegion,
     default_limits,
     default_terms,
@@ -34,17 +37,25 @@ MODEL = SpiderModel.default()
 HEXAPOD = SpiderModel(n_legs=6)
 
 
-@dataclass(frozen=True)
-class OwnStep(StepRegularizer):
-    """The step regulariser with its held piece written out here: not separable, so the held solve stays in Python."""
+class Opaque(Limit):
+    """A held piece of its own that bounds nothing: a problem with it is not separable, so its held solve stays in
+    Python, with the same pieces otherwise."""
 
-    def held_objective(self, state):
-        t = state.tangent
-        return Objective(2.0 * self.weight * np.einsum("kj,kj->k", t, t), np.zeros(len(t)))
+    def constraint(self, lin):
+        return None
+
+    def held_box(self, state):
+        return Box(np.full(len(state.beta), -np.inf), np.full(len(state.beta), np.inf))
 
 
-def python_terms():
-    return tuple(OwnStep() if isinstance(t, StepRegularizer) else t for t in default_terms())
+def limits_of(config):
+    """The limits of a configuration (``None``: the defaults, with the surfaces' clearance)."""
+    return None if config["limits"] is None else list(config["limits"])
+
+
+def python_limits(config):
+    base = limits_of(config)
+    return [*(default_limits() if base is None else base), Opaque()]
 
 
 def walk(model, stance, T0, n, rng, step=(5e-4, 3e-3)):
@@ -76,19 +87,42 @@ def cases():
     }
 
 
-def compare(model, stance, T0, targets):
-    """Both trackers along ``targets``, tick for tick the same; the QP counts of the compiled ticks and the counts."""
+DEFAULT = {"terms": None, "limits": None, "max_iter": 50}
+_PLAIN = (ContactConstraint(), JointLimits(), ApproachWindow(), TrustRegion())
+CONFIGS = {
+    "default terms": DEFAULT,
+    # an optimum far outside the usual window, without it: long steps, halvings, singular self-motions
+    "far optimum": {"terms": (BodyTarget(), ApproachAngle(beta_opt=1.3), StepRegularizer(), SwingPosture()),
+                    "limits": (ContactConstraint(), JointLimits(), TrustRegion()), "max_iter": 50},
+    "small trust region": {"terms": None, "limits": (ContactConstraint(), JointLimits(), ApproachWindow(),
+                                                     TrustRegion(joints=0.002)), "max_iter": 50},
+    "no limits of the angles": {"terms": (BodyTarget(), ApproachAngle(beta_opt=-0.4), StepRegularizer(weight=0.3),
+                                          SwingPosture()), "limits": (ContactConstraint(), TrustRegion()), "max_iter": 50},
+    "no curvature": {"terms": (BodyTarget(), SwingPosture()), "limits": _PLAIN, "max_iter": 50},
+    "two windows, two margins": {"terms": None, "limits": (*_PLAIN, ApproachWindow(np.radians(27), np.radians(40)),
+                                                           JointLimits(margin=1e-4)), "max_iter": 50},
+    "one QP": {**DEFAULT, "max_iter": 1},
+    "two QPs, far optimum": {"terms": (BodyTarget(), ApproachAngle(beta_opt=1.0), SwingPosture()),
+                             "limits": (ContactConstraint(), JointLimits(), TrustRegion()), "max_iter": 2},
+}
+
+
+def compare(model, stance, T0, targets, config=DEFAULT):
+    """Both trackers along ``targets``, tick for tick bitwise the same; the QP counts of the compiled ticks and the
+    compiled tracker's counts."""
     first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
     assert first.status is Status.OPTIMAL
-    compiled = BodyPoseTracker(model, stance, q0=first.q, T0=first.T_world_body)
-    python = BodyPoseTracker(model, stance, q0=first.q, T0=first.T_world_body, terms=python_terms())
+    run = dict(q0=first.q, T0=first.T_world_body, terms=config["terms"], max_iter=config["max_iter"])
+    compiled = BodyPoseTracker(model, stance, limits=limits_of(config), **run)
+    python = BodyPoseTracker(model, stance, limits=python_limits(config), **run)
+    assert compiled.problem.separable is not None and python.problem.separable is None
     iterations = []  # of the compiled ticks
     for T in targets:
         before = compiled.counts["compiled"]
         a, b = compiled.solve(T), python.solve(T)
-        assert a.status is b.status and a.iterations == b.iterations
-        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(a.approach, b.approach, rtol=0, atol=1e-12)
+        assert a.status is b.status and a.iterations == b.iterations and a.reason == b.reason
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.approach, b.approach)
         np.testing.assert_array_equal(a.T_world_body, b.T_world_body)
         if compiled.counts["compiled"] > before:
             iterations.append(a.iterations)
@@ -108,13 +142,56 @@ def test_the_compiled_held_solve_is_the_python_one(name, rng):
 
 
 @requires_cc
-def test_compiled_ticks_of_several_qps_and_handed_back_ones_are_the_python_ones(rng):
-    """Random targets on the two planes, where the window and the joint limits bind: ticks of several QPs, ticks
-    handed back to Python, full solves between."""
+@pytest.mark.parametrize("config", list(CONFIGS))
+def test_the_compiled_held_solve_is_the_python_one_for_other_terms(config, rng):
+    """Random targets on the two planes and on the tetrapod's incline, for terms and limits that make the held
+    solve's rarer steps happen (halvings, singular self-motions, the QP cap, no curvature, no window)."""
+    compiled = 0
+    for name in ("two planes", "tetrapod"):
+        iterations, _ = compare(*cases()[name], random_targets(cases()[name][2], rng), CONFIGS[config])
+        compiled += len(iterations)
+    assert compiled >= 5
+
+
+def random_targets(T0, rng, n=40):
+    xi = np.concatenate([rng.uniform(-3e-3, 3e-3, (n, 3)), rng.uniform(-0.03, 0.03, (n, 3))], axis=1)
+    return [retract(T0, x) for x in xi]
+
+
+@requires_cc
+def test_compiled_ticks_of_many_qps_and_of_the_cap_were_compared():
+    """The configurations above do reach the rare steps (on the two planes): ticks of many QPs, of the QP cap."""
     model, stance, T0 = cases()["two planes"]
-    xi = np.concatenate([rng.uniform(-3e-3, 3e-3, (80, 3)), rng.uniform(-0.03, 0.03, (80, 3))], axis=1)
-    iterations, counts = compare(model, stance, T0, [retract(T0, x) for x in xi])
-    assert max(iterations) > 1 and counts["full"] > 0 and len(iterations) > 20
+    targets = random_targets(T0, np.random.default_rng(5))
+    many, _ = compare(model, stance, T0, targets, CONFIGS["small trust region"])
+    capped, _ = compare(model, stance, T0, targets, CONFIGS["two QPs, far optimum"])
+    far, _ = compare(model, stance, T0, targets, CONFIGS["far optimum"])
+    assert max(many) > 10 and capped.count(2) > 5 and max(far) == 50  # (50: the default cap)
+
+
+@requires_cc
+def test_a_tick_that_needs_the_fallback_angle_is_compiled_and_the_same():
+    """The extrapolated angle is a joint jump too far for one leg; the last angle is not: the compiled start falls
+    back per leg as at_target does."""
+    model, stance, T0 = cases()["tetrapod"]
+    limits = [ContactConstraint(), JointLimits(), TrustRegion()]  # (no window to clip the extrapolation)
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q(), limits=limits)
+    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q, limits=limits).held()
+    st = problem.stance
+    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
+                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                         converged_step=CONVERGED_STEP)
+    beta = first.approach[st.legs]
+    before = beta.copy()
+    before[0] -= 1.0  # leg 0 extrapolated 1 rad on: its joints jump beyond WARM_JOINT_STEP
+    out = kernel(T0, first.q, beta, before, st.candidates, 50)
+    assert out is not None
+    state = at_target(problem, first.q, problem.admissible_beta(2 * beta - before), st.candidates, fallback=beta)
+    Q, b, iterations = solve_held(problem, state.q, st.candidates, start=state)
+    np.testing.assert_array_equal(out[0], Q)
+    np.testing.assert_array_equal(out[1][st.legs], b)
+    assert out[2] == iterations
+    assert kernel(T0, first.q, beta, None, st.candidates, 50) is not None
 
 
 @requires_cc
@@ -177,7 +254,7 @@ def test_only_separable_pieces_are_combined_and_only_the_c_backend_compiles():
     feet = dict(enumerate(feet))
     problem = BodyPoseProblem.create(MODEL, T0, feet, substrate=plane)
     assert problem.separable is not None
-    assert BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, terms=python_terms()).separable is None
+    assert BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, limits=[*default_limits(), Opaque()]).separable is None
     numpy = BodyPoseTracker(MODEL, feet, substrate=plane, backend=NumpyBackend(MODEL))
     assert NumpyBackend(MODEL).held_kernel(np.arange(8), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 4)),
                                            Separable().packed(), max_jump=0.5, singular=1e-9, halvings=8,
@@ -225,3 +302,70 @@ def test_the_built_in_held_pieces_are_their_written_out_forms():
     np.testing.assert_array_equal(qp.ub, ub)
     box = limits[ApproachWindow].held_box(state)
     assert isinstance(box, Box) and np.all(box.lb <= 0) and np.all(box.ub >= 0)
+
+
+@dataclass(frozen=True)
+class WindowedAim(ApproachAngle):
+    """A term that states bounds: not a term's kind of piece."""
+
+    def held_separable(self):
+        return Separable(beta_weight=self.weight, beta_ref=self.beta_opt, window_low=0.5)
+
+
+@dataclass(frozen=True)
+class WeightedWindow(ApproachWindow):
+    """A limit that states a weight: not a limit's kind of piece."""
+
+    def held_separable(self):
+        return Separable(window_low=self.low, window_high=self.high, beta_weight=1.0)
+
+
+def test_mistaken_separable_pieces_and_empty_windows_are_refused():
+    plane = Plane.incline(np.radians(30))
+    T0, feet = nominal_stance(MODEL, plane)
+    feet = dict(enumerate(feet))
+    with pytest.raises(ValidationError, match="WindowedAim.held_separable.*bounds belong to a Limit"):
+        BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, terms=[*default_terms(), WindowedAim()])
+    with pytest.raises(ValidationError, match="WeightedWindow.held_separable.*objective belongs to a Term"):
+        BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, limits=[*default_limits(), WeightedWindow()])
+    apart = [ContactConstraint(), ApproachWindow(np.radians(20), np.radians(25)), ApproachWindow(np.radians(30), np.radians(35))]
+    with pytest.raises(ValidationError, match="do not overlap"):
+        BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, terms=[BodyTarget()], limits=apart)
+
+
+@requires_cc
+def test_the_compiled_held_solve_refuses_what_python_refuses():
+    model, stance, T0 = cases()["tetrapod"]
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
+    tracker = BodyPoseTracker(model, stance, q0=first.q, T0=first.T_world_body)
+    with pytest.raises(ValidationError, match="max_iter"):
+        tracker.max_iter = 0
+    problem = tracker.problem.held()
+    st = problem.stance
+    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
+                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                         converged_step=CONVERGED_STEP)
+    beta = first.approach[st.legs]
+    with pytest.raises(ValidationError):  # (a NaN angle is an input error in C as in Python, not an edge of the window)
+        kernel(T0, first.q, np.where(np.arange(len(beta)) == 1, np.nan, beta), None, st.candidates, 50)
+    strided = np.repeat(st.candidates, 2)[::2]  # (not contiguous: copied)
+    np.testing.assert_array_equal(kernel(T0, first.q, beta, None, strided, 50)[0], kernel(T0, first.q, beta, None, st.candidates, 50)[0])
+
+
+@requires_cc
+def test_the_extrapolated_angle_is_clipped_into_the_window_as_in_python():
+    model, stance, T0 = cases()["tetrapod"]
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
+    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q).held()
+    st = problem.stance
+    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
+                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                         converged_step=CONVERGED_STEP)
+    beta = first.approach[st.legs]
+    for step in (0.2, -0.2, 0.05):  # (beyond the 25-35 deg window, and inside it)
+        out = kernel(T0, first.q, beta, beta - step, st.candidates, 50)
+        state = at_target(problem, first.q, problem.admissible_beta(beta + step), st.candidates, fallback=beta)
+        Q, b, iterations = solve_held(problem, state.q, st.candidates, start=state)
+        np.testing.assert_array_equal(out[0], Q)
+        np.testing.assert_array_equal(out[1][st.legs], b)
+        assert out[2] == iterations

@@ -123,6 +123,8 @@ class BodyPoseProblem:
         :meth:`~spidersym.optimize.terms.Term.held_objective`, :meth:`~spidersym.optimize.terms.Limit.held_box` or
         :meth:`~spidersym.optimize.terms.Limit.admissible_beta`)."""
         terms, limits = self.held_pieces
+        for piece in terms + limits:
+            _check_separable(piece)
         own = [type(t).held_objective is not Term.held_objective for t in terms]
         own += [type(lim).held_box is not Limit.held_box for lim in limits]
         own += [type(lim).admissible_beta is not Limit.admissible_beta for lim in self.limits]
@@ -228,9 +230,28 @@ class BodyPoseProblem:
             raise ValidationError(f"{g} stance leg(s): at least 3 are needed unless every pose component is hard "
                                   f"(hard={list(COMPONENTS)})")
         lo, hi = self.window
+        if not lo < hi:
+            raise ValidationError(f"the approach windows do not overlap: their intersection [{lo}, {hi}] rad is empty")
         for t in self.terms:
             if isinstance(t, ApproachAngle) and not lo <= t.beta_opt <= hi:
                 raise ValidationError(f"ApproachAngle.beta_opt = {t.beta_opt} rad must lie in the approach window [{lo}, {hi}] rad")
+
+
+def _check_separable(piece: Term | Limit) -> None:
+    """A term's separable piece states only objective numbers, a limit's only bounds (each form uses only those)."""
+    sep = piece.held_separable()
+    if sep is None:
+        return
+    if not isinstance(sep, Separable):
+        raise ValidationError(f"{type(piece).__name__}.held_separable() must return a Separable or None, got {type(sep).__name__}")
+    bounds = sep.joint_step < np.inf or sep.joint_margin is not None or _windowed(sep)
+    objective = sep.beta_weight != 0 or sep.joint_weight != 0
+    if isinstance(piece, Term) and bounds:
+        raise ValidationError(f"{type(piece).__name__}.held_separable() states bounds (joint_step, joint_margin, a window): "
+                              "a term's held piece is an objective; bounds belong to a Limit")
+    if isinstance(piece, Limit) and objective:
+        raise ValidationError(f"{type(piece).__name__}.held_separable() states weights (beta_weight, joint_weight): a "
+                              "limit's held piece is bounds; an objective belongs to a Term")
 
 
 def _windowed(sep: Separable | None) -> bool:

@@ -87,11 +87,21 @@ class BodyPoseTracker:
         self.solver = solver
         self._options = dict(solver_options or {})
         self._held_options = solve_options(solver, self._options)  # (the held QP's, as solve_body_pose's)
-        self.max_iter = max_iter
+        self._max_iter = max_iter
         self.workspace = workspace if workspace is not None else QPWorkspace()
         #: How the calls went: ``"tracked"`` (the held QP from the previous solution) or ``"full"`` solves, and of
         #: the tracked ones those the backend's compiled held solve did in one call (``"compiled"``).
         self.counts = {"tracked": 0, "full": 0, "compiled": 0}
+
+    @property
+    def max_iter(self) -> int:
+        """The QPs a solve may take at most (1..10,000)."""
+        return self._max_iter
+
+    @max_iter.setter
+    def max_iter(self, value: int) -> None:
+        check_iterations(value)
+        self._max_iter = value
 
     def _held_kernel(self):
         """The backend's compiled held solve of this stance, where it has one and every held piece is separable."""

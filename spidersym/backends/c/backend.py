@@ -343,7 +343,8 @@ class CBackend(Backend):
         if not (type(legs) is _ND and legs.dtype == _INTC and legs.flags.c_contiguous):
             legs = np.ascontiguousarray(legs, dtype=np.intc)
         g = len(legs)
-        cand = candidates if type(candidates) is _ND and candidates.dtype == _INTC and candidates.shape == (g,) else \
+        cand = candidates if type(candidates) is _ND and candidates.dtype == _INTC and candidates.shape == (g,) \
+            and candidates.flags.c_contiguous else \
             np.ascontiguousarray(np.broadcast_to(np.asarray(candidates, dtype=np.intc), (g,)))
         T = _c(T, (), (4, 4))
         p, b, n = _c(p, (g,), (3,)), _c(beta, (g,), ()), _c(normals, (g,), (3,))

@@ -29,8 +29,8 @@ __all__ = ["SOURCES", "CFLAGS", "MODULE", "Build", "cache_dir", "find_compiler",
 
 #: The parametric C sources.
 SOURCES = Path(__file__).parent / "src"
-#: Flags of every object (``-shared`` added at the links).
-CFLAGS = ("-O2", "-std=c99", "-fPIC")
+#: Flags of every object (``-shared`` added at the links; no fused multiply-adds, so the C rounds as NumPy does).
+CFLAGS = ("-O2", "-std=c99", "-ffp-contract=off", "-fPIC")
 #: The name of the cffi extension module.
 MODULE = "_spidersym_cffi"
 #: How many builds this process compiled (tests count them).

@@ -17,15 +17,20 @@ Array = NDArray[np.float64]
 _ND, _F64, _INTC = np.ndarray, np.dtype(np.float64), np.dtype(np.intc)
 
 
-def _doubles(a, shape: tuple[int, ...]) -> Array:
-    if type(a) is _ND and a.dtype == _F64 and a.shape == shape and a.flags.c_contiguous:
+def _contiguous(a, dtype: np.dtype, shape: tuple[int, ...]) -> NDArray:
+    """``a`` as a C-contiguous array of ``dtype`` and ``shape`` (broadcast; itself where it already is one)."""
+    if type(a) is _ND and a.dtype == dtype and a.shape == shape and a.flags.c_contiguous:
         return a
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shape))
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=dtype), shape))
+
+
+def _doubles(a, shape: tuple[int, ...]) -> Array:
+    return _contiguous(a, _F64, shape)
 
 
 class HeldKernel:
-    """One stance's held solve: its legs ``(g,)``, points and surface normals ``(g, 3)`` (world) [m], the swing legs'
-    posture ``Q_rest (n, 4)`` [rad], the separable terms ``held`` (7 numbers,
+    """One stance's held solve: its legs ``(g,)``, points [m] and outward unit surface normals ``(g, 3)`` (world), the
+    swing legs' posture ``Q_rest (n, 4)`` [rad], the separable terms ``held`` (7 numbers,
     :meth:`~spidersym.optimize.terms.separable.Separable.packed`) and the solver's constants bound once. Each call
     allocates its outputs: two threads may call one kernel at once."""
 
@@ -51,8 +56,7 @@ class HeldKernel:
         leg's approach angle [rad] (NaN for a swing leg) and the QP count; or ``None`` where it leaves the case to
         :func:`~spidersym.optimize.start.at_target` and :func:`~spidersym.optimize.held.solve_held`."""
         g, d = self._g, self._d
-        cand = candidates if type(candidates) is _ND and candidates.dtype == _INTC and candidates.shape == (g,) else \
-            np.ascontiguousarray(np.broadcast_to(np.asarray(candidates, dtype=np.intc), (g,)))
+        cand = _contiguous(candidates, _INTC, (g,))
         before = self._null if beta_before is None else d("double[]", _doubles(beta_before, (g,)))
         Q, approach = np.empty((self._n, 4)), np.empty(self._n)
         rc = self._fn(self._backend.P, *self._head, d("int[]", cand), d("double[]", _doubles(T_world_body, (4, 4))),

@@ -1,7 +1,7 @@
 # @BANNER@
 # make            -> libspidersym.a (static) and libspidersym.so (shared); only libm is needed.
 CC ?= cc
-CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
+CFLAGS ?= -O2 -std=c99 -ffp-contract=off -Wall -Wextra -pedantic
 SRC = @SRC@
 OBJ = $(SRC:.c=.o)
 
