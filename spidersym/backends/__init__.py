@@ -39,8 +39,8 @@ __all__ = [
 #: What ``kind`` and ``$SPIDERSYM_BACKEND`` may be.
 BACKEND_KINDS = ("auto", "c", "numpy")
 
-#: How much slower the NumPy backend is on the gait (``python benchmarks/gait.py``: 16x on a wall, statics included).
-NUMPY_SLOWDOWN = "about 16x"
+#: How much slower the NumPy backend is on the gait (``python benchmarks/gait.py``: 19-22x on a wall, statics included).
+NUMPY_SLOWDOWN = "about 20x"
 
 _lock = threading.Lock()
 _c_state: dict[str, object] = {}
