@@ -58,6 +58,22 @@ def python_limits(config):
     return [*(default_limits() if base is None else base), Opaque()]
 
 
+def kernel_of(problem):
+    """The C backend's held solve of a held problem, with the tracker's constants."""
+    st = problem.stance
+    return problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
+                                       max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                       converged_step=CONVERGED_STEP)
+
+
+def on_the_tetrapod(limits=None):
+    """The tetrapod's model, nominal pose, optimum there, held problem and compiled held solve."""
+    model, stance, T0 = cases()["tetrapod"]
+    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q(), limits=limits)
+    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q, limits=limits).held()
+    return model, T0, first, problem, kernel_of(problem)
+
+
 def walk(model, stance, T0, n, rng, step=(5e-4, 3e-3)):
     xi, out = np.zeros(6), []
     for _ in range(n):
@@ -173,14 +189,9 @@ def test_compiled_ticks_of_many_qps_and_of_the_cap_were_compared():
 def test_a_tick_that_needs_the_fallback_angle_is_compiled_and_the_same():
     """The extrapolated angle is a joint jump too far for one leg; the last angle is not: the compiled start falls
     back per leg as at_target does."""
-    model, stance, T0 = cases()["tetrapod"]
-    limits = [ContactConstraint(), JointLimits(), TrustRegion()]  # (no window to clip the extrapolation)
-    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q(), limits=limits)
-    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q, limits=limits).held()
+    # (no window to clip the extrapolation)
+    model, T0, first, problem, kernel = on_the_tetrapod([ContactConstraint(), JointLimits(), TrustRegion()])
     st = problem.stance
-    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
-                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                         converged_step=CONVERGED_STEP)
     beta = first.approach[st.legs]
     before = beta.copy()
     before[0] -= 1.0  # leg 0 extrapolated 1 rad on: its joints jump beyond WARM_JOINT_STEP
@@ -198,13 +209,8 @@ def test_a_tick_that_needs_the_fallback_angle_is_compiled_and_the_same():
 def test_the_compiled_held_solve_hands_back_what_it_does_not_solve():
     """A start it cannot make (joints beyond the warm step from the last ones) is None, for the Python path; the
     tracker then solves it as the Python path does."""
-    model, stance, T0 = cases()["tetrapod"]
-    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
-    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q).held()
+    model, T0, first, problem, kernel = on_the_tetrapod()
     st = problem.stance
-    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
-                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                         converged_step=CONVERGED_STEP)
     beta = first.approach[st.legs]
     Q, approach, iterations = kernel(T0, first.q, beta, None, st.candidates, 50)
     np.testing.assert_allclose(Q, first.q, atol=1e-9)  # (the start is the optimum: one QP that keeps it)
@@ -214,7 +220,7 @@ def test_the_compiled_held_solve_hands_back_what_it_does_not_solve():
     far[st.legs[0], 0] += 2 * WARM_JOINT_STEP
     assert kernel(T0, far, beta, None, st.candidates, 50) is None
     assert kernel(T0, far, beta, beta, st.candidates, 50) is None  # (the fallback angle is no nearer)
-    tracker = BodyPoseTracker(model, stance, q0=far, T0=first.T_world_body)
+    tracker = BodyPoseTracker(model, problem.stance.stance, q0=far, T0=first.T_world_body)
     assert tracker.solve(T0).status is Status.OPTIMAL and tracker.counts["compiled"] == 0
 
 
@@ -224,9 +230,7 @@ def test_two_threads_share_one_compiled_held_solve(rng):
     first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
     problem = BodyPoseProblem.create(model, T0, stance, q0=first.q).held()
     st = problem.stance
-    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
-                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                         converged_step=CONVERGED_STEP)
+    kernel = kernel_of(problem)
     targets = walk(model, stance, T0, 200, rng, step=(1e-4, 5e-4))
     beta = first.approach[st.legs]
 
@@ -342,9 +346,7 @@ def test_the_compiled_held_solve_refuses_what_python_refuses():
         tracker.max_iter = 0
     problem = tracker.problem.held()
     st = problem.stance
-    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
-                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                         converged_step=CONVERGED_STEP)
+    kernel = kernel_of(problem)
     beta = first.approach[st.legs]
     with pytest.raises(ValidationError):  # (a NaN angle is an input error in C as in Python, not an edge of the window)
         kernel(T0, first.q, np.where(np.arange(len(beta)) == 1, np.nan, beta), None, st.candidates, 50)
@@ -354,13 +356,8 @@ def test_the_compiled_held_solve_refuses_what_python_refuses():
 
 @requires_cc
 def test_the_extrapolated_angle_is_clipped_into_the_window_as_in_python():
-    model, stance, T0 = cases()["tetrapod"]
-    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
-    problem = BodyPoseProblem.create(model, T0, stance, q0=first.q).held()
+    model, T0, first, problem, kernel = on_the_tetrapod()
     st = problem.stance
-    kernel = problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
-                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                         converged_step=CONVERGED_STEP)
     beta = first.approach[st.legs]
     for step in (0.2, -0.2, 0.05):  # (beyond the 25-35 deg window, and inside it)
         out = kernel(T0, first.q, beta, beta - step, st.candidates, 50)
