@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ..errors import ValidationError
 
-__all__ = ["ModelLike", "Backend", "StanceLegs", "ContactIK", "ContactCandidates", "Status"]
+__all__ = ["ModelLike", "Backend", "HeldSolve", "StanceLegs", "ContactIK", "ContactCandidates", "Status"]
 
 Array = NDArray[np.float64]
 
@@ -70,6 +70,16 @@ class ModelLike(Protocol):
 
     def robot_joints(self, Q, name: str = "Q") -> Array:
         """``Q`` checked as one robot's joints ``(n_legs, 4)`` [rad]."""
+
+
+class HeldSolve(Protocol):
+    """A compiled held solve of one stance (:meth:`Backend.held_kernel`): ``(Q (n, 4), approach (n,), QP count)`` at
+    body pose ``T_world_body`` from the last joints and stance approach angles ``(g,)`` (and those before, or
+    ``None``), or ``None`` where the caller takes the Python path."""
+
+    def __call__(self, T_world_body: Array, Q_last: Array, beta: Array, beta_before: Array | None,
+                 candidates: NDArray[np.intc], max_iter: int) -> tuple[Array, Array, int] | None:
+        """The solve (see the class docstring)."""
 
 
 class Status:
@@ -242,7 +252,7 @@ class Backend(ABC):
         return self.qp_identity(C, b, d, meq), [], False
 
     def held_kernel(self, legs: NDArray[np.intc], points: Array, normals: Array, Q_rest: Array, held, *,
-                    max_jump: float, singular: float, halvings: int, converged_step: float):
+                    max_jump: float, singular: float, halvings: int, converged_step: float) -> HeldSolve | None:
         """A tracker's held solve compiled in one call for one stance (legs ``(g,)``, points and normals ``(g, 3)``,
         world frame; the C API's ``spidersym_held_solve``), or ``None`` (the default): the caller runs it in Python
         (:func:`~spidersym.optimize.start.at_target`, :func:`~spidersym.optimize.held.solve_held`)."""
