@@ -49,7 +49,7 @@ len_t = [0.04, 0.07]
 slope_deg = [0, 45, 90]
 stride = [0.02, 0.04]
 dt = [0.02]
-cycles = [2]
+cycles = [1]
 """
 N_ROWS = 24
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 import time
@@ -87,7 +88,8 @@ class ResultWriter:
 
     :meth:`open` checks the target and, with ``resume``, copies an existing file's rows and returns their ids;
     :meth:`add` streams rows; :meth:`finish` (the run is complete) or :meth:`abort` (it stopped) leaves a valid
-    file in place. ``flush_s`` [s] and ``flush_rows`` bound how long rows wait in memory before a row group.
+    file in place. ``flush_s`` [s] and ``flush_rows`` bound how long rows wait in memory before a row group; the
+    first rows are written at once (a run stopped early keeps them, and the file shows the run under way).
     """
 
     def __init__(self, path: str | os.PathLike[str] | None, spec: Spec, *, resume: bool = False,
@@ -103,7 +105,7 @@ class ResultWriter:
         self.stream = None
         self.old_rows = 0
         self.new_rows = 0
-        self.last = time.monotonic()
+        self.last = -math.inf  # (the first rows at once)
 
     def open(self) -> set[str]:
         """Start writing; returns the ids of the rows already done (a resumed file's)."""
