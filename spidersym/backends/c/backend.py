@@ -9,11 +9,11 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
-from ...errors import CodegenError, ValidationError
+from ...errors import CodegenError
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
-from .binding import Binding, load_binding, make_params
+from .binding import Binding, check, item, load_binding, make_params
 from .held import HeldKernel
-from .signatures import CODES, ERRORS
+from .signatures import CODES
 from .statics import StaticsKernel, statics_batch
 
 __all__ = ["CBackend", "PARALLEL_MIN"]
@@ -21,10 +21,9 @@ __all__ = ["CBackend", "PARALLEL_MIN"]
 #: Batches at least this large are split over the cores (cffi releases the GIL during C calls).
 PARALLEL_MIN = 20_000
 
-_MEANING = {value: doc for _, value, doc in ERRORS}
 _DOUBLES = "double[]"
 _ND, _F64, _INTC, _tuple = np.ndarray, np.dtype(np.float64), np.dtype(np.intc), tuple.__new__
-_EINPUT, _EINFEASIBLE = CODES["EINPUT"], CODES["EINFEASIBLE"]
+_EINFEASIBLE = CODES["EINFEASIBLE"]
 
 
 def _c(a, lead: tuple[int, ...], tail: tuple[int, ...]) -> NDArray[np.float64]:
@@ -68,14 +67,8 @@ class CBackend(Backend):
     def _ptr(self, a: NDArray):
         return self._d("int[]" if a.dtype == np.intc else "double[]", a)
 
-    @staticmethod
-    def check(rc: int, what: str) -> int:
-        """``rc``, a C function's return code, where it is no error; else the error (``what`` names the function)."""
-        if rc == _EINPUT:
-            raise ValidationError(f"spidersym_{what}: {_MEANING[_EINPUT]}")
-        if rc < 0:
-            raise CodegenError(f"spidersym_{what} failed in C: {_MEANING.get(rc, f'code {rc}')}")
-        return rc
+    #: ``rc``, a C function's return code, where it is no error; else the error (:func:`.binding.check`).
+    check = staticmethod(check)
 
     def _batch(self, fn, what: str, head: tuple, n: int, arrays: list[tuple[NDArray, int]]) -> None:
         """``fn(P, *head, count, *pointers)`` over ``n`` items, one chunk per thread for large batches; ``arrays``
@@ -123,11 +116,8 @@ class CBackend(Backend):
         return J, Ja
 
     def item(self, a: NDArray[np.float64]):
-        """A ``double *`` to one item's float64 input (a strided view copied first: cffi takes contiguous buffers only)."""
-        try:
-            return self._d(_DOUBLES, a)
-        except ValueError:
-            return self._d(_DOUBLES, np.ascontiguousarray(a))
+        """A ``double *`` to one item's float64 input (:func:`.binding.item`)."""
+        return item(self.ffi, a)
 
     def leg_points(self, leg: int, q: Array) -> Array:
         """See :meth:`Backend.leg_points`."""
@@ -310,18 +300,20 @@ class CBackend(Backend):
     def statics_kernel(self, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
                        active) -> StaticsKernel:
         """One stance's fused statics, one C call a tick (:class:`~spidersym.backends.c.statics.StaticsKernel`)."""
-        return StaticsKernel(self, legs, points, frames, caps, gravity, mass, facets, eps, active)
+        return StaticsKernel(self.binding, self.P, self.model.n_legs, legs, points, frames, caps, gravity, mass, facets,
+                             eps, active)
 
     def held_kernel(self, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float, halvings: int,
                     converged_step: float) -> HeldKernel:
         """See :meth:`Backend.held_kernel` (:class:`~spidersym.backends.c.held.HeldKernel`)."""
-        return HeldKernel(self, legs, points, normals, Q_rest, held, max_jump=max_jump, singular=singular,
-                          halvings=halvings, converged_step=converged_step)
+        return HeldKernel(self.binding, self.P, self.model.n_legs, legs, points, normals, Q_rest, held, max_jump=max_jump,
+                          singular=singular, halvings=halvings, converged_step=converged_step)
 
     def statics_batch(self, T, Q, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
                       active) -> tuple[Array, NDArray[np.bool_]]:
         """The fused statics of many ticks of one set of stance legs (:func:`~spidersym.backends.c.statics.statics_batch`)."""
-        return statics_batch(self, T, Q, legs, points, frames, caps, gravity, mass, facets, eps, active)
+        return statics_batch(self.binding, self.P, self.model.n_legs, T, Q, legs, points, frames, caps, gravity, mass,
+                             facets, eps, active)
 
     def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
         """See :meth:`Backend.qp_identity_warm` (``spidersym_qp_identity_warm``)."""

@@ -15,12 +15,16 @@ import warnings
 from dataclasses import dataclass
 
 import cffi
+import numpy as np
 
-from ...errors import CodegenError, SpiderSymWarning
+from ...errors import CodegenError, SpiderSymWarning, ValidationError
 from .build import MODULE, build
-from .signatures import MAX_LEGS, cdef
+from .signatures import CODES, ERRORS, MAX_LEGS, cdef
 
-__all__ = ["Binding", "load_binding", "make_params"]
+__all__ = ["Binding", "load_binding", "make_params", "check", "item"]
+
+_MEANING = {value: doc for _, value, doc in ERRORS}
+_EINPUT = CODES["EINPUT"]
 
 
 @dataclass(frozen=True)
@@ -104,3 +108,25 @@ def make_params(binding: Binding, model) -> object:
     p.link_mass = list(model.link_masses)
     p.body_mass = model.body_mass
     return p
+
+
+def check(rc: int, what: str) -> int:
+    """``rc``, a C function's return code, where it is no error; else the error (``what`` names the function).
+
+    Raises:
+        ValidationError: ``EINPUT`` (a bad input value).
+        CodegenError: any other negative code.
+    """
+    if rc == _EINPUT:
+        raise ValidationError(f"spidersym_{what}: {_MEANING[_EINPUT]}")
+    if rc < 0:
+        raise CodegenError(f"spidersym_{what} failed in C: {_MEANING.get(rc, f'code {rc}')}")
+    return rc
+
+
+def item(ffi: cffi.FFI, a):
+    """A ``double *`` to one item's float64 input (a strided view copied first: cffi takes contiguous buffers only)."""
+    try:
+        return ffi.from_buffer("double[]", a)
+    except ValueError:
+        return ffi.from_buffer("double[]", np.ascontiguousarray(a))

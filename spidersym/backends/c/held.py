@@ -3,13 +3,10 @@ iterations in one C call (``spidersym_held_solve``; see :mod:`spidersym.optimize
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    from .backend import CBackend
+from .binding import Binding, check
 
 __all__ = ["HeldKernel"]
 
@@ -31,17 +28,18 @@ def _doubles(a, shape: tuple[int, ...]) -> Array:
 class HeldKernel:
     """One stance's held solve: its legs ``(g,)``, points [m] and outward unit surface normals ``(g, 3)`` (world), the
     swing legs' posture ``Q_rest (n, 4)`` [rad], the separable terms ``held`` (7 numbers,
-    :meth:`~spidersym.optimize.terms.separable.Separable.packed`) and the solver's constants bound once. Each call
-    allocates its outputs: two threads may call one kernel at once."""
+    :meth:`~spidersym.optimize.terms.separable.Separable.packed`) and the solver's constants bound once; the model is
+    ``binding``'s parameter block ``P`` of ``n_legs`` legs. Each call allocates its outputs: two threads may call one
+    kernel at once."""
 
-    def __init__(self, backend: CBackend, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float,
-                 halvings: int, converged_step: float):
-        d = backend.ffi.from_buffer
+    def __init__(self, binding: Binding, P, n_legs: int, legs, points, normals, Q_rest, held, *, max_jump: float,
+                 singular: float, halvings: int, converged_step: float):
+        d = binding.ffi.from_buffer
         self.legs = np.ascontiguousarray(legs, dtype=np.intc)
-        g, n = len(self.legs), backend.model.n_legs
+        g, n = len(self.legs), n_legs
         self.points, self.normals = _doubles(points, (g, 3)), _doubles(normals, (g, 3))
         self.Q_rest, self.held = _doubles(Q_rest, (n, 4)), _doubles(held, (7,))
-        self._backend, self._fn, self._d, self._null = backend, backend.lib.spidersym_held_solve, d, backend.ffi.NULL
+        self._P, self._fn, self._d, self._null = P, binding.lib.spidersym_held_solve, d, binding.ffi.NULL
         self._g, self._n = g, n
         self._head = (g, d("int[]", self.legs))
         self._tail = (d("double[]", self.points), d("double[]", self.normals))
@@ -59,12 +57,12 @@ class HeldKernel:
         cand = _contiguous(candidates, _INTC, (g,))
         before = self._null if beta_before is None else d("double[]", _doubles(beta_before, (g,)))
         Q, approach = np.empty((self._n, 4)), np.empty(self._n)
-        rc = self._fn(self._backend.P, *self._head, d("int[]", cand), d("double[]", _doubles(T_world_body, (4, 4))),
+        rc = self._fn(self._P, *self._head, d("int[]", cand), d("double[]", _doubles(T_world_body, (4, 4))),
                       *self._tail, d("double[]", _doubles(Q_last, (self._n, 4))), *self._rest,
                       d("double[]", _doubles(beta, (g,))), before, *self._consts, int(max_iter), self._converged,
                       d("double[]", Q), d("double[]", approach))
         if rc > 0:
             return Q, approach, rc
         if rc < 0:
-            self._backend.check(rc, "held_solve")
+            check(rc, "held_solve")
         return None

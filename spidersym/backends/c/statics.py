@@ -9,15 +9,11 @@ stance index (-1: none), the rounding tolerance [N], the centre of mass (3, worl
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
+from .binding import Binding, check, item
 from .signatures import CODES
-
-if TYPE_CHECKING:
-    from .backend import CBackend
 
 __all__ = ["StaticsKernel", "statics_batch", "unpack", "out_size", "warm_state"]
 
@@ -57,50 +53,54 @@ class StaticsKernel:
     (``R_world_contact``), pads ``caps (g, 3)`` (pull-off, shear [N], friction), gravity (world) [m/s^2], mass [kg],
     facets and regulariser bound once, with their C pointers and the work memory. ``active`` is the warm-start state
     (:func:`warm_state`; read and written by every call, so kernels of one set of legs may share it). ``caps`` may be
-    rewritten in place between calls (an approach-angle factor). Not for two threads at once."""
+    rewritten in place between calls (an approach-angle factor). The model is ``binding``'s parameter block ``P`` of
+    ``n_legs`` legs. Not for two threads at once."""
 
-    def __init__(self, backend: CBackend, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
-                 active: NDArray[np.intc]):
-        d = backend.ffi.from_buffer
+    def __init__(self, binding: Binding, P, n_legs: int, legs, points, frames, caps, gravity, mass: float, facets: int,
+                 eps: float, active: NDArray[np.intc]):
+        ffi, lib = binding.ffi, binding.lib
+        d = ffi.from_buffer
         self.legs, self.points, self.frames = _c(legs, np.intc), _c(points), _c(frames)
         self.caps, self.gravity, self.active = _c(caps), _c(gravity), active
         g = len(self.legs)
-        size = backend.lib.spidersym_statics_work(g, int(facets))
+        size = lib.spidersym_statics_work(g, int(facets))
         self.work = np.empty(size)
-        self._backend, self._fn, self._size = backend, backend.lib.spidersym_statics, out_size(backend.model.n_legs)
+        self._P, self._ffi, self._fn, self._size = P, ffi, lib.spidersym_statics, out_size(n_legs)
         self._args = (g, d("int[]", self.legs), d("double[]", self.points), d("double[]", self.frames),
                       d("double[]", self.caps), d("double[]", self.gravity), float(mass), int(facets), float(eps),
                       d("double[]", self.work), size, d("int[]", self.active))
-        self._item, self._d = backend.item, d
+        self._d = d
 
     def __call__(self, T_world_body: Array, Q: Array) -> tuple[bool, Array]:
         """Whether the forces balance gravity, and the tick's figures (``6 + 14 n`` doubles, :func:`unpack`) for body
         pose ``T_world_body (4, 4)`` and joints ``Q (n, 4)`` (float64)."""
-        b = self._backend
         out = np.empty(self._size)
         g, legs, points, frames, caps, gravity, mass, facets, eps, work, size, active = self._args
-        rc = self._fn(b.P, self._item(T_world_body), self._item(Q), g, legs, points, frames, caps, gravity, mass, facets,
-                      eps, work, size, active, self._d("double[]", out))
+        ffi = self._ffi
+        rc = self._fn(self._P, item(ffi, T_world_body), item(ffi, Q), g, legs, points, frames, caps, gravity, mass,
+                      facets, eps, work, size, active, self._d("double[]", out))
         if rc and rc != _EINFEASIBLE:
-            b.check(rc, "statics")
+            check(rc, "statics")
         return rc == 0, out
 
 
-def statics_batch(backend: CBackend, T: Array, Q: Array, legs, points: Array, frames: Array, caps: Array, gravity: Array,
-                  mass: float, facets: int, eps: float, active: NDArray[np.intc] | None) -> tuple[Array, NDArray[np.bool_]]:
+def statics_batch(binding: Binding, P, n_legs: int, T: Array, Q: Array, legs, points: Array, frames: Array, caps: Array,
+                  gravity: Array, mass: float, facets: int, eps: float,
+                  active: NDArray[np.intc] | None) -> tuple[Array, NDArray[np.bool_]]:
     """The fused statics of ``m`` ticks of one set of stance legs, each warm-started from the one before: body poses
     ``T (m, 4, 4)``, joints ``Q (m, n, 4)``, ``points (m, g, 3)``, ``frames (m, g, 3, 3)``, ``caps (m, g, 3)``
     (as :class:`StaticsKernel`): the figures ``(m, 6 + 14 n)`` and which ticks balance ``(m,)``."""
-    d = backend.ffi.from_buffer
+    ffi, lib = binding.ffi, binding.lib
+    d = ffi.from_buffer
     legs = _c(legs, np.intc)
     T, Q, points, frames, caps, gravity = _c(T), _c(Q), _c(points), _c(frames), _c(caps), _c(gravity)
     m, g = len(T), len(legs)
-    size = backend.lib.spidersym_statics_work(g, int(facets))
-    work, out, status = np.empty(size), np.empty((m, out_size(backend.model.n_legs))), np.empty(m, dtype=np.intc)
-    act = backend.ffi.NULL if active is None else d("int[]", active)
-    rc = backend.lib.spidersym_statics_batch(
-        backend.P, m, d("double[]", T), d("double[]", Q), g, d("int[]", legs), d("double[]", points), d("double[]", frames),
+    size = lib.spidersym_statics_work(g, int(facets))
+    work, out, status = np.empty(size), np.empty((m, out_size(n_legs))), np.empty(m, dtype=np.intc)
+    act = ffi.NULL if active is None else d("int[]", active)
+    rc = lib.spidersym_statics_batch(
+        P, m, d("double[]", T), d("double[]", Q), g, d("int[]", legs), d("double[]", points), d("double[]", frames),
         d("double[]", caps), d("double[]", gravity), float(mass), int(facets), float(eps), d("double[]", work), size, act,
         d("double[]", out), d("int[]", status))
-    backend.check(int(rc), "statics_batch")
+    check(int(rc), "statics_batch")
     return out, status == 0
