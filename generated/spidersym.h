@@ -197,20 +197,20 @@ int spidersym_stance_legs(int n, const int *legs, const int *candidates, const d
 /*
  * The body-pose tracker's held solve, the body held at T_world_body
  * (spidersym.optimize.start.at_target and spidersym.optimize.held.solve_held in one call): the n
- * stance legs legs[i] (candidate candidates[i], points p_world[3 * i ..] on surfaces of outward unit
- * normals normals[3 * i ..], WORLD frame) put at the target within max_jump [rad] of the last joints
- * Q_last (P->n_legs x 4) at approach angles beta[i] (beta_before not NULL: 2 beta - beta_before,
- * falling back to beta per leg), clipped into the window; then up to max_iter QPs of the separable
- * held terms held = {beta_weight [1/rad^2], beta_ref [rad], joint_weight [1/rad^2], joint_step [rad]
- * (HUGE_VAL: none), joint margin [rad] (< 0: the limits bound nothing), window low, high [rad]}
- * (spidersym.optimize.terms.separable), each solved in closed form and its step made exact by the
- * contact IK (halved at most halvings times where a joint leaves its limits), until a step or its
- * linearisation error is below converged_step [rad]; a self-motion whose conditioning is not above
- * singular ends it. Q (P->n_legs x 4) gets Q_rest with the stance legs' joints, approach (P->n_legs)
- * the stance legs' approach angles [rad] (NaN for the others). Returns the QP count (>= 1), 0 where
- * the held solve does not apply from this start (a stance leg not reached inside its limits, a
- * singular self-motion, a QP without a finite solution: the caller takes the general path), or a
- * negative error.
+ * distinct stance legs legs[i] (candidate candidates[i], points p_world[3 * i ..] on surfaces of
+ * outward unit normals normals[3 * i ..], WORLD frame) put at the target within max_jump [rad] of the
+ * last joints Q_last (P->n_legs x 4) at approach angles beta[i] (beta_before not NULL: 2 beta -
+ * beta_before, falling back to beta per leg), clipped into the window; then up to max_iter QPs of the
+ * separable held terms held = {beta_weight [1/rad^2], beta_ref [rad], joint_weight [1/rad^2],
+ * joint_step [rad] (HUGE_VAL: none), joint margin [rad] (< 0: the limits bound nothing), window low,
+ * high [rad]} (spidersym.optimize.terms.separable), each solved in closed form and its step made exact
+ * by the contact IK (tried at most halvings times, halved each time a joint leaves its limits), until
+ * a step or its linearisation error is below converged_step [rad]; a self-motion whose conditioning is
+ * not above singular ends it. Q (P->n_legs x 4) gets Q_rest with the stance legs' joints, approach
+ * (P->n_legs) the stance legs' approach angles [rad] (NaN for the others). Returns the QP count (>=
+ * 1), 0 where the held solve does not apply from this start (a stance leg not reached inside its
+ * limits, a singular self-motion, a QP without a finite solution: the caller takes the general path),
+ * or a negative error.
  */
 int spidersym_held_solve(int n, const int *legs, const int *candidates, const double T_world_body[16], const double *p_world, const double *normals, const double *Q_last, const double *Q_rest, const double *beta, const double *beta_before, const double held[7], double max_jump, double singular, int halvings, int max_iter, double converged_step, double *Q, double *approach);
 
@@ -252,7 +252,8 @@ long spidersym_statics_work(int g, int facets);
  * in the order of legs, within 1e-9 (spidersym.defaults.TIE), relative, of the largest utilisation;
  * -1: none), the rounding tolerance [N], com (3, world) [m], then forces (n x 3, world) [N], normal,
  * shear, utilisation (n each), contact torques J^T f and motor torques -(J^T f + tau_gravity) (n x 4
- * each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error.
+ * each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error (EBADARG
+ * also for a mass that is not > 0 or a gravity that is zero or not finite).
  */
 int spidersym_statics(const double T_world_body[16], const double *Q, int g, const int *legs, const double *points, const double *frames, const double *caps, const double gravity[3], double mass, int facets, double eps, double *work, long n_work, int *active, double *out);
 

@@ -98,6 +98,8 @@ static int held_start(PARAMS_ARG int n, const int *legs, const int *candidates, 
   int i, j, rc;
   for (i = 0; i < n; ++i) {
     if (legs[i] < 0 || legs[i] >= P->n_legs) return SPIDERSYM_EBADLEG;
+    for (j = 0; j < i; ++j)
+      if (legs[j] == legs[i]) return SPIDERSYM_EBADARG; /* distinct stance legs */
     guess[i] = beta_before ? window_clip(h, 2.0 * beta[i] - beta_before[i]) : beta[i];
     for (j = 0; j < 4; ++j) q_ref[4 * i + j] = Q_last[4 * legs[i] + j];
   }

@@ -123,12 +123,10 @@ class BodyPoseProblem:
         :meth:`~spidersym.optimize.terms.Term.held_objective`, :meth:`~spidersym.optimize.terms.Limit.held_box` or
         :meth:`~spidersym.optimize.terms.Limit.admissible_beta`)."""
         terms, limits = self.held_pieces
-        for piece in terms + limits:
-            _check_separable(piece)
+        pieces = [_checked_separable(p) for p in terms + limits]
         own = [type(t).held_objective is not Term.held_objective for t in terms]
         own += [type(lim).held_box is not Limit.held_box for lim in limits]
         own += [type(lim).admissible_beta is not Limit.admissible_beta for lim in self.limits]
-        pieces = [p.held_separable() for p in terms + limits]
         if any(own) or not all(pieces):
             return None
         return combine(pieces)
@@ -237,11 +235,12 @@ class BodyPoseProblem:
                 raise ValidationError(f"ApproachAngle.beta_opt = {t.beta_opt} rad must lie in the approach window [{lo}, {hi}] rad")
 
 
-def _check_separable(piece: Term | Limit) -> None:
-    """A term's separable piece states only objective numbers, a limit's only bounds (each form uses only those)."""
+def _checked_separable(piece: Term | Limit) -> Separable | None:
+    """``piece.held_separable()``, checked: a term's states only objective numbers, a limit's only bounds (each form
+    uses only those)."""
     sep = piece.held_separable()
     if sep is None:
-        return
+        return None
     if not isinstance(sep, Separable):
         raise ValidationError(f"{type(piece).__name__}.held_separable() must return a Separable or None, got {type(sep).__name__}")
     bounds = sep.joint_step < np.inf or sep.joint_margin is not None or _windowed(sep)
@@ -252,6 +251,7 @@ def _check_separable(piece: Term | Limit) -> None:
     if isinstance(piece, Limit) and objective:
         raise ValidationError(f"{type(piece).__name__}.held_separable() states weights (beta_weight, joint_weight): a "
                               "limit's held piece is bounds; an objective belongs to a Term")
+    return sep
 
 
 def _windowed(sep: Separable | None) -> bool:

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ...errors import CodegenError
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
-from .binding import Binding, check, item, load_binding, make_params
+from .binding import Binding, check, contiguous, item, load_binding, make_params
 from .held import HeldKernel
 from .signatures import CODES
 from .statics import StaticsKernel, statics_batch
@@ -27,11 +27,8 @@ _EINFEASIBLE = CODES["EINFEASIBLE"]
 
 
 def _c(a, lead: tuple[int, ...], tail: tuple[int, ...]) -> NDArray[np.float64]:
-    """``a`` as a C-contiguous float64 array of shape ``lead + tail`` (broadcast; itself where it already is one)."""
-    shape = lead + tail
-    if type(a) is np.ndarray and a.dtype == np.float64 and a.shape == shape and a.flags.c_contiguous:
-        return a
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shape))
+    """``a`` as a C-contiguous float64 array of shape ``lead + tail`` (:func:`.binding.contiguous`)."""
+    return contiguous(a, _F64, lead + tail)
 
 
 @cache
@@ -335,9 +332,7 @@ class CBackend(Backend):
         if not (type(legs) is _ND and legs.dtype == _INTC and legs.flags.c_contiguous):
             legs = np.ascontiguousarray(legs, dtype=np.intc)
         g = len(legs)
-        cand = candidates if type(candidates) is _ND and candidates.dtype == _INTC and candidates.shape == (g,) \
-            and candidates.flags.c_contiguous else \
-            np.ascontiguousarray(np.broadcast_to(np.asarray(candidates, dtype=np.intc), (g,)))
+        cand = contiguous(candidates, _INTC, (g,), "candidates")
         T = _c(T, (), (4, 4))
         p, b, n = _c(p, (g,), (3,)), _c(beta, (g,), ()), _c(normals, (g,), (3,))
         # one buffer: q, tangent (g, 4); then beta, conditioning, room low, room high (g,)

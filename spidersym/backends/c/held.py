@@ -6,23 +6,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .binding import Binding, check
+from .binding import Binding, check, contiguous
 
 __all__ = ["HeldKernel"]
 
 Array = NDArray[np.float64]
-_ND, _F64, _INTC = np.ndarray, np.dtype(np.float64), np.dtype(np.intc)
-
-
-def _contiguous(a, dtype: np.dtype, shape: tuple[int, ...]) -> NDArray:
-    """``a`` as a C-contiguous array of ``dtype`` and ``shape`` (broadcast; itself where it already is one)."""
-    if type(a) is _ND and a.dtype == dtype and a.shape == shape and a.flags.c_contiguous:
-        return a
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=dtype), shape))
+_F64, _INTC = np.dtype(np.float64), np.dtype(np.intc)
 
 
 def _doubles(a, shape: tuple[int, ...]) -> Array:
-    return _contiguous(a, _F64, shape)
+    return contiguous(a, _F64, shape)
 
 
 class HeldKernel:
@@ -54,7 +47,7 @@ class HeldKernel:
         leg's approach angle [rad] (NaN for a swing leg) and the QP count; or ``None`` where it leaves the case to
         :func:`~spidersym.optimize.start.at_target` and :func:`~spidersym.optimize.held.solve_held`."""
         g, d = self._g, self._d
-        cand = _contiguous(candidates, _INTC, (g,))
+        cand = contiguous(candidates, _INTC, (g,), "candidates")
         before = self._null if beta_before is None else d("double[]", _doubles(beta_before, (g,)))
         Q, approach = np.empty((self._n, 4)), np.empty(self._n)
         rc = self._fn(self._P, *self._head, d("int[]", cand), d("double[]", _doubles(T_world_body, (4, 4))),

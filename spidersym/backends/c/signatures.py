@@ -189,14 +189,15 @@ C_API: tuple[CFunction, ...] = (
                _a(_CD, "held", 7), _a("double", "max_jump"), _a("double", "singular"), _a("int", "halvings"),
                _a("int", "max_iter"), _a("double", "converged_step"), _a(_D, "Q"), _a(_D, "approach")),
               "The body-pose tracker's held solve, the body held at T_world_body (spidersym.optimize.start.at_target and "
-              "spidersym.optimize.held.solve_held in one call): the n stance legs legs[i] (candidate candidates[i], "
+              "spidersym.optimize.held.solve_held in one call): the n distinct stance legs legs[i] (candidate candidates[i], "
               "points p_world[3 * i ..] on surfaces of outward unit normals normals[3 * i ..], WORLD frame) put at the "
               "target within max_jump [rad] of the last joints Q_last (P->n_legs x 4) at approach angles beta[i] "
               "(beta_before not NULL: 2 beta - beta_before, falling back to beta per leg), clipped into the window; then "
               "up to max_iter QPs of the separable held terms held = {beta_weight [1/rad^2], beta_ref [rad], "
               "joint_weight [1/rad^2], joint_step [rad] (HUGE_VAL: none), joint margin [rad] (< 0: the limits bound "
               "nothing), window low, high [rad]} (spidersym.optimize.terms.separable), each solved in closed form and its "
-              "step made exact by the contact IK (halved at most halvings times where a joint leaves its limits), until a "
+              "step made exact by the contact IK (tried at most halvings times, halved each time a joint leaves its "
+              "limits), until a "
               "step or its linearisation error is below converged_step [rad]; a self-motion whose conditioning is not "
               "above singular ends it. Q (P->n_legs x 4) gets Q_rest with the stance legs' joints, approach (P->n_legs) "
               "the stance legs' approach angles [rad] (NaN for the others). Returns the QP count (>= 1), 0 where the "
@@ -234,7 +235,8 @@ C_API: tuple[CFunction, ...] = (
               "relative, of the largest utilisation; -1: none), "
               "the rounding tolerance [N], com (3, world) [m], then forces (n x 3, world) "
               "[N], normal, shear, utilisation (n each), contact torques J^T f and motor torques -(J^T f + tau_gravity) "
-              "(n x 4 each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error."),
+              "(n x 4 each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error (EBADARG "
+              "also for a mass that is not > 0 or a gravity that is zero or not finite)."),
     CFunction("statics_batch", "long",
               (_N, _a(_CD, "T_world_body"), _a(_CD, "Q"), _a("int", "g"), _a(_CI, "legs"), _a(_CD, "points"),
                _a(_CD, "frames"), _a(_CD, "caps"), _a(_CD, "gravity", 3), _a("double", "mass"), _a("int", "facets"),

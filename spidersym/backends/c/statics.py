@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .binding import Binding, check, item
+from .binding import Binding, check, contiguous, warm_buffer
 from .signatures import CODES
 
 __all__ = ["StaticsKernel", "statics_batch", "unpack", "out_size", "warm_state"]
@@ -44,8 +44,11 @@ def unpack(out: Array, n: int) -> dict[str, Array]:
     }
 
 
-def _c(a, dtype=np.float64) -> NDArray:
-    return np.ascontiguousarray(a, dtype=dtype)
+_F64, _INTC = np.dtype(np.float64), np.dtype(np.intc)
+
+
+def _doubles(a, shape: tuple[int, ...], name: str) -> Array:
+    return contiguous(a, _F64, shape, name)
 
 
 class StaticsKernel:
@@ -60,12 +63,14 @@ class StaticsKernel:
                  eps: float, active: NDArray[np.intc]):
         ffi, lib = binding.ffi, binding.lib
         d = ffi.from_buffer
-        self.legs, self.points, self.frames = _c(legs, np.intc), _c(points), _c(frames)
-        self.caps, self.gravity, self.active = _c(caps), _c(gravity), active
+        self.legs = np.ascontiguousarray(legs, dtype=np.intc).reshape(-1)
         g = len(self.legs)
+        self.points, self.frames = _doubles(points, (g, 3), "points"), _doubles(frames, (g, 3, 3), "frames")
+        self.caps, self.gravity = _doubles(caps, (g, 3), "caps"), _doubles(gravity, (3,), "gravity")
+        self.active = warm_buffer(active, 3 * g + 3)
         size = lib.spidersym_statics_work(g, int(facets))
         self.work = np.empty(size)
-        self._P, self._ffi, self._fn, self._size = P, ffi, lib.spidersym_statics, out_size(n_legs)
+        self._P, self._fn, self._size, self._n = P, lib.spidersym_statics, out_size(n_legs), n_legs
         self._args = (g, d("int[]", self.legs), d("double[]", self.points), d("double[]", self.frames),
                       d("double[]", self.caps), d("double[]", self.gravity), float(mass), int(facets), float(eps),
                       d("double[]", self.work), size, d("int[]", self.active))
@@ -73,12 +78,10 @@ class StaticsKernel:
 
     def __call__(self, T_world_body: Array, Q: Array) -> tuple[bool, Array]:
         """Whether the forces balance gravity, and the tick's figures (``6 + 14 n`` doubles, :func:`unpack`) for body
-        pose ``T_world_body (4, 4)`` and joints ``Q (n, 4)`` (float64)."""
-        out = np.empty(self._size)
-        g, legs, points, frames, caps, gravity, mass, facets, eps, work, size, active = self._args
-        ffi = self._ffi
-        rc = self._fn(self._P, item(ffi, T_world_body), item(ffi, Q), g, legs, points, frames, caps, gravity, mass,
-                      facets, eps, work, size, active, self._d("double[]", out))
+        pose ``T_world_body (4, 4)`` and joints ``Q (n, 4)``."""
+        out, d = np.empty(self._size), self._d
+        T, Q = _doubles(T_world_body, (4, 4), "T_world_body"), _doubles(Q, (self._n, 4), "Q")
+        rc = self._fn(self._P, d("double[]", T), d("double[]", Q), *self._args, d("double[]", out))
         if rc and rc != _EINFEASIBLE:
             check(rc, "statics")
         return rc == 0, out
@@ -92,12 +95,14 @@ def statics_batch(binding: Binding, P, n_legs: int, T: Array, Q: Array, legs, po
     (as :class:`StaticsKernel`): the figures ``(m, 6 + 14 n)`` and which ticks balance ``(m,)``."""
     ffi, lib = binding.ffi, binding.lib
     d = ffi.from_buffer
-    legs = _c(legs, np.intc)
-    T, Q, points, frames, caps, gravity = _c(T), _c(Q), _c(points), _c(frames), _c(caps), _c(gravity)
+    legs = np.ascontiguousarray(legs, dtype=np.intc).reshape(-1)
     m, g = len(T), len(legs)
+    T, Q = _doubles(T, (m, 4, 4), "T"), _doubles(Q, (m, n_legs, 4), "Q")
+    points, frames = _doubles(points, (m, g, 3), "points"), _doubles(frames, (m, g, 3, 3), "frames")
+    caps, gravity = _doubles(caps, (m, g, 3), "caps"), _doubles(gravity, (3,), "gravity")
     size = lib.spidersym_statics_work(g, int(facets))
     work, out, status = np.empty(size), np.empty((m, out_size(n_legs))), np.empty(m, dtype=np.intc)
-    act = ffi.NULL if active is None else d("int[]", active)
+    act = ffi.NULL if active is None else d("int[]", warm_buffer(active, 3 * g + 3))
     rc = lib.spidersym_statics_batch(
         P, m, d("double[]", T), d("double[]", Q), g, d("int[]", legs), d("double[]", points), d("double[]", frames),
         d("double[]", caps), d("double[]", gravity), float(mass), int(facets), float(eps), d("double[]", work), size, act,

@@ -168,11 +168,16 @@ static int statics_tick(PARAMS_ARG const double *T, const double *Q, int g, cons
   return rc;
 }
 
-static int statics_args(PARAMS_ARG int g, const int *legs, int facets, double eps, long n_work) {
+static int statics_args(PARAMS_ARG int g, const int *legs, const double gravity[3], double mass, int facets, double eps,
+                        long n_work) {
   int i, j;
   CHECK_P;
-  if (g < 1 || g > P->n_legs || !legs || facets < 3 || !(eps > 0.0) || n_work < spidersym_statics_work(g, facets))
+  if (g < 1 || g > P->n_legs || !legs || !gravity || facets < 3 || !(eps > 0.0) || !(mass > 0.0) || !isfinite(mass) ||
+      n_work < spidersym_statics_work(g, facets))
     return SPIDERSYM_EBADARG;
+  for (i = 0; i < 3; ++i)
+    if (!isfinite(gravity[i])) return SPIDERSYM_EBADARG;
+  if (gravity[0] == 0.0 && gravity[1] == 0.0 && gravity[2] == 0.0) return SPIDERSYM_EBADARG;
   for (i = 0; i < g; ++i) {
     if (legs[i] < 0 || legs[i] >= P->n_legs) return SPIDERSYM_EBADLEG;
     for (j = 0; j < i; ++j)
@@ -184,9 +189,9 @@ static int statics_args(PARAMS_ARG int g, const int *legs, int facets, double ep
 int spidersym_statics(PARAMS_ARG const double T_world_body[16], const double *Q, int g, const int *legs, const double *points,
                       const double *frames, const double *caps, const double gravity[3], double mass, int facets,
                       double eps, double *work, long n_work, int *active, double *out) {
-  int rc = statics_args(PARAMS_PASS g, legs, facets, eps, n_work);
+  int rc = statics_args(PARAMS_PASS g, legs, gravity, mass, facets, eps, n_work);
   if (rc != SPIDERSYM_OK) return rc;
-  if (!T_world_body || !Q || !points || !frames || !caps || !gravity || !work || !out) return SPIDERSYM_EBADARG;
+  if (!T_world_body || !Q || !points || !frames || !caps || !work || !out) return SPIDERSYM_EBADARG;
   if (active && (active[0] < 0 || active[0] > 3 * g + 1)) return SPIDERSYM_EBADARG;
   return statics_tick(PARAMS_PASS T_world_body, Q, g, legs, points, frames, caps, gravity, mass, facets, eps, work, active,
                       out);
@@ -197,9 +202,9 @@ long spidersym_statics_batch(PARAMS_ARG long m, const double *T_world_body, cons
                              double mass, int facets, double eps, double *work, long n_work, int *active, double *out,
                              int *status) {
   long t, solved = 0;
-  int rc = statics_args(PARAMS_PASS g, legs, facets, eps, n_work), n;
+  int rc = statics_args(PARAMS_PASS g, legs, gravity, mass, facets, eps, n_work), n;
   if (rc != SPIDERSYM_OK) return rc;
-  if (m < 0 || !gravity || !work || !status || (m > 0 && (!T_world_body || !Q || !points || !frames || !caps || !out)))
+  if (m < 0 || !work || !status || (m > 0 && (!T_world_body || !Q || !points || !frames || !caps || !out)))
     return SPIDERSYM_EBADARG;
   if (active && (active[0] < 0 || active[0] > 3 * g + 1)) return SPIDERSYM_EBADARG;
   n = P->n_legs;
