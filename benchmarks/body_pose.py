@@ -13,24 +13,25 @@ import qpsolvers
 from scipy.optimize import minimize
 
 from spidersym import Plane, SpiderModel
+from spidersym.kinematics import nominal_stance
 from spidersym.legs import alternating_groups
 from spidersym.optimize import BodyPoseTracker, QPWorkspace, solve_body_pose
-from spidersym.pose import difference, make_transform, retract
+from spidersym.pose import difference, retract
 
 PLANE = Plane.incline(np.radians(30))
 
 
-def nominal_stance(model: SpiderModel) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-    """The body pose at the nominal height on :data:`PLANE` and every foot's world point there."""
-    T = make_transform(PLANE.rotation, PLANE.n * -model.leg_fk(0, model.nominal)[2, 3])
-    return T, {k: (T @ model.leg_fk(k, model.nominal))[:3, 3] for k in range(model.n_legs)}
+def on_plane(model: SpiderModel) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """The body pose at the nominal height on :data:`PLANE` and every foot's world point there, by leg."""
+    T, feet = nominal_stance(model, PLANE)
+    return T, dict(enumerate(feet))
 
 
 MODEL = SpiderModel.default()
-T0, FEET = nominal_stance(MODEL)
+T0, FEET = on_plane(MODEL)
 TETRAPOD = {k: FEET[k] for k in (7, 5, 1, 3)}
 HEXAPOD = SpiderModel(n_legs=6)
-HEX_T0, HEX_FEET = nominal_stance(HEXAPOD)
+HEX_T0, HEX_FEET = on_plane(HEXAPOD)
 TRIPOD = {k: HEX_FEET[k] for k in alternating_groups(6)[0]}
 
 

@@ -32,12 +32,13 @@ def child(what: str, n: int) -> None:
 
     model = SpiderModel.default()
     if what == "tracker":
+        from spidersym.kinematics import nominal_stance
         from spidersym.optimize import BodyPoseTracker, solve_body_pose
-        from spidersym.pose import make_transform, retract
+        from spidersym.pose import retract
 
         plane = Plane.incline(math.radians(30))
-        T0 = make_transform(plane.rotation, plane.n * -model.leg_fk(0, model.nominal)[2, 3])
-        feet = {k: (T0 @ model.leg_fk(k, model.nominal))[:3, 3] for k in (7, 5, 1, 3)}
+        T0, nominal = nominal_stance(model, plane)
+        feet = {k: nominal[k] for k in (7, 5, 1, 3)}
         r = solve_body_pose(model, T0, feet, substrate=plane, q0=model.nominal_robot_q(), T0=T0)
         targets = [retract(T0, [1e-4 * i, 0.0, 0.0, 0.0, 0.0, 2e-4 * i]) for i in range(100)]
         gc.collect()

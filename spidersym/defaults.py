@@ -7,9 +7,10 @@ Angles in radians (the ``_DEG`` twins in degrees, for text and figures).
 from __future__ import annotations
 
 import math
+import os
 
 __all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "C3_SNAP", "TIE", "SUPPORT_BETA_DEG", "WINDOW_DEG",
-           "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG"]
+           "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG", "usable_cores"]
 
 #: The approach angle of touch-down and the optimum of support (Gao's 30°) [deg].
 SUPPORT_BETA_DEG = 30.0
@@ -39,3 +40,9 @@ C3_SNAP = 1e-12
 
 #: The default distance of a corner's face ahead of the body centre [m] (``--terrain corner``, sweeps).
 CORNER_DISTANCE = 0.6
+
+
+def usable_cores() -> int:
+    """The cores this process may use (its CPU affinity where the system has one): one worker process per core."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity else (os.cpu_count() or 1)

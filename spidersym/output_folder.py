@@ -3,13 +3,13 @@
 :func:`output_folder` stages every file in a hidden folder on the target's own filesystem (beside the target, or
 inside it where the target is a mount point), then swaps it in: the old folder is renamed away, the new one
 renamed into place, the old one removed; a mount point's files are replaced one by one and a previous run's
-files that this run does not write are removed. Termination signals (SIGTERM, SIGINT) wait while a staging
+files that this run does not write are removed. Termination signals (SIGTERM, SIGHUP, SIGINT) wait while a staging
 folder is made and while the swap runs, and anything that stops the writing removes the staged folder (and the
 parent folders it created). A folder that exists must be empty or hold a run of spidersym (its marker file):
 spidersym never replaces a folder of other files. :func:`write_file` does the same for one file (a temporary
 file beside it, then a rename).
 
-While the writing runs, SIGTERM raises :class:`Terminated` (:func:`signals_as_exceptions`) so that the cleanups
+While the writing runs, SIGTERM (or SIGHUP) raises :class:`Terminated` (:func:`signals_as_exceptions`) so that the cleanups
 run; its ``written`` says whether the output was already in place when the signal came.
 """
 
@@ -121,11 +121,13 @@ def check_output_file(path: str | os.PathLike[str], what: str = "--out") -> Path
 #: record, and an exception Python ignored where it could not propagate (a finaliser, an import lock's release) is
 #: found there before an output is put in place (:func:`raise_received`). A record leaves with its block.
 _ACTIVE: list[list[int]] = []
+#: The signals that stop a run as :class:`Terminated` (SIGTERM; SIGHUP, a closed terminal, where there is one).
+TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
 
 
 @contextlib.contextmanager
 def signals_as_exceptions() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` in the main thread while this is active (so cleanups run), and SIGINT
+    """SIGTERM (and SIGHUP) raises :class:`Terminated` in the main thread while this is active (so cleanups run), and SIGINT
     :class:`KeyboardInterrupt` as by default; both are recorded for :func:`raise_received` (SIGINT only where its
     handler was Python's default: a caller's own is left alone)."""
     if threading.current_thread() is not threading.main_thread():
@@ -143,12 +145,13 @@ def signals_as_exceptions() -> Iterator[None]:
             r.append(signum)
         signal.default_int_handler(signum, frame)
 
-    previous = signal.getsignal(signal.SIGTERM)  # (read first: a signal from here on finds the finally below)
+    previous = {s: signal.getsignal(s) for s in TERMINATING}  # (read first: a signal from here on finds the finally below)
     previous_int = signal.getsignal(signal.SIGINT)
     own_int = previous_int is signal.default_int_handler
     try:
         _ACTIVE.append(record)
-        signal.signal(signal.SIGTERM, handler)
+        for s in TERMINATING:
+            signal.signal(s, handler)
         if own_int:
             signal.signal(signal.SIGINT, interrupt)
         yield
@@ -156,13 +159,14 @@ def signals_as_exceptions() -> Iterator[None]:
         _restore(previous, previous_int if own_int else None, record)
 
 
-def _restore(previous, previous_int, record: list[int]) -> None:
+def _restore(previous: dict, previous_int, record: list[int]) -> None:
     """The handlers as they were and ``record`` gone, to the end even where a signal comes meanwhile (its exception,
     the first of them, is raised once all is done)."""
     stopped: BaseException | None = None
     while True:
         try:
-            signal.signal(signal.SIGTERM, previous)
+            for s, h in previous.items():
+                signal.signal(s, h)
             if previous_int is not None:
                 signal.signal(signal.SIGINT, previous_int)
             _ACTIVE[:] = [r for r in _ACTIVE if r is not record]
@@ -185,13 +189,13 @@ def raise_received() -> None:
 
 @contextlib.contextmanager
 def deferred_signals(written: Path | None = None) -> Iterator[None]:
-    """SIGTERM and SIGINT wait until the block ends; then the first one raises :class:`Terminated` (``written``:
+    """SIGTERM, SIGHUP and SIGINT wait until the block ends; then the first one raises :class:`Terminated` (``written``:
     what the block has put in place)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     pending: list[int] = []
-    previous = {s: signal.signal(s, lambda signum, _f: pending.append(signum)) for s in (signal.SIGTERM, signal.SIGINT)}
+    previous = {s: signal.signal(s, lambda signum, _f: pending.append(signum)) for s in (*TERMINATING, signal.SIGINT)}
     try:
         yield
     finally:

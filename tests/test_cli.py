@@ -330,9 +330,10 @@ def _wait_for_start(proc, lines: list[str]) -> None:
             return
 
 
-def test_sigterm_during_a_run_leaves_nothing(tmp_path, no_cap):
-    """SIGTERM some 1.5 s into a run of several seconds (40,001 ticks: a walk of 3,001 took 1.1 s at best): a non-zero
-    exit, one error line, no traceback, nothing on disk (no staging folder, no empty file)."""
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP (a closed terminal)"])
+def test_sigterm_during_a_run_leaves_nothing(tmp_path, no_cap, signum):
+    """SIGTERM (or SIGHUP) some 1.5 s into a run of several seconds (40,001 ticks: a walk of 3,001 took 1.1 s at best):
+    a non-zero exit, one error line, no traceback, nothing on disk (no staging folder, no empty file)."""
     start = time.monotonic()
     proc = subprocess.Popen([sys.executable, "-m", "spidersym", "simulate", "--out", "a/b/run", "--dt", "0.001", "--cycles", "20"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -341,25 +342,28 @@ def test_sigterm_during_a_run_leaves_nothing(tmp_path, no_cap):
     reader.start()
     reader.join(timeout=60)  # the run has begun (its start line)
     time.sleep(max(0.0, 1.5 - (time.monotonic() - start)))
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(signum)
     out, rest = proc.communicate(timeout=60)
     err = "".join(lines) + rest
     assert any(line.startswith("simulating") for line in lines), err
-    line = assert_one_error(proc.returncode, err, EXIT["interrupted"], match="interrupted (stopped by signal SIGTERM)")
+    line = assert_one_error(proc.returncode, err, EXIT["interrupted"],
+                            match=f"interrupted (stopped by signal {signal.Signals(signum).name})")
     assert "nothing was written" in line
     assert out == ""
     assert listing(tmp_path) == []  # not even the parents a/b it would have made
 
 
 # ---------------------------------------------------------------------------------------------------- output folders and files
-def test_output_folder_terminated_while_writing(tmp_path):
-    """SIGTERM while the files are written: Terminated, the staging folder and the parents it made are gone."""
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_output_folder_terminated_while_writing(tmp_path, signum):
+    """SIGTERM (or SIGHUP) while the files are written: Terminated, the staging folder and the parents it made are
+    gone."""
     with pytest.raises(of.Terminated) as info:
         with of.output_folder(tmp_path / "a" / "b" / "run") as stage:
             (stage / "half.npz").write_bytes(b"")
-            os.kill(os.getpid(), signal.SIGTERM)
+            os.kill(os.getpid(), signum)
             time.sleep(5)  # (the handler raises here)
-    assert info.value.signum == signal.SIGTERM and info.value.written is None
+    assert info.value.signum == signum and info.value.written is None
     assert listing(tmp_path) == []
 
 

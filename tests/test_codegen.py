@@ -83,7 +83,7 @@ def test_the_c_statics_tie_is_the_python_one():
 
 def test_the_c_templates_are_files_not_strings():
     templates = REPO / "spidersym" / "codegen" / "templates"
-    assert {p.name for p in templates.iterdir()} >= {"spidersym.c", "spidersym.h", "spidersym_internal.h", "spidersym_robot.c", "spidersym_qp.c", "spidersym_statics.c", "Makefile"}
+    assert {p.name for p in templates.iterdir()} >= {"spidersym.h", "spidersym_internal.h", "Makefile", *UNITS} - {"spidersym_kinematics.c"}
     body = (templates / "spidersym.c").read_text()
     assert (SOURCES / "spidersym.c").read_text().endswith(body)  # copied as it stands (no prefix)
 
@@ -130,7 +130,7 @@ def test_c_api_program(folder, tmp_path):
 
 def test_prefix():
     files = c_sources(SpiderModel.default(), prefix="acme_")
-    assert {"acme_spidersym.h", "acme_spidersym_kinematics.c", "acme_spidersym.c", "acme_spidersym_robot.c", "acme_spidersym_internal.h", "acme_spidersym_qp.c", "acme_spidersym_statics.c"} <= set(files)
+    assert {"acme_spidersym.h", "acme_spidersym_kinematics.h", "acme_spidersym_internal.h", *(f"acme_{u}" for u in UNITS)} <= set(files)
     assert re.search(r"\bint acme_spidersym_k_leg_fk\(", files["acme_spidersym_kinematics.h"])
     assert "int acme_spidersym_leg_fk(const acme_spidersym_params *P, int leg" in files["acme_spidersym.h"]
     assert "ACME_SPIDERSYM_OK" in files["acme_spidersym.h"] and '#include "acme_spidersym.h"' in files["acme_spidersym.c"]

@@ -28,7 +28,7 @@ from spidersym.gait import Phase, simulate
 from spidersym.gait.outputs import FIGURES, FigureJob, figure_data, plot_gait
 from spidersym.statics import Pad
 from spidersym.surfaces import Cylinder
-from spidersym.walk_figures import draw_gait
+from spidersym.walk_figures import PHASE_COLOURS
 
 QUICK = ("--dt", "0.05", "--cycles", "1", "--quiet")
 ERROR = "spidersym: error:"
@@ -314,13 +314,21 @@ def test_figure_data_is_what_the_trajectory_says():
     assert events and d.slip_spans == tuple((ev["t_start"], ev["t_end"]) for ev in events)
 
 
-def test_plot_functions_draw_what_the_figure_processes_draw(tmp_path):
-    traj = simulate(SpiderModel.default(), slope=np.radians(30), cycles=1, dt=0.05)
-    plot_gait(traj, tmp_path / "a.png")
-    draw_gait(figure_data(traj), tmp_path / "b.png")
-    with Image.open(tmp_path / "a.png") as a, Image.open(tmp_path / "b.png") as b:
-        assert a.size == SIZES["gait.png"] and np.array_equal(np.asarray(a), np.asarray(b))
+def test_the_gait_diagram_draws_the_phases_that_occur_in_their_colours(tmp_path):
+    """Each phase's colour is in the picture exactly where the walk has that phase (a bar per run, and its legend)."""
+    from matplotlib.colors import to_rgb
 
+    for traj in (simulate(SpiderModel.default(), slope=np.radians(30), cycles=1, dt=0.05),
+                 simulate(SpiderModel.default(), slope=np.radians(90), gait="wave", cycles=1, dt=0.05)):
+        plot_gait(traj, tmp_path / "gait.png")
+        with Image.open(tmp_path / "gait.png") as im:
+            assert im.size == SIZES["gait.png"]
+            pixels = np.asarray(im.convert("RGB")).reshape(-1, 3)
+        for name, colour in PHASE_COLOURS.items():
+            rgb = np.round(np.array(to_rgb(colour)) * 255)
+            drawn = int((np.abs(pixels - rgb).max(axis=1) == 0).sum())
+            occurs = bool((traj.phase == Phase[name.upper()].code).any())
+            assert (drawn > 50) == occurs, (name, drawn, occurs)
 
 
 # ---------------------------------------------------------------------------------------------------- failures

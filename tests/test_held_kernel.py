@@ -1,5 +1,6 @@
 """The separable held QP and the C backend's compiled held solve (``spidersym_held_solve``) against the Python one."""
 
+import functools
 import threading
 from dataclasses import dataclass
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import requires_cc
 
-from spidersym import Plane, SpiderModel, ValidationError
+from spidersym import CodegenError, Plane, SpiderModel, ValidationError
 from spidersym.backends import NumpyBackend
 from spidersym.kinematics import nominal_stance
 from spidersym.optimize import BodyPoseProblem, BodyPoseTracker, Status, solve_body_pose
@@ -90,6 +91,7 @@ def two_planes():
     return Stance.on(floor, {k: feet[k] + [0.055, 0, 0] for k in (2, 5)}) + Stance.on(wall, front, surface_id=1), T
 
 
+@functools.cache
 def cases():
     plane = Plane.incline(np.radians(30))
     T0, feet = nominal_stance(MODEL, plane)
@@ -197,6 +199,10 @@ def test_a_tick_that_needs_the_fallback_angle_is_compiled_and_the_same():
     before[0] -= 1.0  # leg 0 extrapolated 1 rad on: its joints jump beyond WARM_JOINT_STEP
     out = kernel(T0, first.q, beta, before, st.candidates, 50)
     assert out is not None
+    guess = problem.admissible_beta(2 * beta - before)
+    legs = problem.backend.stance_legs(st.legs, st.candidates, T0, st.points, guess, st.normals, first.q[st.rows],
+                                       WARM_JOINT_STEP, problem.joint_margin, np.inf, SINGULAR)
+    assert not legs.ok[0] and legs.ok[1:].all()  # (the fallback is needed, for leg 0 alone)
     state = at_target(problem, first.q, problem.admissible_beta(2 * beta - before), st.candidates, fallback=beta)
     Q, b, iterations = solve_held(problem, state.q, st.candidates, start=state)
     np.testing.assert_array_equal(out[0], Q)
@@ -207,8 +213,8 @@ def test_a_tick_that_needs_the_fallback_angle_is_compiled_and_the_same():
 
 @requires_cc
 def test_the_compiled_held_solve_hands_back_what_it_does_not_solve():
-    """A start it cannot make (joints beyond the warm step from the last ones) is None, for the Python path; the
-    tracker then solves it as the Python path does."""
+    """A start it cannot make (joints beyond the warm step from the last ones) is None, for the Python path; a
+    tracker from those joints solves as the Python path does."""
     model, T0, first, problem, kernel = on_the_tetrapod()
     st = problem.stance
     beta = first.approach[st.legs]
@@ -216,12 +222,20 @@ def test_the_compiled_held_solve_hands_back_what_it_does_not_solve():
     np.testing.assert_allclose(Q, first.q, atol=1e-9)  # (the start is the optimum: one QP that keeps it)
     np.testing.assert_allclose(approach, first.approach, atol=1e-9)  # (NaN where the result has it: the swing legs)
     assert iterations == 1 and np.isnan(approach).sum() == model.n_legs - len(st)
-    far = first.q.copy()
-    far[st.legs[0], 0] += 2 * WARM_JOINT_STEP
+    far = first.q.copy()  # one joint of the first stance leg beyond the warm step, inside its limits
+    k = int(st.legs[0])
+    j = int(np.argmax(np.maximum(model.upper - far[k], far[k] - model.lower)))
+    far[k, j] += 1.2 * WARM_JOINT_STEP * (1.0 if model.upper[j] - far[k, j] > far[k, j] - model.lower[j] else -1.0)
+    assert model.within_limits(far).all()
     assert kernel(T0, far, beta, None, st.candidates, 50) is None
     assert kernel(T0, far, beta, beta, st.candidates, 50) is None  # (the fallback angle is no nearer)
-    tracker = BodyPoseTracker(model, problem.stance.stance, q0=far, T0=first.T_world_body)
-    assert tracker.solve(T0).status is Status.OPTIMAL and tracker.counts["compiled"] == 0
+    stance = problem.stance.stance
+    compiled = BodyPoseTracker(model, stance, q0=far, T0=first.T_world_body)
+    python = BodyPoseTracker(model, stance, q0=far, T0=first.T_world_body, limits=python_limits(DEFAULT))
+    a, b = compiled.solve(T0), python.solve(T0)  # (from q0's own angles, not those given the kernel above)
+    assert a.status is b.status is Status.OPTIMAL and a.iterations == b.iterations
+    assert {k: compiled.counts[k] for k in ("tracked", "full")} == {k: python.counts[k] for k in ("tracked", "full")}
+    np.testing.assert_array_equal(a.q, b.q)
 
 
 @requires_cc
@@ -338,18 +352,30 @@ def test_mistaken_separable_pieces_and_empty_windows_are_refused():
 
 
 @requires_cc
-def test_the_compiled_held_solve_refuses_what_python_refuses():
+def test_the_trackers_max_iter_is_checked_when_set():
     model, stance, T0 = cases()["tetrapod"]
-    first = solve_body_pose(model, T0, stance, q0=model.nominal_robot_q())
-    tracker = BodyPoseTracker(model, stance, q0=first.q, T0=first.T_world_body)
+    tracker = BodyPoseTracker(model, stance, backend=NumpyBackend(model))
     with pytest.raises(ValidationError, match="max_iter"):
         tracker.max_iter = 0
-    problem = tracker.problem.held()
+    tracker.max_iter = 3
+    assert tracker.max_iter == 3
+
+
+@requires_cc
+def test_the_compiled_held_solve_refuses_what_python_refuses():
+    model, T0, first, problem, kernel = on_the_tetrapod()
     st = problem.stance
-    kernel = kernel_of(problem)
     beta = first.approach[st.legs]
     with pytest.raises(ValidationError):  # (a NaN angle is an input error in C as in Python, not an edge of the window)
         kernel(T0, first.q, np.where(np.arange(len(beta)) == 1, np.nan, beta), None, st.candidates, 50)
+    twice = problem.backend.held_kernel(np.repeat(st.legs[:2], 2), np.repeat(st.points[:2], 2, axis=0),
+                                        np.repeat(st.normals[:2], 2, axis=0), problem.swing_rest, problem.separable.packed(),
+                                        max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                        converged_step=CONVERGED_STEP)
+    with pytest.raises(CodegenError, match="bad argument"):  # (a stance leg given twice)
+        twice(T0, first.q, np.repeat(beta[:2], 2), None, np.zeros(4, dtype=np.intc), 50)
+    with pytest.raises(ValidationError, match="shape"):
+        kernel(T0[:3], first.q, beta, None, st.candidates, 50)
     strided = np.repeat(st.candidates, 2)[::2]  # (not contiguous: copied)
     np.testing.assert_array_equal(kernel(T0, first.q, beta, None, strided, 50)[0], kernel(T0, first.q, beta, None, st.candidates, 50)[0])
 
@@ -359,7 +385,8 @@ def test_the_extrapolated_angle_is_clipped_into_the_window_as_in_python():
     model, T0, first, problem, kernel = on_the_tetrapod()
     st = problem.stance
     beta = first.approach[st.legs]
-    for step in (0.2, -0.2, 0.05):  # (beyond the 25-35 deg window, and inside it)
+    for step, clipped in ((0.2, True), (-0.2, True), (0.05, False)):  # (beyond the 25-35 deg window, and inside it)
+        assert (problem.admissible_beta(beta + step) != beta + step).all() == clipped
         out = kernel(T0, first.q, beta, beta - step, st.candidates, 50)
         state = at_target(problem, first.q, problem.admissible_beta(beta + step), st.candidates, fallback=beta)
         Q, b, iterations = solve_held(problem, state.q, st.candidates, start=state)

@@ -27,7 +27,7 @@ def test_qp_warm_start_equals_the_cold_start(model, cbackend, rng):
     (a subset of the rows, the true active set perturbed) gives the cold answer too, accepted or not; C and the NumPy
     twin agree on the answer, the active set and whether the guess held; None exactly where the cold start has none."""
     twin = NumpyBackend(model)
-    accepted_random = 0
+    accepted_random = feasible = 0
     for i in range(300):
         C, b, meq, d = random_qp(rng, feasible=i % 4 != 3)
         cold = cbackend.qp_identity(C, b, d, meq)
@@ -39,6 +39,7 @@ def test_qp_warm_start_equals_the_cold_start(model, cbackend, rng):
             assert xn is None and active == []
             assert cbackend.qp_identity_warm(C, b, d, meq, list(range(min(meq, C.shape[1]))))[0] is None
             continue
+        feasible += 1
         np.testing.assert_array_equal(xc, cold)  # no guess: the cold method itself
         scale = max(1.0, np.abs(cold).max())
         x2, active2, warm2 = cbackend.qp_identity_warm(C, b, d, meq, active)
@@ -54,7 +55,7 @@ def test_qp_warm_start_equals_the_cold_start(model, cbackend, rng):
         assert wy3 == warm3 and sorted(active3n) == sorted(active3)
         np.testing.assert_allclose(y3, x3, atol=1e-10 * scale)
         accepted_random += warm3
-    assert accepted_random < 300  # (the random guesses do reach the fallback)
+    assert 0 < accepted_random < feasible  # (the random guesses are sometimes the optimum's, mostly reach the fallback)
 
 
 def test_qp_warm_start_bad_guesses(model, cbackend):
@@ -156,7 +157,7 @@ def test_fused_c_tick_equals_the_numpy_path_warm_and_cold(model, cbackend, rng):
         for r in (first, second):
             assert_same_statics(r, ref, W)
             assert (r.binding is None) == (ref.binding is None)
-            if r.binding is not None:  # a foot and limit that bind (ties between feet or limits go either way)
+            if r.binding is not None:  # a foot and limit that bind (which of tied feet: the tie rule's own test below)
                 k = model.leg_index(r.binding[0])
                 assert r.utilisation[k] == pytest.approx(ref.utilisation.max(), rel=1e-7)
                 if r.binding[1] == "pull_off" and pads is not None:
@@ -234,3 +235,23 @@ def test_feet_tied_to_rounding_name_the_first_stance_foot(model, cbackend, backe
     stance = Stance.on(Plane.incline(math.radians(30)), {model.leg_names[k]: traj.foot[20, k] for k in np.flatnonzero(traj.contact[20])})
     one = ContactForceSolver(model, backend=backend).solve(traj.T_world_body[20], traj.q[20], stance)
     assert one.binding == series.binding[20] == ("L2", "shear")
+
+
+def test_the_fused_kernels_check_their_arrays(model, cbackend, rng):
+    """A wrong array is one clear error, never a read or write past its end in C."""
+    case = None
+    while case is None:
+        case = random_stance(model, rng)
+    T, Q, stance = case[:3]
+    st = stance.bind(model)
+    g = len(st)
+    args = (st.legs, st.points, np.tile(np.eye(3), (g, 1, 1)), np.ones((g, 3)), G, model.mass, 8, EPS)
+    kernel = cbackend.statics_kernel(*args, np.zeros(3 * g + 3, dtype=np.intc))
+    with pytest.raises(ValidationError, match="warm-start state"):  # (too short for what the C writes back)
+        cbackend.statics_kernel(*args, np.zeros(2, dtype=np.intc))
+    with pytest.raises(ValidationError, match="shape"):
+        kernel(T[:3], Q)
+    with pytest.raises(ValidationError, match="shape"):
+        cbackend.statics_kernel(st.legs, st.points[:2], *args[2:], np.zeros(3 * g + 3, dtype=np.intc))
+    ok, out = kernel(T, Q)
+    assert out.shape == (6 + 14 * model.n_legs,)

@@ -37,6 +37,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..defaults import usable_cores
 from ..errors import SpiderSymError, SpiderSymWarning
 from ..output_folder import deferred_signals
 from .figure_children import ended, first, one_line
@@ -99,10 +100,6 @@ def _stderr_file():
         return tempfile.TemporaryFile()
     except OSError:
         return None
-
-
-def _cpus() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def start_figure_workers() -> tuple[FigureWorkers | None, str | None]:
@@ -183,7 +180,7 @@ class FigureWorkers:
         """Hand the figures to draw into ``folder`` to the figure processes: for each, its name, its ``draw`` and what
         it draws (:func:`~spidersym.gait.outputs.job_inputs`: plain arrays for the four figures)."""
         self._jobs = [job.name for job in jobs]
-        view = memoryview(pack(traj, folder, jobs, _cpus()))
+        view = memoryview(pack(traj, folder, jobs, usable_cores()))
         try:
             while view:
                 view = view[os.write(self._data, view):]

@@ -17,6 +17,7 @@ from collections import Counter
 from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
+from ..defaults import usable_cores
 from ..output_folder import signals_as_exceptions
 from .errors import SweepError, require
 from .sampling import Task, tasks
@@ -36,9 +37,8 @@ POLL_S = 0.1
 
 
 def default_workers() -> int:
-    """The cores this process may use (one worker process per core)."""
-    affinity = getattr(os, "sched_getaffinity", None)
-    return len(affinity(0)) if affinity else (os.cpu_count() or 1)
+    """The cores this process may use (one worker process per core; :func:`spidersym.defaults.usable_cores`)."""
+    return usable_cores()
 
 
 def batch_size(rows: int, workers: int) -> int:
