@@ -30,25 +30,13 @@ MODEL = SpiderModel.default()
 GROUP_A = (7, 5, 1, 3)  # R1, R3, L2, L4
 
 
-def walk_stances(traj) -> list[Stance]:
-    """One Stance per support phase, as a controller holds it (built when the supporting feet change), for every tick."""
-    out, prev = [], None
-    for t in range(len(traj.t)):
-        legs = tuple(np.flatnonzero(traj.contact[t]).tolist())
-        pts = traj.foot[t][list(legs)]
-        if prev is None or prev[0] != legs or not np.allclose(prev[1], pts, rtol=0.0, atol=1e-12):
-            prev = (legs, pts, Stance.of({k: traj.foot[t, k] for k in legs}, {k: traj.normal[t, k] for k in legs}))
-        out.append(prev[2])
-    return out
-
-
 def tick_cost() -> None:
     """(a) the gait's per-tick cost through solve_series; (b) one tick answered by a solver called pose after pose
     along the same walk (warm: its last active set, the stance prepared once per support phase, checked=False); the
     same with a new Stance every tick; one pose solved again and again."""
     traj = simulate(MODEL, slope=math.radians(90), cycles=3)
     m = len(traj.t)
-    stances = walk_stances(traj)
+    stances = traj.stances()
     fresh = [Stance.of({k: traj.foot[t, k] for k in np.flatnonzero(traj.contact[t])},
                        {k: traj.normal[t, k] for k in np.flatnonzero(traj.contact[t])}) for t in range(m)]
     T, Q = traj.T_world_body, traj.q

@@ -124,6 +124,15 @@ def cone_utilisation(N, T, P, S, mu, tol=0.0):
     return gauge(-N, T - mu * N, P, S, tol)
 
 
+def random_cases(model, rng, attempts: int = 40):
+    """``(attempt, random_stance(...), random_pads(...))`` of each of ``attempts`` tries whose pose solve is optimal (a
+    rough, tilted surface every other try)."""
+    for attempt in range(attempts):
+        case = random_stance(model, rng, tilted=attempt % 2 == 1)
+        if case is not None:
+            yield attempt, case, random_pads(model, rng, case[3])
+
+
 def random_stance(model, rng, *, tilted=False):
     """A random stance near nominal: slope 0-180 deg, 4 to 8 of the nominal feet, the body pose solved near a
     perturbed target; with ``tilted`` each foot's normal turned by a random rotation (about 16 deg rms, a rough surface). Returns
@@ -402,12 +411,7 @@ def test_equilibrium_and_utilisation(model, rng, backend):
     weight = model.mass * G
     W = model.mass * 9.81
     done = 0
-    for attempt in range(40):
-        case = random_stance(model, rng, tilted=attempt % 2 == 1)
-        if case is None:
-            continue
-        T, Q, stance, legs, normals = case
-        pad_arg, pads = random_pads(model, rng, legs)
+    for _, (T, Q, stance, legs, normals), (pad_arg, pads) in random_cases(model, rng):
         r = solve_contact_forces(model, T, Q, stance, pad=pad_arg, backend=backend)
         swing = [k for k in range(8) if k not in legs]
         assert np.all(r.forces[swing] == 0.0) and np.all(r.utilisation[swing] == 0.0)

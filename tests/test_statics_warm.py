@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_statics import G, kkt_check, random_pads, random_qp, random_stance
+from test_statics import G, kkt_check, random_cases, random_qp, random_stance
 
 from spidersym import Plane, ValidationError
 from spidersym.backends import NumpyBackend
@@ -141,12 +141,7 @@ def test_fused_c_tick_equals_the_numpy_path_warm_and_cold(model, cbackend, rng):
     stance again), equals the NumPy backend's path (contact_qp, the NumPy twin, the gauges in NumPy)."""
     W = model.mass * 9.81
     done = 0
-    for attempt in range(40):
-        case = random_stance(model, rng, tilted=attempt % 2 == 1)
-        if case is None:
-            continue
-        T, Q, stance, legs, _ = case
-        pad_arg, pads = random_pads(model, rng, legs)
+    for attempt, (T, Q, stance, legs, _), (pad_arg, pads) in random_cases(model, rng):
         if attempt % 5 == 0:
             pad_arg = Pad(2.0, 10.0, 0.3, approach_factor=True)
             pads = None  # (capacities scaled by each foot's approach angle)
@@ -168,24 +163,12 @@ def test_fused_c_tick_equals_the_numpy_path_warm_and_cold(model, cbackend, rng):
     assert done >= 25
 
 
-def walk_stances(traj):
-    """One Stance per support phase (a controller's: built when the supporting feet change), one per tick."""
-    out, prev = [], None
-    for t in range(len(traj.t)):
-        legs = tuple(np.flatnonzero(traj.contact[t]).tolist())
-        pts = traj.foot[t][list(legs)]
-        if prev is None or prev[0] != legs or not np.allclose(prev[1], pts, rtol=0.0, atol=1e-12):
-            prev = (legs, pts, Stance.of({k: traj.foot[t, k] for k in legs}, {k: traj.normal[t, k] for k in legs}))
-        out.append(prev[2])
-    return out
-
-
 @pytest.mark.parametrize("slope_deg", [90, 135])
 def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
     """Along a walk, one solver called pose after pose (warm) equals a fresh solver per pose (cold), the C series
     (each tick warm from the one before) and the NumPy backend's series."""
     traj = simulate(model, slope=math.radians(slope_deg), cycles=1)
-    stances = walk_stances(traj)
+    stances = traj.stances()
     W = model.mass * 9.81
     warm = ContactForceSolver(model)
     series = warm.solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal)

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from ..defaults import TIE
 from ..model import SpiderModel
+from ..stance import Stance
 from ..statics import Pad
 from ..surfaces import Surface
 from .plan import GaitPlan
@@ -64,6 +65,20 @@ class Trajectory:
     pads: Pad | dict
     plan: GaitPlan = field(repr=False)
     posture: Posture | None = None
+
+    def stances(self) -> list[Stance]:
+        """Every tick's supporting feet as a :class:`~spidersym.stance.Stance` (world points and normals), one object
+        per support phase, as a controller holds it (a new one where the supporting feet change): what
+        :meth:`spidersym.statics.ContactForceSolver.solve` takes pose after pose, warm-started."""
+        out: list[Stance] = []
+        prev = None
+        for t in range(len(self.t)):
+            legs = tuple(np.flatnonzero(self.contact[t]).tolist())
+            pts = self.foot[t][list(legs)]
+            if prev is None or prev[0] != legs or not np.allclose(prev[1], pts, rtol=0.0, atol=1e-12):
+                prev = (legs, pts, Stance.of({k: self.foot[t, k] for k in legs}, {k: self.normal[t, k] for k in legs}))
+            out.append(prev[2])
+        return out
 
     def slip_events(self) -> list[dict]:
         """Intervals where the load factor drops below 1 (the pads cannot hold): start, end [s], the smallest load
