@@ -55,7 +55,8 @@ LEG_NAMES: tuple[str, ...] = default_leg_names(8)
 GROUP_A: tuple[str, ...] = ("R1", "R3", "L2", "L4")
 GROUP_B: tuple[str, ...] = ("R2", "R4", "L1", "L3")
 
-_DERIVED = ("backend", "_hash", "_lookup", "mount_angles_array", "lower", "upper", "nominal", "nominal_height")
+_DERIVED = ("backend", "_hash", "_lookup", "mount_angles_array", "lower", "upper", "nominal", "nominal_height",
+            "torque_limits_per_leg", "joint_stiffness_per_leg")
 
 
 @dataclass(frozen=True)
@@ -77,8 +78,13 @@ class SpiderModel:
         body_mass_fraction: share of ``mass`` in the body plate (centre of mass at the body origin); the rest is
             split evenly over the legs and, within a leg, over femur, tibia and metatarsus by length (uniform
             rods; the coxa is massless). Statics and the URDF/MJCF export use this one distribution.
-        torque_limits: the largest torque each motor (theta1…theta4) gives [N m]; default 0.25 N m, a
-            metal-gear micro servo's stall torque (about 2.5 kg cm), see ``docs/statics.md``.
+        torque_limits: the largest torque each motor (theta1…theta4) gives [N m], shape ``(4,)`` (every leg alike)
+            or ``(n_legs, 4)``; default 0.25 N m, a metal-gear micro servo's stall torque (about 2.5 kg cm), see
+            ``docs/statics.md``. A constraint of the statics (:mod:`spidersym.statics`).
+        joint_stiffness: each position-controlled joint's stiffness [N m/rad], shape ``(4,)`` or ``(n_legs, 4)``:
+            the servo's torque per radian of deflection from its commanded angle, which decides the passive split
+            (:mod:`spidersym.statics.passive`); default 5 N m/rad (a micro servo deflecting about 3 deg at its stall
+            torque; with every joint alike the passive split does not depend on its value).
     """
 
     len_hip: float = 0.050
@@ -97,7 +103,8 @@ class SpiderModel:
     leg_names: tuple[str, ...] | None = None
     n_legs: int | None = None
     body_mass_fraction: float = 0.5
-    torque_limits: tuple[float, ...] = (0.25, 0.25, 0.25, 0.25)
+    torque_limits: tuple = (0.25, 0.25, 0.25, 0.25)
+    joint_stiffness: tuple = (5.0, 5.0, 5.0, 5.0)
 
     def __post_init__(self) -> None:
         """Every field checked (:mod:`spidersym.model_checks`) and stored normalised: plain floats and tuples."""
@@ -112,7 +119,8 @@ class SpiderModel:
         object.__setattr__(self, "nominal_q", checks.nominal_posture(self.nominal_q, self.joint_limits))
         object.__setattr__(self, "leg_names", checks.leg_names(self.leg_names, n, default_leg_names(n)))
         object.__setattr__(self, "body_mass_fraction", checks.fraction(self.body_mass_fraction, "body_mass_fraction"))
-        object.__setattr__(self, "torque_limits", checks.torque_limits(self.torque_limits))
+        object.__setattr__(self, "torque_limits", checks.torque_limits(self.torque_limits, n))
+        object.__setattr__(self, "joint_stiffness", checks.per_joint(self.joint_stiffness, "joint_stiffness", n, "N m/rad"))
         checks.check_mounts(self.mount_angles, self.len_hip, self.leg_names)
         checks.warn_implausible(self.lengths, stacklevel=4)
 
@@ -204,6 +212,16 @@ class SpiderModel:
     def upper(self) -> NDArray[np.float64]:
         """Upper joint limits, shape (4,) [rad] (read-only)."""
         return _frozen(np.array([hi for _, hi in self.joint_limits]))
+
+    @cached_property
+    def torque_limits_per_leg(self) -> NDArray[np.float64]:
+        """Each motor's torque limit, shape (n_legs, 4) [N m] (read-only)."""
+        return _frozen(np.broadcast_to(np.array(self.torque_limits), (self.n_legs, 4)).copy())
+
+    @cached_property
+    def joint_stiffness_per_leg(self) -> NDArray[np.float64]:
+        """Each joint's stiffness, shape (n_legs, 4) [N m/rad] (read-only)."""
+        return _frozen(np.broadcast_to(np.array(self.joint_stiffness), (self.n_legs, 4)).copy())
 
     @cached_property
     def nominal(self) -> NDArray[np.float64]:

@@ -17,7 +17,7 @@ from .dh import JOINT_NAMES, LENGTH_NAMES
 from .errors import SpiderSymWarning, ValidationError
 
 __all__ = ["N_JOINTS", "LINK_RADIUS", "PLAUSIBLE_LENGTH", "floats", "positive", "leg_count", "joint_limits",
-           "nominal_posture", "leg_names", "fraction", "torque_limits", "check_mounts", "warn_implausible"]
+           "nominal_posture", "leg_names", "fraction", "torque_limits", "per_joint", "check_mounts", "warn_implausible"]
 
 #: Actuated joints per leg (:data:`spidersym.dh.JOINT_NAMES`).
 N_JOINTS = len(JOINT_NAMES)
@@ -97,12 +97,19 @@ def fraction(value: Any, name: str) -> float:
     return frac
 
 
-def torque_limits(value: Any) -> tuple[float, ...]:
-    """Each motor's torque limit [N m], positive."""
-    limits = floats(value, "torque_limits", (N_JOINTS,))
-    if min(limits) <= 0:
-        raise ValidationError(f"torque_limits must be > 0 N m for every joint, got {limits!r}")
-    return limits
+def per_joint(value: Any, name: str, n_legs: int, unit: str) -> tuple:
+    """A positive figure per joint [``unit``]: shape ``(4,)`` (every leg alike) or ``(n_legs, 4)``."""
+    arr = as_float_array(value, name)
+    if arr.shape not in ((N_JOINTS,), (n_legs, N_JOINTS)):
+        raise ValidationError(f"{name} must have shape ({N_JOINTS},) or ({n_legs}, {N_JOINTS}) [{unit}], got shape {arr.shape}")
+    if not np.isfinite(arr).all() or arr.min() <= 0:
+        raise ValidationError(f"{name} must be finite and > 0 {unit} for every joint, got {arr.tolist()!r}")
+    return tuple(float(v) for v in arr) if arr.ndim == 1 else tuple(tuple(float(v) for v in row) for row in arr)
+
+
+def torque_limits(value: Any, n_legs: int = 8) -> tuple:
+    """Each motor's torque limit [N m], positive: ``(4,)`` or ``(n_legs, 4)``."""
+    return per_joint(value, "torque_limits", n_legs, "N m")
 
 
 def check_mounts(mounts: Sequence[float], len_hip: float, names: Sequence[str]) -> None:

@@ -19,7 +19,22 @@ from spidersym.kinematics import nominal_stance, robot_ik
 from spidersym.optimize import Status, solve_body_pose
 from spidersym.pose import retract, so3_exp
 from spidersym.stance import Stance
-from spidersym.statics import EPS, Pad, approach_factor, pyramid_gauge, solve_contact_forces
+from spidersym.statics import EPS, Pad, PadRows, approach_factor, build_programs
+from spidersym.statics import solve_contact_forces as _solve
+
+#: These tests check the documented option of a fixed inscribed pyramid with the pads alone (the exact cone, the
+#: motors, directional pads and the passive split are checked in test_statics_truth.py).
+PYRAMID = {"cone": "pyramid", "limits": ("pads",)}
+
+
+def solve_contact_forces(*args, **kw):
+    return _solve(*args, **{**PYRAMID, **kw})
+
+
+def pyramid_gauge(f, frame, pull, shear, mu, facets=8):
+    """The solver's gauge of the inscribed pyramid, for one force f (1, 3) in frame (1, 3, 3)."""
+    rows = PadRows.of([Pad(float(pull[0]), float(shear[0]), float(mu[0]))], frame[None], None, None, "pyramid", facets)
+    return rows.gauges(f[None], np.zeros(1))[0]
 from spidersym.surfaces import contact_rotation
 
 MODEL_HEIGHT = SpiderModel.default().nominal_height
@@ -570,16 +585,14 @@ def test_qp_identity_dependent_equalities_and_the_contact_qp(model, backend, rng
     x = backend.qp_identity(C, np.array([1.0, 1.0, 0.5]), d, 2)
     np.testing.assert_allclose(x, [1.0, 0.5, 1.0], atol=1e-12)  # x0 = 1 (equality), x1 >= 0.5 active, x2 = d2
     assert backend.qp_identity(C, np.array([1.0, 2.0, 0.5]), d, 2) is None
-    from spidersym.statics import contact_qp
-
     plane = Plane.incline(math.radians(120))
     T, feet = nominal_stance(model, plane)
     g = len(TETRAPOD)
     com = centre_of_mass(model, T, model.nominal_robot_q())
-    qp = contact_qp(feet[list(TETRAPOD)], np.tile(plane.rotation, (g, 1, 1)), np.full(g, 2.0), np.full(g, 10.0),
-                    np.full(g, 0.3), com, model.mass * G)
-    x = backend.qp_identity(qp.C, qp.b, qp.d(EPS), 6)
-    kkt_check(qp.C, qp.b, qp.d(EPS), 6, x, tol=1e-9)
+    rows = PadRows.of([Pad(2.0, 10.0, 0.3)] * g, np.tile(plane.rotation, (1, g, 1, 1)), None, None, "pyramid")
+    qp = build_programs(feet[list(TETRAPOD)][None], com[None], model.mass * G, rows)
+    x = backend.qp_identity(qp.C[0], qp.b[0], qp.d(EPS), 6)
+    kkt_check(qp.C[0], qp.b[0], qp.d(EPS), 6, x, tol=1e-9)
 
 
 # ---------------------------------------------------------------- 6. the approach factor
@@ -653,7 +666,7 @@ def test_bad_inputs(model, floor_case):
 
 # ---------------------------------------------------------------- 8. the CLI
 def test_cli_statics_ceiling_json(model, capsys):
-    code = main(["statics", "--slope-deg", "180", "--legs", "R1,R3,L2,L4", "--format", "json"])
+    code = main(["statics", "--slope-deg", "180", "--legs", "R1,R3,L2,L4", "--format", "json", "--limits", "pads"])
     out = capsys.readouterr().out
     assert code == 0
     data = json.loads(out)
@@ -694,7 +707,8 @@ def test_the_pad_options_reach_the_pads(tmp_path, capsys):
     """``--pad-pull-off/--pad-shear`` at half the default pad's (friction kept): where pull-off binds (a wall), the
     load factor halves exactly, in ``statics`` and in every tick of ``simulate``."""
     def statics(*pad):
-        assert main(["statics", "--slope-deg", "90", "--legs", "R1,R3,L2,L4", "--format", "json", *pad]) == 0
+        assert main(["statics", "--slope-deg", "90", "--legs", "R1,R3,L2,L4", "--format", "json", "--limits", "pads",
+                     *pad]) == 0
         return json.loads(capsys.readouterr().out)
 
     full, half = statics(), statics("--pad-pull-off", "1", "--pad-shear", "5")
@@ -704,7 +718,7 @@ def test_the_pad_options_reach_the_pads(tmp_path, capsys):
     for name, pad in (("full", ()), ("half", ("--pad-pull-off", "1", "--pad-shear", "5"))):
         out = tmp_path / name
         assert main(["simulate", "--slope-deg", "90", "--cycles", "1", "--dt", "0.05", "--out", str(out), "--quiet",
-                     "--no-figures", *pad]) == 0
+                     "--no-figures", "--limits", "pads", *pad]) == 0
         runs[name] = np.load(out / "trajectory.npz")["load_factor"]
     np.testing.assert_allclose(runs["half"], 0.5 * runs["full"], rtol=1e-6)
 

@@ -7,7 +7,7 @@ import math
 import sys
 import time
 
-__all__ = ["add_model", "load_model", "add_pad", "pad_from", "slope", "Progress"]
+__all__ = ["add_model", "load_model", "add_pad", "pad_from", "statics_from", "slope", "Progress"]
 
 MODEL_HELP = ("a model as JSON (SI units, radians; the fields of SpiderModel.to_dict, any left out take their "
               "defaults; `spidersym model --out FILE` writes the default one); default: SpiderModel.default()")
@@ -26,22 +26,53 @@ def load_model(path: str | None):
 
 
 def add_pad(p) -> None:
-    """``--pad-pull-off``, ``--pad-shear``, ``--pad-friction`` (the default pad's for any left out)."""
-    p.add_argument("--pad-pull-off", type=float, metavar="N", help="each pad's pull-off capacity [N] (default pad: 2)")
-    p.add_argument("--pad-shear", type=float, metavar="N", help="each pad's shear capacity [N] (default pad: 10)")
+    """The pad options (the default pad's figures for any left out) and the statics' limits and cone."""
+    p.add_argument("--pad", choices=["isotropic", "directional"], default="isotropic",
+                   help="the pads' kind: isotropic (pull-off, shear, friction alike in every direction) or directional "
+                        "(frictional adhesion: pull-off only while loaded in shear along the leg's distal direction)")
+    p.add_argument("--pad-pull-off", type=float, metavar="N", help="each isotropic pad's pull-off capacity [N] (default pad: 2)")
+    p.add_argument("--pad-shear", type=float, metavar="N",
+                   help="each pad's shear capacity [N] (default pad: 10; a directional pad's distal shear f_max)")
     p.add_argument("--pad-friction", type=float, metavar="MU", help="each pad's friction coefficient (default pad: 0.3)")
+    p.add_argument("--pad-alpha-deg", type=float, metavar="DEG",
+                   help="a directional pad's critical angle alpha* [deg] (default atan 0.2 = 11.3: the default pad's "
+                        "pull-off per newton of shear)")
+    p.add_argument("--limits", choices=["pads,motors", "pads", "motors"], default="pads,motors",
+                   help="the limits that count in the load factor and the distribution (default: pads and motors)")
+    p.add_argument("--cone", choices=["exact", "pyramid"], default="exact",
+                   help="an isotropic pad's friction cone: exact (default) or the inscribed 8-facet pyramid")
 
 
 def pad_from(args):
     """The pad of the pad options."""
-    from ..statics import Pad
+    import math
 
+    from ..errors import ValidationError
+    from ..statics import DirectionalPad, Pad
+
+    if args.pad == "directional":
+        if args.pad_pull_off is not None:
+            raise ValidationError("--pad-pull-off is an isotropic pad's; a directional pad's pull-off follows from its "
+                                  "shear and --pad-alpha-deg")
+        d = DirectionalPad.default()
+        alpha = d.alpha if args.pad_alpha_deg is None else math.radians(args.pad_alpha_deg)
+        mu = d.friction if args.pad_friction is None else args.pad_friction
+        return DirectionalPad(d.f_max if args.pad_shear is None else args.pad_shear, alpha, mu, mu)
+    if args.pad_alpha_deg is not None:
+        raise ValidationError("--pad-alpha-deg is a directional pad's; add --pad directional")
     d = Pad.default()
     return Pad(
         d.pull_off if args.pad_pull_off is None else args.pad_pull_off,
         d.shear if args.pad_shear is None else args.pad_shear,
         d.friction if args.pad_friction is None else args.pad_friction,
     )
+
+
+def statics_from(args, distribution: str = "minimax"):
+    """The statics' settings of the options."""
+    from ..statics import StaticsOptions
+
+    return StaticsOptions(limits=tuple(args.limits.split(",")), cone=args.cone, distribution=distribution)
 
 
 def slope(degrees: float, name: str = "--slope-deg") -> float:

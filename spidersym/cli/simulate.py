@@ -6,7 +6,7 @@ import json
 import math
 
 from ..defaults import CORNER_DISTANCE
-from .common import add_model, add_pad, load_model, pad_from, progress_or_none, slope
+from .common import add_model, add_pad, load_model, pad_from, progress_or_none, slope, statics_from
 
 HELP = "walk a gait on an incline, a corner or a pole: trajectory, statics (forces, load factor, torques), summary and figures"
 
@@ -146,7 +146,7 @@ def run(args) -> int:
             traj = simulate(
                 model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
                 dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
-                gait=args.gait, pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
+                gait=args.gait, pad=pad_from(args), statics=statics_from(args), terrain=terrain, posture=args.posture, progress=progress,
             )
             s = summary(traj)
             if unforked:
@@ -157,9 +157,12 @@ def run(args) -> int:
     lf = "unlimited (level floor)" if st["min_load_factor_unlimited"] else f"{st['min_load_factor']:.3g} at t = {st['min_load_factor_t_s']:.2f} s"
     bind = "" if st["binding"] is None else f" ({st['binding']['leg']} {st['binding']['limit'].replace('_', '-')})"
     peak = max(st["peak_torque"].values(), key=lambda v: abs(v["torque_nm"]))
+    limits = " and ".join(st["limits"])
+    other = st["other_min_load_factor"]
+    other = "unlimited" if other is None else f"{other:.3g}"
     print(
         f"wrote {args.out}: {s['gait']}, {s['ticks']} ticks over {s['duration_s']:.2f} s, travelled {s['distance_travelled_m']:.4f} m "
         f"({s['mean_speed_m_s'] * 100:.2f} cm/s); support approach {s['support_approach_deg'][0]:.2f}..{s['support_approach_deg'][1]:.2f} deg; "
-        f"min load factor {lf}{bind}; peak torque {abs(peak['torque_nm']):.3f} N m ({peak['leg']}); slip events {len(st['slip_events'])}"
+        f"min load factor {lf}{bind}, {limits}, {st['cone']} cone; {st['other_distribution']} split {other}; peak torque {abs(peak['torque_nm']):.3f} N m ({peak['leg']}); slip events {len(st['slip_events'])}"
     )
     return 0

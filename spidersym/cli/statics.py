@@ -21,6 +21,9 @@ def add(sub, formatter) -> None:
     p.add_argument("--contacts", metavar="FILE.json", help="stance feet {\"L1\": [x, y, z], ...} world points [m] (instead of --legs)")
     add_pad(p)
     add_model(p)
+    p.add_argument("--distribution", choices=["minimax", "passive"], default="minimax",
+                   help="minimax (the best split a force-controlled robot can set) or passive (the split stiff "
+                        "position-controlled joints give)")
     p.add_argument("--solver", default="exact", help="exact (the dual active-set solver) or a qpsolvers backend (osqp, daqp, ...)")
     p.add_argument("--format", choices=["table", "json"], default="table", help="a table of forces and torques, or JSON")
     p.set_defaults(run=run)
@@ -52,8 +55,9 @@ def _table(model, r) -> str:
         lines.append(f"{name:4s} {left}  " + " ".join(f"{v:7.4f}" for v in r.torques[k]))
     lf = "unlimited" if r.load_factor == float("inf") else f"{r.load_factor:.4g}"
     bind = "" if r.binding is None else f", binding {r.binding[0]} ({r.binding[1].replace('_', '-')})"
-    lines += ["", f"load factor {lf} ({'holds' if r.holds else 'does NOT hold'}{bind}); mass {r.mass:g} kg, "
-              f"peak torque {r.peak_torque:.4f} N m ({r.torque_utilisation.max() * 100:.0f}% of its limit)"]
+    lines += ["", f"load factor {lf} ({'holds' if r.holds else 'does NOT hold'}{bind}; limits {' and '.join(r.limits)}, "
+              f"{r.distribution} split); mass {r.mass:g} kg, peak torque {r.peak_torque:.4f} N m "
+              f"({r.torque_utilisation.max() * 100:.0f}% of its limit)"]
     return "\n".join(lines) + "\n"
 
 
@@ -66,7 +70,7 @@ def run(args) -> int:
     from ..pose import pose_to_transform
     from ..statics import solve_contact_forces
     from ..surfaces import Plane
-    from .common import load_model, pad_from, slope
+    from .common import load_model, pad_from, slope, statics_from
     from .main import EXIT
 
     model = load_model(args.model)
@@ -88,7 +92,9 @@ def run(args) -> int:
                   f"nearer the nominal one", file=sys.stderr)
             return EXIT["unreachable"]
         T, Q = res.T_world_body, res.q
-    r = solve_contact_forces(model, T, Q, contacts, substrate=plane, pad=pad_from(args), solver=args.solver)
+    opts = statics_from(args, args.distribution)
+    r = solve_contact_forces(model, T, Q, contacts, substrate=plane, pad=pad_from(args), solver=args.solver,
+                             limits=opts.limits, cone=opts.cone, distribution=opts.distribution)
     if args.format == "json":
         sys.stdout.write(json.dumps(r.to_dict(model.leg_names), indent=2) + "\n")
     else:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 
 from ..errors import SpiderSymError, ValidationError
 from ..model import SpiderModel
-from ..statics import Pad
+from ..statics import Pad, StaticsOptions
 from ..surfaces import Surface
 from .params import GaitParams
 from .run import walk
@@ -56,11 +56,11 @@ class Posture:
 
 def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | None = None, gait: str | None = None,
                  pad: Pad | Mapping | None = None, params: GaitParams | None = None, cycles: int = 1,
-                 dt: float = 0.02, min_height: float | None = None) -> Posture:
+                 dt: float = 0.02, min_height: float | None = None, statics: StaticsOptions | None = None) -> Posture:
     """The posture that maximises the worst tick's load factor of a probe walk (see the module docstring).
 
     Args:
-        model, slope, terrain, gait, pad: as for :func:`~spidersym.gait.simulate`.
+        model, slope, terrain, gait, pad, statics: as for :func:`~spidersym.gait.simulate`.
         params: the gait's other parameters (its ``height`` and ``body_offset`` are the search's start).
         cycles, dt: the probe walks' cycles and tick [s].
         min_height: the least body height searched [m] (default half the nominal height).
@@ -84,7 +84,7 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (a probe's joint-space swings are the real run's to announce)
-                traj = walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt,
+                traj = walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, statics=statics,
                             params=replace(base, height=h, body_offset=(ox, oy)))
         except SpiderSymError:
             return -math.inf  # (a posture the gait cannot walk)
@@ -93,7 +93,8 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
     x = [h0, *base.body_offset]
     best = start = worst(*x)
     if start == -math.inf:
-        walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, params=base)  # (its error)
+        walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, params=base,
+             statics=statics)  # (its error)
     steps = [0.2 * h0, 0.01, 0.01]
     floor = [0.01 * h0, 0.0025, 0.0025]
     while math.isfinite(best) and any(s >= f for s, f in zip(steps, floor)):

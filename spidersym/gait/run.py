@@ -14,7 +14,7 @@ from ..backends import Backend
 from ..errors import ValidationError
 from ..kernels import kernel
 from ..model import SpiderModel
-from ..statics import ContactForceSolver, Pad
+from ..statics import Pad, StaticsOptions
 from ..surfaces import Plane, Surface, Terrain
 from .params import GaitParams
 from .paths import ProfilePath
@@ -92,6 +92,7 @@ def walk(
     gait: str | None = None,
     pad: Pad | Mapping | None = None,
     terrain: Surface | None = None,
+    statics: StaticsOptions | None = None,
     progress: Callable[[int, int], None] | None = None,
     backend: Backend | None = None,
 ) -> Trajectory:
@@ -113,6 +114,8 @@ def walk(
         turn: turn about the surface's normal over the run [rad] (with no stride: in place).
         gait: a schedule of :data:`~spidersym.gait.GAITS` (default the alternating one: tetrapod, tripod, ...).
         pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`).
+        statics: the statics' settings (default :class:`~spidersym.statics.StaticsOptions`: the exact cone, pads
+            and motors, the minimax distribution reported first and the passive one's load factor beside it).
         terrain: the surface instead of the incline: any :class:`~spidersym.surfaces.Plane`, a
             :class:`~spidersym.surfaces.Terrain` (walked along its profile) or a
             :class:`~spidersym.surfaces.Cylinder` (climbed along its axis).
@@ -146,7 +149,7 @@ def walk(
         plan = _plan(model, path, sched, n_cycles, params, backend, step)
     times = np.linspace(0.0, plan.duration, int(round(plan.duration / step)) + 1)
     samples, joints = run_plan(model, plan, times, backend=backend, progress=progress)
-    return _trajectory(model, plan, samples, joints, pad, backend)
+    return _trajectory(model, plan, samples, joints, pad, statics or StaticsOptions(), backend)
 
 
 def _plan(model, path, sched, n_cycles, params, backend, step) -> GaitPlan:
@@ -170,7 +173,8 @@ def _on_last_face(plan: GaitPlan) -> bool:
     return bool((plan.surface.face_at(feet) == last).all())
 
 
-def _trajectory(model: SpiderModel, plan: GaitPlan, samples, joints, pad, backend: Backend) -> Trajectory:
+def _trajectory(model: SpiderModel, plan: GaitPlan, samples, joints, pad, options: StaticsOptions,
+                backend: Backend) -> Trajectory:
     """The trajectory's derived arrays (feet, approach angles, poses) and the statics of every tick."""
     T, Q = joints.T_world_body, joints.q
     ticks, n = Q.shape[:2]
@@ -184,15 +188,19 @@ def _trajectory(model: SpiderModel, plan: GaitPlan, samples, joints, pad, backen
     angles = kernel("zyz")(R.transpose(0, 2, 1).reshape(ticks, 9))["angles"]
     pose = np.concatenate([T[:, :3, 3], angles], axis=1)
     contact = samples.phase <= Phase.DETACH.code
-    statics = _statics(model, T, Q, contact, samples, pad, backend)
+    statics, other = _statics(model, T, Q, contact, samples, pad, options, backend)
     return Trajectory(
         samples.t, T, pose, Q, contact, feet, approach, samples.phase.copy(), normal, samples.surface.copy(),
         joints.status, *statics, plan.surface, model, pad if pad is not None else Pad.default(), plan,
+        statics=options, other_load_factor=other,
     )
 
 
-def _statics(model, T, Q, contact, samples, pad, backend) -> tuple:
-    """Every tick's contact forces, torques, utilisation, load factor, centre of mass and binding foot."""
-    solver = ContactForceSolver(model, pad=pad, backend=backend)
-    r = solver.solve_series(T, Q, contact, np.nan_to_num(samples.contact), samples.normal)
-    return r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding
+def _statics(model, T, Q, contact, samples, pad, options: StaticsOptions, backend) -> tuple[tuple, np.ndarray]:
+    """Every tick's contact forces, torques, utilisation, load factor, centre of mass and binding limit of the
+    distribution the options name first, and every tick's load factor of the other distribution."""
+    points = np.nan_to_num(samples.contact)
+    r = options.solver(model, pad, backend).solve_series(T, Q, contact, points, samples.normal)
+    other = "passive" if options.distribution == "minimax" else "minimax"
+    o = options.solver(model, pad, backend, other).solve_series(T, Q, contact, points, samples.normal)
+    return (r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding), o.load_factor

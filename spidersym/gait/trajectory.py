@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..defaults import TIE
 from ..model import SpiderModel
 from ..stance import Stance
-from ..statics import Pad
+from ..statics import Pad, StaticsOptions
 from ..surfaces import Surface
 from .plan import GaitPlan
 from .swing import true_runs
@@ -41,6 +41,9 @@ class Trajectory:
             com: (T, 3) centre of mass, world [m]; binding: (T,) the binding ``(leg, limit)`` or ``None``.
         surface: the surface walked on; model: the model; pads: the pad(s); plan: the plan; posture: the posture
             chosen to hold on (``simulate(posture="hold")``), ``None`` for the nominal one.
+        statics: the statics' settings (:class:`~spidersym.statics.StaticsOptions`: the limits that count, the cone,
+            the distribution of ``force`` … ``binding``); other_load_factor: (T,) the other distribution's load factor
+            (the passive split's where ``force`` is the minimax one: what a robot without force control holds).
     """
 
     t: Array
@@ -65,6 +68,8 @@ class Trajectory:
     pads: Pad | dict
     plan: GaitPlan = field(repr=False)
     posture: Posture | None = None
+    statics: StaticsOptions | None = None
+    other_load_factor: Array | None = None
 
     def stances(self) -> list[Stance]:
         """Every tick's supporting feet as a :class:`~spidersym.stance.Stance` (world points and normals), one object

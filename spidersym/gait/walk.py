@@ -7,7 +7,7 @@ from collections.abc import Callable, Mapping, Sequence
 from ..backends import Backend
 from ..errors import ValidationError
 from ..model import SpiderModel
-from ..statics import Pad
+from ..statics import Pad, StaticsOptions
 from ..surfaces import Surface
 from .params import GaitParams
 from .posture import POSTURES, best_posture
@@ -31,6 +31,7 @@ def simulate(
     gait: str | None = None,
     pad: Pad | Mapping | None = None,
     terrain: Surface | None = None,
+    statics: StaticsOptions | None = None,
     posture: str = "nominal",
     progress: Callable[[int, int], None] | None = None,
     backend: Backend | None = None,
@@ -51,7 +52,10 @@ def simulate(
         waypoints: points ``(m, 2)`` of the plane to walk through in turn (instead of ``target``).
         turn: turn about the surface's normal over the run [rad] (with no stride: in place).
         gait: a schedule of :data:`~spidersym.gait.GAITS` (default the alternating one: tetrapod, tripod, ...).
-        pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`).
+        pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`; or a
+            :class:`~spidersym.statics.DirectionalPad`, or a mapping of every leg -> pad).
+        statics: the statics' settings (default :class:`~spidersym.statics.StaticsOptions`: the exact cone, the pads
+            and the motors counting, the minimax distribution, and the passive split's load factor beside it).
         terrain: the surface instead of the incline: any :class:`~spidersym.surfaces.Plane`, a
             :class:`~spidersym.surfaces.Terrain` (walked along its profile) or a
             :class:`~spidersym.surfaces.Cylinder` (climbed along its axis).
@@ -69,10 +73,10 @@ def simulate(
         raise ValidationError(f"posture must be one of {', '.join(POSTURES)}, got {posture!r}")
     check_run(slope, dt, cycles, turn)  # (before a posture search: a bad input fails at once)
     run = dict(slope=slope, direction=direction, cycles=cycles, dt=dt, target=target, waypoints=waypoints, turn=turn,
-               gait=gait, pad=pad, terrain=terrain, backend=backend)
+               gait=gait, pad=pad, terrain=terrain, statics=statics, backend=backend)
     chosen = None
     if posture == "hold":
-        chosen = best_posture(model, slope=slope, terrain=terrain, gait=gait, pad=pad, params=params,
+        chosen = best_posture(model, slope=slope, terrain=terrain, gait=gait, pad=pad, params=params, statics=statics,
                               cycles=2 if cycles is None else min(2, cycles), dt=dt)
         params = chosen.params(params)
     traj = walk(model, params=params, progress=progress, **run)

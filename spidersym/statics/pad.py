@@ -1,13 +1,18 @@
 """A foot's adhesive pad: what force the surface may exert on the foot before the pad lets go.
 
 In the foot's contact frame, with ``N`` the normal component of the surface's force on the foot (positive:
-pressing the foot into the surface) and ``T`` its tangential part, the pad holds while
+pressing the foot into the surface) and ``T`` its tangential part, two kinds of pad:
 
-    N >= -pull_off   and   |T| <= shear + friction * N
+- :class:`Pad`, isotropic: it holds while ``N >= -pull_off`` and ``|T| <= shear + friction * N`` (an
+  adhesion-shifted Coulomb cone cut at the pull-off limit, the same in every tangential direction);
+- :class:`DirectionalPad`, frictional adhesion (Autumn et al. 2006): with ``T_d`` the tangential force along the pad's
+  distal direction ``d`` and ``T_e`` across it, it holds while ``N + tan(alpha) T_d >= 0`` (it pulls off only while
+  loaded in shear along ``d``), ``T_d <= f_max``, ``-T_d <= friction N`` (against the grain: plain Coulomb friction)
+  and ``|T_e| <= lateral_friction (N + tan(alpha) T_d)``.
 
-(an adhesion-shifted Coulomb cone cut at the pull-off limit). Capacities are the pad's, in newtons, independent
-of the robot's mass. The *utilisation* of a force is the gauge of this set: the smallest ``s >= 0`` with the
-force in ``s x set`` (1: at the limit).
+Capacities are the pad's, in newtons, independent of the robot's mass. The *utilisation* of a force is the gauge of
+the pad's set: the smallest ``s >= 0`` with the force in ``s x set`` (1: at the limit; infinite outside a cone that
+no scale of the capacities widens).
 """
 
 from __future__ import annotations
@@ -22,7 +27,8 @@ from .._validate import scalar
 from ..defaults import LIFTOFF_BETA, SUPPORT_BETA
 from ..errors import ValidationError
 
-__all__ = ["Pad", "approach_factor", "pads_for", "capacities_of", "OPTIMUM_BETA", "DETACH_BETA"]
+__all__ = ["Pad", "DirectionalPad", "PadRows", "approach_factor", "pads_for", "capacities_of", "OPTIMUM_BETA",
+           "DETACH_BETA"]
 
 #: The approach angle of the largest adhesion (Gao's 30°) and the one where it vanishes (detachment, 70°) [rad].
 OPTIMUM_BETA = SUPPORT_BETA
@@ -94,24 +100,81 @@ class Pad:
         return np.maximum(a, b)
 
 
-def pads_for(model, legs, pad: Pad | Mapping | None) -> list[Pad]:
-    """The pad of each leg of ``legs`` (indices) of ``model``: one pad for all, a mapping leg -> pad, or the default."""
+@dataclass(frozen=True)
+class DirectionalPad:
+    """A frictional-adhesion pad (see the module docstring): its adhesion needs shear along its distal direction.
+
+    Attributes:
+        f_max: the largest shear along the distal direction [N], >= 0.
+        alpha: the critical angle ``alpha*`` [rad] in [0, pi/2): the pull-off per newton of distal shear is
+            ``tan(alpha)``.
+        friction: Coulomb friction against the grain (shear towards the foot's proximal side), >= 0.
+        lateral_friction: the coefficient of the shear across the distal direction, >= 0.
+        direction: ``None`` (the leg's own distal direction: its hip-to-foot direction projected on the surface) or a
+            fixed world direction (3,), projected on each foot's surface (e.g. uphill).
+    """
+
+    f_max: float
+    alpha: float
+    friction: float
+    lateral_friction: float
+    direction: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        for name, unit in (("f_max", " N"), ("friction", ""), ("lateral_friction", "")):
+            value = scalar(getattr(self, name), f"DirectionalPad.{name}")
+            if value < 0:
+                raise ValidationError(f"DirectionalPad.{name} must be >= 0{unit}, got {value!r}")
+            object.__setattr__(self, name, value)
+        a = scalar(self.alpha, "DirectionalPad.alpha")
+        if not 0.0 <= a < 0.5 * np.pi:
+            raise ValidationError(f"DirectionalPad.alpha must be in [0, pi/2) rad (the critical angle), got {a!r}")
+        object.__setattr__(self, "alpha", a)
+        if self.direction is not None:
+            d = np.asarray(self.direction, dtype=np.float64)
+            if d.shape != (3,) or not np.isfinite(d).all() or not np.linalg.norm(d) > 0:
+                raise ValidationError(f"DirectionalPad.direction must be None or a non-zero world 3-vector, got {self.direction!r}")
+            object.__setattr__(self, "direction", tuple(float(v) for v in d / np.linalg.norm(d)))
+
+    @classmethod
+    def default(cls) -> DirectionalPad:
+        """The default pad made directional: 10 N of distal shear, ``tan(alpha) = 0.2`` (the default pad's pull-off
+        per newton of shear, alpha = 11.3 deg), friction 0.3 against the grain and across it (``docs/statics.md``)."""
+        return cls(f_max=10.0, alpha=float(np.arctan(0.2)), friction=0.3, lateral_friction=0.3)
+
+    def scaled(self, factor: float) -> DirectionalPad:
+        """The pad with its capacity ``f_max`` (not its angle or frictions) times ``factor``."""
+        f = scalar(factor, "factor")
+        if f < 0:
+            raise ValidationError(f"a pad's scale must be >= 0, got {f!r}")
+        return DirectionalPad(self.f_max * f, self.alpha, self.friction, self.lateral_friction, self.direction)
+
+
+AnyPad = Pad | DirectionalPad
+
+
+def pads_for(model, legs, pad: AnyPad | Mapping | None) -> list[AnyPad]:
+    """The pad of each leg of ``legs`` (indices) of ``model``: one pad for all, a mapping of every leg -> pad, or the
+    default. A mapping must name every leg (a leg left out is an error, not silently the default pad)."""
     if pad is None:
         return [Pad.default()] * len(legs)
-    if isinstance(pad, Pad):
+    if isinstance(pad, (Pad, DirectionalPad)):
         return [pad] * len(legs)
     if isinstance(pad, Mapping):
         by = {model.leg_index(k): v for k, v in pad.items()}
-        out = [by.get(int(k), Pad.default()) for k in legs]
-        for p in out:
-            if not isinstance(p, Pad):
-                raise ValidationError(f"pads must be spidersym.statics.Pad values, got {type(p).__name__}")
-        return out
-    raise ValidationError(f"pad must be a Pad, a mapping leg -> Pad, or None, got {type(pad).__name__}")
+        missing = [model.leg_names[k] for k in range(model.n_legs) if k not in by]
+        if missing:
+            raise ValidationError(f"the pad mapping names no pad for {', '.join(missing)}: give every leg a pad "
+                                  "(or one Pad for all)")
+        for p in by.values():
+            if not isinstance(p, (Pad, DirectionalPad)):
+                raise ValidationError(f"pads must be spidersym.statics.Pad or DirectionalPad values, got {type(p).__name__}")
+        return [by[int(k)] for k in legs]
+    raise ValidationError(f"pad must be a Pad, a DirectionalPad, a mapping leg -> pad, or None, got {type(pad).__name__}")
 
 
 def capacities_of(pads: list[Pad], beta: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Pull-off and shear capacities [N] and friction coefficients of the pads ``(g,)`` at approach angles
+    """Pull-off and shear capacities [N] and friction coefficients of isotropic pads ``(g,)`` at approach angles
     ``beta (..., g)`` [rad] (``None``: no angle, the factor off), each ``(..., g)`` (:meth:`Pad.capacities`)."""
     b = None if beta is None else np.asarray(beta, dtype=np.float64)
     shape = (() if b is None else b.shape[:-1]) + (len(pads),)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ...statics import Pad
+from ...statics import DirectionalPad, Pad
 from ...surfaces import Plane
 from ..schedule import Phase
 from ..swing import true_runs
@@ -28,20 +28,34 @@ def _statics(traj: Trajectory) -> dict:
         tau = np.abs(traj.torque[:, :, j])
         t, k = np.unravel_index(int(np.argmax(tau)), tau.shape)
         peak[f"theta{j + 1}"] = {"torque_nm": float(traj.torque[t, k, j]), "leg": model.leg_names[k], "tick": int(t),
-                                 "t_s": float(traj.t[t]), "limit_nm": model.torque_limits[j]}
+                                 "t_s": float(traj.t[t]), "limit_nm": float(model.torque_limits_per_leg[k, j])}
     u = traj.utilisation
     t_u, k_u = np.unravel_index(int(np.argmax(u)), u.shape)
     pads = traj.pads
+    opts = traj.statics
+    other = traj.other_load_factor
+    other_min = float(other.min()) if other is not None and len(other) else None
     return {
+        "limits": list(opts.limits) if opts else None, "cone": opts.cone if opts else None,
+        "distribution": opts.distribution if opts else None,
+        "other_distribution": None if opts is None else ("passive" if opts.distribution == "minimax" else "minimax"),
+        "other_min_load_factor": None if other_min is None else _finite(other_min),
+        "holds_without_force_control": None if opts is None or other_min is None else bool(
+            (other_min if opts.distribution == "minimax" else lf) >= 1.0),
         "min_load_factor": _finite(lf), "min_load_factor_unlimited": math.isinf(lf), "min_load_factor_tick": i,
         "min_load_factor_t_s": float(traj.t[i]), "binding": traj.binding_at(i),
         "holds": bool(lf >= 1.0), "peak_torque": peak,
         "peak_torque_nm": float(np.abs(traj.torque).max()),
-        "max_torque_utilisation": float((np.abs(traj.torque) / np.array(model.torque_limits)).max()),
+        "max_torque_utilisation": float((np.abs(traj.torque) / model.torque_limits_per_leg).max()),
         "max_utilisation": _finite(float(u.max())), "max_utilisation_leg": model.leg_names[k_u], "max_utilisation_t_s": float(traj.t[t_u]),
-        "pad": vars(pads) if isinstance(pads, Pad) else {model.leg_name(k): vars(v) for k, v in pads.items()},
+        "pad": _pad(pads) if isinstance(pads, (Pad, DirectionalPad)) else {model.leg_name(k): _pad(v) for k, v in pads.items()},
         "slip_events": traj.slip_events(),
     }
+
+
+def _pad(pad: Pad | DirectionalPad) -> dict:
+    """A pad's figures, with its kind."""
+    return {"kind": "isotropic" if isinstance(pad, Pad) else "directional", **vars(pad)}
 
 
 def summary(traj: Trajectory) -> dict:
