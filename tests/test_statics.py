@@ -726,7 +726,8 @@ def test_the_pad_options_reach_the_pads(tmp_path, capsys):
 def test_statics_of_a_pose_given_in_the_substrate_frame(capsys):
     """``--pose ... --frame substrate``: the body 5 mm higher over the wall than nominal holds less (the moment arm
     of gravity grows); a pose out of reach is exit 3 with one line."""
-    args = ["statics", "--slope-deg", "90", "--legs", "R1,R3,L2,L4", "--format", "json", "--frame", "substrate"]
+    args = ["statics", "--slope-deg", "90", "--legs", "R1,R3,L2,L4", "--format", "json", "--frame", "substrate",
+            "--limits", "pads"]
     h = MODEL_HEIGHT
     assert main([*args, "--pose", "0", "0", str(h), "0", "0", "0"]) == 0
     nominal = json.loads(capsys.readouterr().out)["load_factor"]

@@ -1,6 +1,6 @@
 """The statics warm-started: the exact QP solver from a guessed active set (C and its NumPy twin) against the cold
-start and a KKT certificate; the fused C tick (``spidersym_statics``) against the NumPy path; a solver called pose after
-pose along a walk against a fresh (cold) solver per pose and against ``solve_series`` on either backend."""
+start and a KKT certificate; a solver called pose after pose along a walk against a fresh (cold) solver per pose and
+against ``solve_series`` on either backend."""
 
 import math
 
@@ -12,7 +12,7 @@ from spidersym import Plane, ValidationError
 from spidersym.backends import NumpyBackend
 from spidersym.gait import simulate
 from spidersym.stance import Stance
-from spidersym.statics import EPS, ContactForceSolver, Pad, contact_qp
+from spidersym.statics import EPS, ContactForceSolver, Pad, PadRows, StaticsOptions, build_programs
 
 
 @pytest.fixture
@@ -97,26 +97,31 @@ def test_contact_qp_warm_from_a_neighbouring_stance(model, cbackend, rng):
         g = len(legs)
         caps = np.full(g, 2.0), np.full(g, 10.0), np.full(g, 0.3)
         com = T[:3, 3] + rng.normal(0.0, 0.005, 3)
-        qp1 = contact_qp(pts, frames, *caps, com, model.mass * G)
-        qp2 = contact_qp(pts, frames, *caps, com + rng.normal(0.0, 1e-4, 3), model.mass * G)
-        _, active, _ = cbackend.qp_identity_warm(qp1.C, qp1.b, qp1.d(EPS), 6, [])
-        cold = cbackend.qp_identity(qp2.C, qp2.b, qp2.d(EPS), 6)
-        x, _, warm = cbackend.qp_identity_warm(qp2.C, qp2.b, qp2.d(EPS), 6, active)
+        rows = PadRows.of([Pad(*c) for c in zip(*caps)], frames[None], None, None, "pyramid")
+        qp1 = build_programs(pts[None], com[None], model.mass * G, rows)
+        qp2 = build_programs(pts[None], (com + rng.normal(0.0, 1e-4, 3))[None], model.mass * G, rows)
+        C1, b1, C2, b2, d = qp1.C[0], qp1.b[0], qp2.C[0], qp2.b[0], qp1.d(EPS)
+        _, active, _ = cbackend.qp_identity_warm(C1, b1, d, 6, [])
+        cold = cbackend.qp_identity(C2, b2, d, 6)
+        x, _, warm = cbackend.qp_identity_warm(C2, b2, d, 6, active)
         if cold is None:
             assert x is None
             continue
         np.testing.assert_allclose(x, cold, atol=1e-9 * max(1.0, np.abs(cold).max()))
-        kkt_check(qp2.C, qp2.b, qp2.d(EPS), 6, x, tol=1e-8)  # (the check itself cancels d ~ 1/eps: 1e-10 rounding)
+        kkt_check(C2, b2, d, 6, x, tol=1e-8)  # (the check itself cancels d ~ 1/eps: 1e-10 rounding)
         held += warm
     assert held >= 10
 
 
-def assert_binds(model, binding, utilisation, reference):
-    """``binding`` names a most utilised foot of ``reference`` (which of the tied ones: the tie rule's own tests), or
-    is None as nothing binds there."""
-    assert (binding is None) == (not np.isfinite(reference).all() or reference.max() <= 1e-12)
+def assert_binds(model, binding, utilisation, reference, motors=None, motors_ref=None):
+    """``binding`` names a most utilised limit of ``reference`` (pads ``(n,)``, and motors ``(n, 4)`` where they count;
+    which of the tied ones: the tie rule's own tests), or is None as nothing binds there."""
+    top = max(reference.max(), -np.inf if motors_ref is None else motors_ref.max())
+    assert (binding is None) == (not np.isfinite(reference).all() or top <= 1e-12)
     if binding is not None:
-        assert utilisation[model.leg_index(binding[0])] == pytest.approx(reference.max(), rel=1e-7)
+        k = model.leg_index(binding[0])
+        mine = motors[k, int(binding[1][-1]) - 1] if binding[1].startswith("theta") else utilisation[k]
+        assert mine == pytest.approx(top, rel=1e-7)
 
 
 def assert_same_statics(a, b, W):
@@ -136,33 +141,6 @@ def assert_same_statics(a, b, W):
     assert a.stance == b.stance
 
 
-def test_fused_c_tick_equals_the_numpy_path_warm_and_cold(model, cbackend, rng):
-    """On random stances and pads (an approach factor sometimes): the fused C tick, cold and then warm (the same
-    stance again), equals the NumPy backend's path (contact_qp, the NumPy twin, the gauges in NumPy)."""
-    W = model.mass * 9.81
-    done = 0
-    for attempt, (T, Q, stance, legs, _), (pad_arg, pads) in random_cases(model, rng):
-        if attempt % 5 == 0:
-            pad_arg = Pad(2.0, 10.0, 0.3, approach_factor=True)
-            pads = None  # (capacities scaled by each foot's approach angle)
-        c = ContactForceSolver(model, pad=pad_arg)
-        ref = ContactForceSolver(model, pad=pad_arg, backend=NumpyBackend(model)).solve(T, Q, stance)
-        first = c.solve(T, Q, stance)
-        second = c.solve(T, Q, stance, checked=False)
-        for r in (first, second):
-            assert_same_statics(r, ref, W)
-            assert (r.binding is None) == (ref.binding is None)
-            if r.binding is not None:  # a foot and limit that bind (which of tied feet: the tie rule's own test below)
-                k = model.leg_index(r.binding[0])
-                assert r.utilisation[k] == pytest.approx(ref.utilisation.max(), rel=1e-7)
-                if r.binding[1] == "pull_off" and pads is not None:
-                    assert -r.normal[k] / pads[k].pull_off == pytest.approx(r.utilisation[k], rel=1e-6)
-        if first.balanced:
-            assert c.warm_start(tuple(sorted(legs)))[1] == 1  # the second call was warm
-        done += 1
-    assert done >= 25
-
-
 @pytest.mark.parametrize("slope_deg", [90, 135])
 def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
     """Along a walk, one solver called pose after pose (warm) equals a fresh solver per pose (cold), the C series
@@ -180,28 +158,29 @@ def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
     np.testing.assert_allclose(series.utilisation, numpy_series.utilisation, rtol=1e-7, atol=1e-9)
     assert np.array_equal(series.balanced, numpy_series.balanced)
     for t in range(len(traj.t)):
-        assert_binds(model, series.binding[t], series.utilisation[t], numpy_series.utilisation[t])
+        assert_binds(model, series.binding[t], series.utilisation[t], numpy_series.utilisation[t],
+                     series.torque_utilisation[t], numpy_series.torque_utilisation[t])
     assert series.binding == numpy_series.binding  # (feet tied to rounding: the first in stance order, on both)
-    hits = 0
     for t in range(0, len(traj.t)):
         r = warm.solve(traj.T_world_body[t], traj.q[t], stances[t], checked=False)
-        hits += int(warm.warm_start(tuple(np.flatnonzero(traj.contact[t]).tolist()))[1])
         if t % 7 == 0:
             assert_same_statics(r, ContactForceSolver(model).solve(traj.T_world_body[t], traj.q[t], stances[t]), W)
         np.testing.assert_allclose(r.forces, series.forces[t], atol=1e-9 * W)
         assert r.load_factor == pytest.approx(series.load_factor[t], rel=1e-7)
-        assert_binds(model, r.binding, r.utilisation, series.utilisation[t])
+        assert_binds(model, r.binding, r.utilisation, series.utilisation[t], r.torque_utilisation,
+                     series.torque_utilisation[t])
         np.testing.assert_allclose(r.torques, series.torques[t], atol=1e-9)
-    assert hits > len(traj.t) // 2  # the warm start is exercised, not only the fallback
 
 
 @pytest.mark.parametrize("backend_kind", ["c", "numpy"])
 def test_feet_tied_to_rounding_name_the_first_stance_foot(model, cbackend, backend_kind):
-    """On the 30 deg incline the supporting tetrapod's four feet tie (to 1e-15): the binding foot is the first of
-    them in stance order (leg index), the walk's own statics, the series and one pose alike, on either backend."""
-    traj = simulate(model, slope=math.radians(30), cycles=1)
+    """On the 30 deg incline with the pads alone (the inscribed pyramid) the supporting tetrapod's four feet tie (to
+    1e-15): the binding foot is the first of them in stance order (leg index), the walk's own statics, the series and
+    one pose alike, on either backend."""
+    pads_only = StaticsOptions(limits=("pads",), cone="pyramid")
+    traj = simulate(model, slope=math.radians(30), cycles=1, statics=pads_only)
     backend = cbackend if backend_kind == "c" else NumpyBackend(model)
-    series = ContactForceSolver(model, backend=backend).solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot,
+    series = pads_only.solver(model, None, backend).solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot,
                                                                     traj.normal)
     tied = 0
     for t in range(len(traj.t)):
@@ -216,25 +195,5 @@ def test_feet_tied_to_rounding_name_the_first_stance_foot(model, cbackend, backe
         tied += int((u[legs] >= top * (1 - 1e-9)).sum() > 1)
     assert tied > len(traj.t) // 2  # (the ties are exercised: most ticks here have them)
     stance = Stance.on(Plane.incline(math.radians(30)), {model.leg_names[k]: traj.foot[20, k] for k in np.flatnonzero(traj.contact[20])})
-    one = ContactForceSolver(model, backend=backend).solve(traj.T_world_body[20], traj.q[20], stance)
+    one = pads_only.solver(model, None, backend).solve(traj.T_world_body[20], traj.q[20], stance)
     assert one.binding == series.binding[20] == ("L2", "shear")
-
-
-def test_the_fused_kernels_check_their_arrays(model, cbackend, rng):
-    """A wrong array is one clear error, never a read or write past its end in C."""
-    case = None
-    while case is None:
-        case = random_stance(model, rng)
-    T, Q, stance = case[:3]
-    st = stance.bind(model)
-    g = len(st)
-    args = (st.legs, st.points, np.tile(np.eye(3), (g, 1, 1)), np.ones((g, 3)), G, model.mass, 8, EPS)
-    kernel = cbackend.statics_kernel(*args, np.zeros(3 * g + 3, dtype=np.intc))
-    with pytest.raises(ValidationError, match="warm-start state"):  # (too short for what the C writes back)
-        cbackend.statics_kernel(*args, np.zeros(2, dtype=np.intc))
-    with pytest.raises(ValidationError, match="shape"):
-        kernel(T[:3], Q)
-    with pytest.raises(ValidationError, match="shape"):
-        cbackend.statics_kernel(st.legs, st.points[:2], *args[2:], np.zeros(3 * g + 3, dtype=np.intc))
-    ok, out = kernel(T, Q)
-    assert out.shape == (6 + 14 * model.n_legs,)

@@ -167,7 +167,10 @@ class ContactForceSolver:
         self.model = model
         self.backend = backend_for(model, backend)
         self.pad = pad
-        pads_for(model, np.arange(model.n_legs, dtype=np.intc), pad)  # validated once
+        if isinstance(pad, Mapping):  # (the values validated once; each stance's legs when it is solved)
+            pads_for(model, np.array([model.leg_index(k) for k in pad], dtype=np.intc), pad)
+        else:
+            pads_for(model, np.arange(1, dtype=np.intc), pad)
         self.gravity = vector(gravity, "gravity", 3)
         if not np.linalg.norm(self.gravity) > 0:
             raise ValidationError(f"gravity must be a non-zero vector [m/s^2], got {self.gravity.tolist()}")

@@ -154,18 +154,18 @@ AnyPad = Pad | DirectionalPad
 
 
 def pads_for(model, legs, pad: AnyPad | Mapping | None) -> list[AnyPad]:
-    """The pad of each leg of ``legs`` (indices) of ``model``: one pad for all, a mapping of every leg -> pad, or the
-    default. A mapping must name every leg (a leg left out is an error, not silently the default pad)."""
+    """The pad of each leg of ``legs`` (indices) of ``model``: one pad for all, a mapping leg -> pad, or the default.
+    A mapping must name every leg of ``legs`` (one left out is an error, not silently the default pad)."""
     if pad is None:
         return [Pad.default()] * len(legs)
     if isinstance(pad, (Pad, DirectionalPad)):
         return [pad] * len(legs)
     if isinstance(pad, Mapping):
         by = {model.leg_index(k): v for k, v in pad.items()}
-        missing = [model.leg_names[k] for k in range(model.n_legs) if k not in by]
+        missing = [model.leg_names[int(k)] for k in legs if int(k) not in by]
         if missing:
-            raise ValidationError(f"the pad mapping names no pad for {', '.join(missing)}: give every leg a pad "
-                                  "(or one Pad for all)")
+            raise ValidationError(f"the pad mapping names no pad for stance leg(s) {', '.join(missing)}: give every "
+                                  "supporting leg a pad (or one Pad for all)")
         for p in by.values():
             if not isinstance(p, (Pad, DirectionalPad)):
                 raise ValidationError(f"pads must be spidersym.statics.Pad or DirectionalPad values, got {type(p).__name__}")

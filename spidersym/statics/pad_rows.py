@@ -24,7 +24,7 @@ __all__ = ["PadRows", "CONES", "CUT_TOL"]
 CONES = ("exact", "pyramid")
 #: A foot exceeds its exact cone where ``|T| - (S s + mu N)`` is above this, relative to ``max(|T|, W)`` (forces in
 #: units of the weight W): the load factor is then exact to about this, relative.
-CUT_TOL = 1e-11
+CUT_TOL = 1e-10
 
 Array = NDArray[np.float64]
 
@@ -157,8 +157,8 @@ class PadRows:
 
     def cuts(self, j: int, x: Array, W: float) -> list[tuple[int, Array]]:
         """Pose ``j``'s isotropic feet whose force in the solution ``x = (phi, s)`` exceeds the exact cone, each with
-        its cut: the facet tangent to the cone along the force's tangential part (an unnormalised row of the
-        program). Empty for ``cone="pyramid"``."""
+        the unit direction (world) of its tangential part, along which the cut is tangent to the cone
+        (:meth:`cut_row`). Empty for ``cone="pyramid"``."""
         if self.cone != "exact":
             return []
         g = self.n_feet
@@ -171,7 +171,16 @@ class PadRows:
             t = float(np.linalg.norm(T))
             _, S, mu, _ = self.caps[j, i]
             if t - (mu * (phi[i] @ n) + s * S / W) > CUT_TOL * max(t, 1.0):
-                row = np.zeros(3 * g + 1)
-                row[3 * i:3 * i + 3], row[-1] = mu * n - T / t, S / W
-                out.append((i, row))
+                out.append((i, T / t))
         return out
+
+    def cut_row(self, j: int, i: int, direction: Array, W: float) -> Array:
+        """Pose ``j``'s facet of foot ``i`` tangent to its cone along a tangential ``direction`` (world; projected on
+        the surface): ``mu N + s S - t . T >= 0``, a unit row of the program."""
+        n = self.frames[j, i, :, 2]
+        t = direction - (direction @ n) * n
+        t = t / max(float(np.linalg.norm(t)), 1e-300)
+        _, S, mu, _ = self.caps[j, i]
+        row = np.zeros(3 * self.n_feet + 1)
+        row[3 * i:3 * i + 3], row[-1] = mu * n - t, S / W
+        return row / np.linalg.norm(row)

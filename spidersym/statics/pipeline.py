@@ -123,12 +123,15 @@ def _solve_all(prog, pads: PadRows | None, seam: QpSeam, warm: list, W: float) -
     ok = np.zeros(m, dtype=bool)
     rounds = np.zeros(m, dtype=np.intp)
     carried: dict[int, Array] = {}  # foot -> the last pose's final cut direction (world tangent)
+    base_facets = {} if pads is None else {int(i): list(prog.cone_rows[c]) for c, i in enumerate(np.flatnonzero(pads.iso))}
     for j in range(m):
         C, b = prog.C[j], prog.b[j]
-        cuts = [_cut_row(pads, j, i, t, W, nv) for i, t in carried.items()] if pads is not None else []
+        owners = list(carried)  # the foot of each cut row
+        cuts = [pads.cut_row(j, i, carried[i], W) for i in owners] if pads is not None else []
         for r in range(MAX_CUT_ROUNDS):
             Cj, bj = (np.vstack([C] + cuts), np.concatenate([b, np.zeros(len(cuts))])) if cuts else (C, b)
-            xj, warm[:] = seam(Cj, bj, list(warm))
+            xj, active = seam(Cj, bj, list(warm))
+            warm[:] = active
             rounds[j] = r + 1
             if xj is None:
                 break
@@ -136,23 +139,34 @@ def _solve_all(prog, pads: PadRows | None, seam: QpSeam, warm: list, W: float) -
             if not new:
                 x[j], ok[j] = xj, True
                 break
-            for i, row in new:
-                carried[i] = row[3 * i:3 * i + 3]  # (mu n - t: its tangential part is the direction)
-                cuts.append(row / np.linalg.norm(row))
+            facets = {i: rows + [len(C) + c for c, o in enumerate(owners) if o == i] for i, rows in base_facets.items()}
+            for i, own in new:  # the cut along the force's own direction (progress assured) and, where the foot
+                # sits at a vertex of its facets, along the multipliers' estimate of the optimum's (fast convergence)
+                estimate = _aggregate(Cj, xj, active, facets[i], i, seam.eps) if active else None
+                for direction in (own,) if estimate is None else (own, estimate):
+                    owners.append(i)
+                    cuts.append(pads.cut_row(j, i, direction, W))
+                carried[i] = own if estimate is None else estimate
         else:
             raise SolverError(f"the exact cone did not converge in {MAX_CUT_ROUNDS} rounds of cuts (pose {j})")
     return x, ok, rounds
 
 
-def _cut_row(pads: PadRows, j: int, i: int, carried: Array, W: float, nv: int) -> Array:
-    """Pose ``j``'s facet of foot ``i`` tangent to its cone along the direction of a carried cut."""
-    n = pads.frames[j, i, :, 2]
-    t = carried - (carried @ n) * n
-    t = t / max(float(np.linalg.norm(t)), 1e-300)
-    _, S, mu, _ = pads.caps[j, i]
-    row = np.zeros(nv)
-    row[3 * i:3 * i + 3], row[-1] = mu * n - t, S / W
-    return row / np.linalg.norm(row)
+def _aggregate(C: Array, x: Array, active: list[int], facets: list[int], i: int, eps: float) -> Array | None:
+    """The direction of foot ``i``'s cone normal at the optimum, estimated from the multipliers of its active facets:
+    ``sum_r lambda_r u_r`` over the facets ``mu n - u_r`` (at a vertex of the polygon, the cone's normal there; a
+    Newton-like step where cutting at the force's own direction would only halve the angle). ``None`` where fewer
+    than two of its facets are active."""
+    mine = [r for r in active if r in set(facets)]
+    if len(mine) < 2:
+        return None
+    d = np.zeros(C.shape[1])
+    d[-1] = -1.0 / eps
+    lam = np.linalg.lstsq(C[active].T, x - d, rcond=None)[0]
+    w = dict(zip(active, lam))
+    agg = -sum(w[r] * C[r, 3 * i:3 * i + 3] for r in mine)
+    norm = float(np.linalg.norm(agg))
+    return agg / norm if norm > 0 and all(w[r] > 0 for r in mine) else None
 
 
 def _load_factors(util: Array | None, motor: Array | None, ok: NDArray[np.bool_], legs: NDArray[np.intc]
