@@ -5,8 +5,9 @@ Run:  python benchmarks/statics.py [--no-posture]
 1. One tick's forces + load factor + torques along a 3-cycle tetrapod walk on a wall: ``solve_series`` (every tick
    at once, per tick), ``ContactForceSolver.solve`` called pose after pose (warm-started; a stance per support phase,
    and a new Stance every tick), and one pose solved again and again (median of many calls).
-2. The load factor, binding foot and peak torque of the nominal stance on slopes 0..180 deg (tetrapod support A
-   and all eight feet; the default pad).
+2. The load factor and binding limit of the nominal tetrapod stance on slopes 0..180 deg under each setting (the
+   default pad isotropic or directional; the inscribed pyramid or the exact cone; pads alone or with the motors;
+   minimax or passive), and the worst tick of the main job's walk on 30..180 deg under each.
 3. The worst tick's load factor of a 3-cycle tetrapod walk at 90 and 135 deg, nominal posture and ``hold``.
 """
 
@@ -14,17 +15,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 
 import numpy as np
 
 from spidersym import Plane, SpiderModel
-from spidersym.defaults import TIE
 from spidersym.gait import simulate
 from spidersym.kinematics import nominal_stance
 from spidersym.stance import Stance
-from spidersym.statics import ContactForceSolver, solve_contact_forces
+from spidersym.statics import ContactForceSolver, DirectionalPad, Pad, StaticsOptions, solve_contact_forces
 
 MODEL = SpiderModel.default()
 GROUP_A = (7, 5, 1, 3)  # R1, R3, L2, L4
@@ -63,11 +64,6 @@ def tick_cost() -> None:
     series = per_tick(lambda: solver.solve_series(T, Q, traj.contact, traj.foot, traj.normal))
     warm, warm_mean = walk(stances)
     new, _ = walk(fresh)
-    hits = 0
-    solver = ContactForceSolver(MODEL)
-    for t in range(m):
-        solver.solve(T[t], Q[t], stances[t], checked=False)
-        hits += int(solver.warm_start(tuple(np.flatnonzero(traj.contact[t]).tolist()))[1])
     plane = Plane.incline(math.radians(90))
     T0, feet = nominal_stance(MODEL, plane)
     Q0 = MODEL.nominal_robot_q()
@@ -81,30 +77,50 @@ def tick_cost() -> None:
         times.append(time.perf_counter() - t0)
     print(f"one tick, forces + load factor + torques ({m} ticks of a 3-cycle tetrapod walk on a wall, backend "
           f"{MODEL.backend.kind}): solve_series {series:.1f} us per tick; solve pose after pose, warm "
-          f"{warm:.1f} us median ({warm_mean:.1f} us mean; warm start taken on {hits} of {m} ticks), a new Stance "
+          f"{warm:.1f} us median ({warm_mean:.1f} us mean), a new Stance "
           f"every tick {new:.1f} us median; one pose again and again {statistics.median(times) * 1e6:.1f} us median")
 
 
+SETTINGS = {  # column -> (pad, solver settings)
+    "pyramid, pads": (Pad.default(), dict(cone="pyramid", limits=("pads",))),
+    "cone, pads": (Pad.default(), dict(limits=("pads",))),
+    "cone+motors": (Pad.default(), {}),
+    "passive": (Pad.default(), dict(distribution="passive")),
+    "directional": (DirectionalPad.default(), {}),
+    "dir. passive": (DirectionalPad.default(), dict(distribution="passive")),
+}
+
+
 def slopes() -> None:
-    print(f"\n{'slope':>6} {'lf, 4 feet':>11} {'binding':>21} {'lf, 8 feet':>11} {'binding':>21} {'peak torque':>12}")
-    for slope in (0, 30, 45, 90, 135, 180):
+    """The nominal tetrapod stance (support A) on slopes 0..180 deg: its load factor and binding limit under each
+    setting (the default pad isotropic or directional; pads alone or with the motors; minimax or passive)."""
+    print("\nnominal tetrapod stance (R1, R3, L2, L4), load factor (binding limit):")
+    print(f"{'slope':>6} " + " ".join(f"{k:>24}" for k in SETTINGS))
+    for slope in (0, 16, 30, 45, 90, 135, 180):
         plane = Plane.incline(math.radians(slope))
         T, feet = nominal_stance(MODEL, plane)
         Q = MODEL.nominal_robot_q()
-        rows = [solve_contact_forces(MODEL, T, Q, Stance.on(plane, {k: feet[k] for k in legs})) for legs in (GROUP_A, range(8))]
+        stance = Stance.on(plane, {k: feet[k] for k in GROUP_A})
+        cells = []
+        for pad, kw in SETTINGS.values():
+            r = solve_contact_forces(MODEL, T, Q, stance, pad=pad, **kw)
+            lf = "unlimited" if math.isinf(r.load_factor) else f"{r.load_factor:.3g}"
+            cells.append(f"{lf} ({'-' if r.binding is None else ' '.join(r.binding)})")
+        print(f"{slope:4d} d " + " ".join(f"{c:>24}" for c in cells))
 
-        def lf(r):
-            return "unlimited" if math.isinf(r.load_factor) else f"{r.load_factor:.3g}"
 
-        def bind(r):  # the binding foot and limit, and how many feet tie with it (within TIE: the first is named)
-            if r.binding is None:
-                return "-"
-            u = r.utilisation
-            tied = int((u >= u.max() * (1 - TIE)).sum())
-            return f"{r.binding[0]} {r.binding[1]}" + (f" ({tied} tie)" if tied > 1 else "")
-
-        print(f"{slope:4d} d {lf(rows[0]):>11} {bind(rows[0]):>21} {lf(rows[1]):>11} {bind(rows[1]):>21} "
-              f"{rows[0].peak_torque:9.3f} N m")
+def walks() -> None:
+    """The worst tick's load factor of the main job's walk (3 tetrapod cycles) on 30, 90, 135 and 180 deg under each
+    setting, and the minimax walk's passive figure beside it."""
+    print("\nworst tick of a 3-cycle tetrapod walk, nominal posture:")
+    print(f"{'slope':>6} " + " ".join(f"{k:>14}" for k in SETTINGS))
+    for slope in (30, 90, 135, 180):
+        cells = []
+        for pad, kw in SETTINGS.values():
+            opts = StaticsOptions(**kw)
+            traj = simulate(MODEL, slope=math.radians(slope), cycles=3, pad=pad, statics=opts)
+            cells.append(f"{traj.load_factor.min():.3g}")
+        print(f"{slope:4d} d " + " ".join(f"{c:>14}" for c in cells))
 
 
 def postures() -> None:
@@ -124,8 +140,10 @@ def main() -> int:
     parser.add_argument("--no-posture", action="store_true", help="skip the posture search (some seconds)")
     args = parser.parse_args()
     np.set_printoptions(precision=4)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     tick_cost()
     slopes()
+    walks()
     if not args.no_posture:
         postures()
     return 0
