@@ -12,7 +12,7 @@ from spidersym.cli import main
 from spidersym.gait import GAITS, GaitError, GaitParams, Phase, schedule, simulate
 from spidersym.gait.outputs import OUTPUTS, summary, write_outputs
 from spidersym.gait.swing import follow_branches
-from spidersym.statics import Pad
+from spidersym.statics import Pad, StaticsOptions
 from spidersym.surfaces import Cylinder, Terrain  # noqa: F401
 
 MODEL = SpiderModel.default()
@@ -47,8 +47,10 @@ def test_body_advances_every_cycle_parallel_to_the_surface(walk):
 def test_the_default_pads_hold_on_every_slope(walk):
     s = summary(walk)["statics"]
     assert s["holds"] and s["slip_events"] == [] and s["max_torque_utilisation"] < 1.0
-    if abs(walk.surface.n[2] - 1.0) < 1e-12:
-        assert s["min_load_factor_unlimited"]  # a level floor with friction: nothing limits it
+    if abs(walk.surface.n[2] - 1.0) < 1e-12:  # a level floor with friction: the pads never bind, a motor does
+        assert not s["min_load_factor_unlimited"] and s["binding"]["limit"].startswith("theta")
+        pads_only = simulate(MODEL, cycles=1, statics=StaticsOptions(limits=("pads",)))
+        assert summary(pads_only)["statics"]["min_load_factor_unlimited"]  # (and with the pads alone, nothing does)
 
 
 def test_weak_pads_slip_and_say_which_foot_and_limit():
@@ -251,9 +253,10 @@ def test_the_posture_for_holding_on_holds_more_than_the_nominal(slope):
 
 
 def test_the_summary_names_the_feet_tied_with_the_binding_one():
-    """At 30 deg the supporting tetrapod's four feet tie (the minimax spreads the load evenly): the first in stance
-    order binds, the other three are named with it; each tied foot's utilisation within 1e-9 of the binding one's."""
-    traj = simulate(MODEL, slope=math.radians(30), cycles=1)
+    """At 30 deg with the pads alone the supporting tetrapod's four feet tie (the minimax spreads the load evenly): the
+    first in stance order binds, the other three are named with it; each tied foot's utilisation within 1e-9 of the
+    binding one's."""
+    traj = simulate(MODEL, slope=math.radians(30), cycles=1, statics=StaticsOptions(limits=("pads",)))
     st = summary(traj)["statics"]
     i, bind = st["min_load_factor_tick"], st["binding"]
     assert (bind["leg"], bind["limit"]) == traj.binding[i] == ("L2", "shear")

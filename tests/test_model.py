@@ -59,7 +59,7 @@ def test_leg_lookup(model):
         ({"n_legs": 5}, "n_legs must be an even integer"),
         ({"n_legs": 34}, "n_legs must be an even integer in 4..32"),
         ({"body_mass_fraction": 1.5}, r"body_mass_fraction must be in \[0, 1\]"),
-        ({"torque_limits": (0.2, 0.2, 0.0, 0.2)}, "torque_limits must be > 0"),
+        ({"torque_limits": (0.2, 0.2, 0.0, 0.2)}, "torque_limits must be finite and > 0"),
         ({"leg_names": ("a",) * 8}, "distinct"),
     ],
 )

@@ -113,10 +113,11 @@ def test_failing_designs_are_recorded_and_the_sweep_goes_on(results):
     assert len(good) == 12
     assert bad[["speed_mps", "min_load_factor", "peak_torque_nm"]].isna().all().all()
     assert (good["status"] == "ok").all() and (good["error"] == "").all()
-    # the figures are physical: the body advances one stride per two-second cycle; the floor's load factor is
-    # unlimited; the wall's is finite and smaller than the 45 degree incline's
+    # the figures are physical: the body advances one stride per two-second cycle; the floor's load factor is finite
+    # (the motors bind: the pads alone would hold any load there); the wall's is finite and smaller than the 45 degree
+    # incline's
     assert np.allclose(good["speed_mps"], good["stride"] / 2.0, rtol=1e-9)
-    assert np.isinf(good.loc[good["slope_deg"] == 0, "min_load_factor"]).all()
+    assert np.isfinite(good.loc[good["slope_deg"] == 0, "min_load_factor"]).all()
     lf = good.set_index(["design", "stride", "slope_deg"])["min_load_factor"].unstack()
     assert (lf[90.0] < lf[45.0]).all() and np.isfinite(lf[90.0]).all()
 
@@ -385,7 +386,7 @@ def test_plots_and_table_of_the_best_designs(results, tmp_path):
     text = md.read_text()
     assert "| rank | design | len_f | len_t | slope_deg | stride |" in text
     best = best_designs(df, by="slope_deg", top=3)
-    assert set(best["slope_deg"]) == {45.0, 90.0}  # the floor's load factor is unlimited: not ranked
+    assert set(best["slope_deg"]) == {0.0, 45.0, 90.0}  # (every slope's load factor is finite: the motors count)
     wall = best[best["slope_deg"] == 90.0]
     assert wall["rank"].iloc[0] == 1 and wall["rank"].is_monotonic_increasing
     ok = df[(df["status"] == "ok") & (df["slope_deg"] == 90.0)]

@@ -99,15 +99,26 @@ class Trajectory:
         return events
 
     def binding_at(self, tick: int) -> dict | None:
-        """The binding foot of ``tick`` as ``{"leg", "limit", "tied_with"}``: the feet in contact whose utilisation
-        ties the tick's largest (within :data:`~spidersym.defaults.TIE`) bind together, and the first of them in
-        stance order is the one named; ``None`` where nothing binds."""
+        """The binding limit of ``tick`` as ``{"leg", "limit", "tied_with"}``: the limits that count (the feet in
+        contact's pads, the motors) whose utilisation ties the tick's largest (within :data:`~spidersym.defaults.TIE`)
+        bind together, and the first of them (pads in stance order, then motors) is the one named; the others as
+        ``"L3"`` (a pad) or ``"L3 theta2"`` (a motor); ``None`` where nothing binds."""
         bind = self.binding[tick]
         if bind is None:
             return None
-        u, legs = self.utilisation[tick], np.flatnonzero(self.contact[tick])
-        top = u[legs].max()
-        tied = [self.model.leg_names[k] for k in legs if self.model.leg_names[k] != bind[0] and u[k] >= top * (1.0 - TIE)]
+        limits = self.statics.limits if self.statics is not None else ("pads",)
+        names, values = [], []
+        if "pads" in limits:
+            legs = np.flatnonzero(self.contact[tick])
+            names += [self.model.leg_names[k] for k in legs]
+            values += [float(self.utilisation[tick, k]) for k in legs]
+        if "motors" in limits:
+            util = np.abs(self.torque[tick]) / self.model.torque_limits_per_leg
+            names += [f"{self.model.leg_names[k]} theta{j + 1}" for k in range(self.model.n_legs) for j in range(4)]
+            values += util.ravel().tolist()
+        top = max(values)
+        me = bind[0] if not bind[1].startswith("theta") else f"{bind[0]} {bind[1]}"
+        tied = [n for n, v in zip(names, values) if n != me and v >= top * (1.0 - TIE)]
         return {"leg": bind[0], "limit": bind[1], "tied_with": tied}
 
     @property
