@@ -328,3 +328,18 @@ def test_cli_directional_pad_and_limits(capsys):
     assert main([*args, "--pad-pull-off", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("spidersym: error:") and "pull-off" in err[0]
+
+
+@pytest.mark.parametrize("slope_deg", [0, 90, 150])
+def test_the_posture_search_predicts_its_run_and_never_loses(model, slope_deg):
+    """``posture="hold"``: the figure the search reports is the run's own worst tick, exactly; it is never below the
+    nominal posture's run; the chosen tilt keeps the body plate's rim above its half-thickness."""
+    nominal = simulate(model, slope=math.radians(slope_deg), cycles=1, dt=0.02)
+    hold = simulate(model, slope=math.radians(slope_deg), cycles=1, dt=0.02, posture="hold")
+    p = hold.posture
+    assert p.min_load_factor == hold.load_factor.min()
+    assert p.nominal_min_load_factor == pytest.approx(nominal.load_factor.min(), rel=1e-12)
+    assert hold.load_factor.min() >= nominal.load_factor.min()
+    tilt = math.acos(math.cos(p.tilt[0]) * math.cos(p.tilt[1]))
+    assert p.height - model.len_hip * math.sin(tilt) >= 0.005 - 1e-12
+    assert hold.plan.params.body_tilt == p.tilt and 0 < p.probes <= 60

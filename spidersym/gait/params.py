@@ -16,6 +16,10 @@ __all__ = ["GaitParams", "STANCE_FRACTION"]
 STANCE_FRACTION = 0.923
 
 
+#: The largest body pitch or roll relative to its path [rad] (30 deg).
+MAX_TILT = float(np.radians(30.0))
+
+
 @dataclass(frozen=True)
 class GaitParams:
     """Gait parameters.
@@ -42,6 +46,8 @@ class GaitParams:
             face to the next along this arc (:mod:`~spidersym.gait.paths.profile`).
         body_offset: the body centre's offset from its path, in its own x and y [m] (the footholds stay where the
             path puts them): with ``height``, the posture :func:`~spidersym.gait.best_posture` chooses.
+        body_tilt: the body's pitch and roll relative to its path, about its own y then x axis [rad], each within
+            +-MAX_TILT (the footholds stay where the path's poses put them).
     """
 
     stride: float = 0.03
@@ -59,6 +65,7 @@ class GaitParams:
     drag_time: float = 0.05
     corner_radius: float = 0.09
     body_offset: tuple[float, float] = (0.0, 0.0)
+    body_tilt: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         names = ("stride", "slot_time", "transition", "lift", "retract", "support_beta", "detach_beta", "attach_fraction",
@@ -95,6 +102,14 @@ class GaitParams:
         if len(off) != 2 or not all(np.isfinite(off)):
             raise ValidationError(f"body_offset must be two finite numbers (x, y) [m], got {self.body_offset!r}")
         object.__setattr__(self, "body_offset", off)
+        try:
+            tilt = tuple(float(v) for v in self.body_tilt)
+        except (TypeError, ValueError):
+            raise ValidationError(f"body_tilt must be two angles (pitch, roll) [rad], got {self.body_tilt!r}") from None
+        if len(tilt) != 2 or not all(np.isfinite(tilt)) or max(abs(v) for v in tilt) > MAX_TILT:
+            raise ValidationError(f"body_tilt must be two finite angles (pitch, roll) within +-{np.degrees(MAX_TILT):g} deg "
+                                  f"[rad], got {self.body_tilt!r}")
+        object.__setattr__(self, "body_tilt", tilt)
         if not 0 < self.attach_fraction < 1:
             raise ValidationError(f"attach_fraction must be in (0, 1), got {self.attach_fraction}")
         if not LIFTOFF_BETA < self.detach_beta < np.pi / 2:

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from ..backends import Backend
 from ..errors import SpiderSymError
 from ..model import SpiderModel
+from ..pose import rot_x, rot_y
 from .footholds import reachable, settle, stance_points, touchdown
 from .params import STANCE_FRACTION, GaitParams
 from .paths import BodyPath
@@ -121,11 +122,15 @@ class GaitPlan:
 
     def bodies(self, t: Array) -> Array:
         """The body's planned poses ``(T, 4, 4)`` at times ``t``: the path's, shifted by ``params.body_offset`` in the
-        body's own x and y (the footholds stay where the path's poses put them)."""
+        body's own x and y and tilted by ``params.body_tilt`` (pitch about its own y, then roll about its x; the
+        footholds stay where the path's poses put them)."""
         T = self.path.poses(np.asarray(t, dtype=np.float64))
         ox, oy = self.params.body_offset
         if ox or oy:
             T[:, :3, 3] += ox * T[:, :3, 0] + oy * T[:, :3, 1]
+        pitch, roll = self.params.body_tilt
+        if pitch or roll:
+            T[:, :3, :3] = T[:, :3, :3] @ (rot_y(pitch) @ rot_x(roll))
         return T
 
     # ---------------------------------------------------------------- footholds

@@ -1,34 +1,51 @@
-"""A posture for holding on: the body height and offset that maximise the worst tick's load factor.
+"""A posture for holding on: the body height, offset and tilt that maximise the worst tick's load factor.
 
-The moment of gravity about the feet grows with the centre of mass's height over the surface and with its
-offset from the feet's centre; on a wall or a ceiling it loads the upper feet in pull-off. :func:`best_posture`
-chooses the body height over the surface and the body centre's offset from its path (in its own x and y, the
-footholds where the path puts them) that maximise the smallest load factor over a probe walk of the same gait
-on the same surface. Every probe is a full walk (:func:`~spidersym.gait.walk`), so the posture is within
-reach, inside the approach window and the joint limits at every tick; a posture the gait cannot walk is
-skipped. The search is a compass search: from the nominal posture, steps along each coordinate, halved when none
-improves, to 1 % of the nominal height and 2.5 mm; the height stays at least ``min_height`` (by default half the
-nominal one: room under the body for an uneven surface).
+The moment of gravity about the feet grows with the centre of mass's height over the surface and with its offset
+from the feet's centre; on a wall or a ceiling it loads the upper feet in pull-off, and the motors carry the legs'
+share. :func:`best_posture` chooses the body height over the surface, the body centre's offset from its path (in its
+own x and y) and, on a plane, its pitch and roll relative to the path (the footholds where the path puts them) that
+maximise the smallest load factor of the walk, with the limits that count (the pads and the motors by default).
+
+The search is a bounded Nelder–Mead simplex (:func:`scipy.optimize.minimize`), a continuous method, over probe walks
+of the same gait on the same surface (one cycle at a tick of at least 20 ms, the minimax split alone). Every probe
+is a full walk (:func:`~spidersym.gait.walk`), so the posture is within reach, inside the approach window and the
+joint limits at every tick; a posture the gait cannot walk, or whose body plate would come within its half-thickness
+of the surface, scores minus infinity. The search's final posture, its two next best probes and the nominal posture
+are then walked as the run itself (its ticks, its model): the best of them is the answer, so the figure it predicts is
+the figure the run reports, and it is never worse than the nominal posture's.
 """
 
 from __future__ import annotations
 
 import math
+import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
+import numpy as np
+
+from ..defaults import BODY_CLEARANCE
 from ..errors import SpiderSymError, ValidationError
 from ..model import SpiderModel
 from ..statics import Pad, StaticsOptions
-from ..surfaces import Surface
-from .params import GaitParams
+from ..surfaces import Plane, Surface
+from .params import MAX_TILT, GaitParams
 from .run import walk
+from .trajectory import Trajectory
 
-__all__ = ["Posture", "best_posture", "POSTURES"]
+__all__ = ["Posture", "best_posture", "search_posture", "POSTURES", "MAX_PROBES", "PROBE_DT"]
 
 #: The ``posture`` choices of :func:`~spidersym.gait.simulate`.
 POSTURES = ("nominal", "hold")
+#: The most probe walks of one search.
+MAX_PROBES = 60
+#: The probe walks' shortest tick [s].
+PROBE_DT = 0.02
+#: How many of the search's best postures the run's own walk verifies.
+VERIFIED = 3
+#: The largest body offset searched in either direction [m].
+MAX_OFFSET = 0.03
 
 
 @dataclass(frozen=True)
@@ -38,9 +55,10 @@ class Posture:
     Attributes:
         height: body height over the surface [m].
         offset: the body centre's offset from its path in its own x and y [m].
-        min_load_factor: the smallest load factor over the probe walk in this posture.
-        nominal_min_load_factor: the same for the nominal posture (the nominal height, no offset).
-        probes: walks simulated by the search.
+        tilt: the body's pitch and roll relative to its path [rad].
+        min_load_factor: the smallest load factor of the run in this posture (the run's own ticks).
+        nominal_min_load_factor: the same for the nominal posture (the starting height, no offset, no tilt).
+        probes: probe walks simulated by the search; search_s: its wall time [s].
     """
 
     height: float
@@ -48,27 +66,54 @@ class Posture:
     min_load_factor: float
     nominal_min_load_factor: float
     probes: int
+    tilt: tuple[float, float] = (0.0, 0.0)
+    search_s: float = 0.0
 
     def params(self, params: GaitParams | None = None) -> GaitParams:
         """``params`` (default :class:`GaitParams`) in this posture."""
-        return replace(params or GaitParams(), height=self.height, body_offset=self.offset)
+        return replace(params or GaitParams(), height=self.height, body_offset=self.offset, body_tilt=self.tilt)
 
 
 def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | None = None, gait: str | None = None,
                  pad: Pad | Mapping | None = None, params: GaitParams | None = None, cycles: int = 1,
-                 dt: float = 0.02, min_height: float | None = None, statics: StaticsOptions | None = None) -> Posture:
-    """The posture that maximises the worst tick's load factor of a probe walk (see the module docstring).
+                 dt: float = 0.02, min_height: float | None = None, statics: StaticsOptions | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> Posture:
+    """The posture that maximises the worst tick's load factor of a walk of ``cycles`` at ``dt`` (see the module
+    docstring).
 
     Args:
         model, slope, terrain, gait, pad, statics: as for :func:`~spidersym.gait.simulate`.
-        params: the gait's other parameters (its ``height`` and ``body_offset`` are the search's start).
-        cycles, dt: the probe walks' cycles and tick [s].
+        params: the gait's other parameters (its ``height``, ``body_offset`` and ``body_tilt`` are the search's start).
+        cycles, dt: the walk's cycles and tick [s] (the probes': one cycle, a tick of at least :data:`PROBE_DT`).
         min_height: the least body height searched [m] (default half the nominal height).
+        progress: called as ``progress(probe, MAX_PROBES)``.
 
     Raises:
         ValidationError: bad input.
         GaitError: the gait cannot walk even the starting posture.
     """
+    kw = dict(slope=slope, terrain=terrain, gait=gait, pad=pad, statics=statics)
+
+    def run(p: GaitParams, n_cycles: int = cycles, step: float = dt) -> Trajectory:
+        return walk(model, cycles=n_cycles, dt=step, params=p, **kw)
+
+    surface = terrain if terrain is not None else Plane.incline(slope)
+    quick = replace(statics or StaticsOptions(), other=False)
+
+    def probe(p: GaitParams) -> Trajectory:
+        return walk(model, cycles=1, dt=max(dt, PROBE_DT), params=p, **{**kw, "statics": quick})
+
+    return search_posture(model, run, probe, params, isinstance(surface, Plane), min_height, progress)[0]
+
+
+def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], probe: Callable[[GaitParams], Trajectory],
+                   params: GaitParams | None, tilt: bool, min_height: float | None = None,
+                   progress: Callable[[int, int], None] | None = None) -> tuple[Posture, Trajectory]:
+    """The search of :func:`best_posture` over ``probe`` walks, then ``run`` of the nominal and the found posture:
+    the chosen :class:`Posture` and its run's trajectory (``tilt``: whether pitch and roll are searched)."""
+    from scipy.optimize import minimize
+
+    start = time.perf_counter()
     base = params or GaitParams()
     if not isinstance(base, GaitParams):
         raise ValidationError(f"params must be a spidersym.gait.GaitParams, got {type(base).__name__}")
@@ -77,40 +122,59 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
     if not 0.0 < low <= h0:
         raise ValidationError(f"min_height must be in (0, {h0:.4g}] m (the starting height), got {low!r}")
     probes = 0
+    seen: list[tuple[float, tuple]] = []  # (the probe's score, its posture)
 
-    def worst(h: float, ox: float, oy: float) -> float:
+    def at(x) -> GaitParams:
+        return replace(base, height=float(x[0]), body_offset=(float(x[1]), float(x[2])),
+                       body_tilt=(float(x[3]), float(x[4])) if tilt else base.body_tilt)
+
+    def cost(x) -> float:
         nonlocal probes
         probes += 1
+        if progress is not None:
+            progress(min(probes, MAX_PROBES), MAX_PROBES)
+        if tilt and x[0] - model.len_hip * math.sin(math.acos(math.cos(x[3]) * math.cos(x[4]))) < BODY_CLEARANCE:
+            return math.inf  # (the body plate's rim would touch the surface)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (a probe's joint-space swings are the real run's to announce)
-                traj = walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, statics=statics,
-                            params=replace(base, height=h, body_offset=(ox, oy)))
+                lf = float(probe(at(x)).load_factor.min())
         except SpiderSymError:
-            return -math.inf  # (a posture the gait cannot walk)
-        return float(traj.load_factor.min())
+            return math.inf  # (a posture the gait cannot walk)
+        seen.append((-min(lf, 1e6), tuple(float(v) for v in x)))
+        return -min(lf, 1e6)
 
-    x = [h0, *base.body_offset]
-    best = start = worst(*x)
-    if start == -math.inf:
-        walk(model, slope=slope, terrain=terrain, gait=gait, pad=pad, cycles=cycles, dt=dt, params=base,
-             statics=statics)  # (its error)
-    steps = [0.2 * h0, 0.01, 0.01]
-    floor = [0.01 * h0, 0.0025, 0.0025]
-    while math.isfinite(best) and any(s >= f for s, f in zip(steps, floor)):
-        moved = False
-        for i in range(3):
-            if steps[i] < floor[i]:
-                continue
-            for sign in (1.0, -1.0):
-                trial = list(x)
-                trial[i] += sign * steps[i]
-                if trial[0] < low - 1e-12:
-                    continue
-                value = worst(*trial)
-                if value > best + 1e-9:
-                    x, best, moved = trial, value, True
-                    break
-        if not moved:
-            steps = [s / 2.0 for s in steps]
-    return Posture(float(x[0]), (float(x[1]), float(x[2])), best, start, probes)
+    x0 = np.array([h0, *base.body_offset, *(base.body_tilt if tilt else ())])
+    steps = np.array([0.15 * h0, 0.01, 0.01, 0.1, 0.1][: len(x0)])
+    bounds = [(low, 1.5 * h0), (-MAX_OFFSET, MAX_OFFSET), (-MAX_OFFSET, MAX_OFFSET)] + [(-MAX_TILT, MAX_TILT)] * (2 if tilt else 0)
+    simplex = np.vstack([x0] + [x0 + np.eye(len(x0))[i] * steps[i] for i in range(len(x0))])
+    simplex = np.clip(simplex, [b[0] for b in bounds], [b[1] for b in bounds])
+    found = minimize(cost, x0, method="Nelder-Mead", bounds=bounds,
+                     options={"initial_simplex": simplex, "maxfev": MAX_PROBES - 1, "xatol": 1e-4, "fatol": 1e-3})
+    nominal = run(at(x0))  # (the start's own error, where it cannot be walked)
+    chosen, x = nominal, x0
+    for _, xc in _best_distinct(seen, found.x, VERIFIED):  # the run's own walk decides between the probes' best
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                candidate = run(at(np.array(xc)))
+        except SpiderSymError:
+            continue  # (the probes' coarser walk found a posture the run's own ticks cannot walk)
+        if candidate.load_factor.min() > chosen.load_factor.min():
+            chosen, x = candidate, np.array(xc)
+    p = Posture(float(x[0]), (float(x[1]), float(x[2])), float(chosen.load_factor.min()), float(nominal.load_factor.min()),
+                probes, (float(x[3]), float(x[4])) if tilt else tuple(base.body_tilt), time.perf_counter() - start)
+    return p, chosen
+
+
+def _best_distinct(seen: list[tuple[float, tuple]], final, k: int) -> list[tuple[float, tuple]]:
+    """The search's final point and the best-scored probes, ``k`` postures in all, each at least 1 mm or 0.5 deg
+    (in some coordinate) from those before it."""
+    out: list[tuple[float, tuple]] = [(-math.inf, tuple(float(v) for v in final))]
+    for score, x in sorted(seen):
+        if len(out) >= k:
+            break
+        if all(np.abs(np.subtract(x, y))[:3].max() > 1e-3 or np.abs(np.subtract(x, y))[3:].max(initial=0.0) > 0.0087
+               for _, y in out):
+            out.append((score, x))
+    return out

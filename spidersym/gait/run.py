@@ -201,6 +201,8 @@ def _statics(model, T, Q, contact, samples, pad, options: StaticsOptions, backen
     distribution the options name first, and every tick's load factor of the other distribution."""
     points = np.nan_to_num(samples.contact)
     r = options.solver(model, pad, backend).solve_series(T, Q, contact, points, samples.normal)
+    if not options.other:
+        return (r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding), None
     other = "passive" if options.distribution == "minimax" else "minimax"
     o = options.solver(model, pad, backend, other).solve_series(T, Q, contact, points, samples.normal)
     return (r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding), o.load_factor

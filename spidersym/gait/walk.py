@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 
 from ..backends import Backend
 from ..errors import ValidationError
 from ..model import SpiderModel
 from ..statics import Pad, StaticsOptions
-from ..surfaces import Surface
+from ..surfaces import Plane, Surface
 from .params import GaitParams
-from .posture import POSTURES, best_posture
+from .posture import POSTURES, PROBE_DT, search_posture
 from .run import check_run, walk
 from .trajectory import Trajectory
 
@@ -60,8 +61,9 @@ def simulate(
             :class:`~spidersym.surfaces.Terrain` (walked along its profile) or a
             :class:`~spidersym.surfaces.Cylinder` (climbed along its axis).
         posture: ``"nominal"`` (the default: ``params``' height, or the nominal posture's, and no offset) or
-            ``"hold"``: the body height and offset that maximise the worst tick's load factor, searched first by
-            probe walks of up to two cycles at ``dt`` (:func:`~spidersym.gait.best_posture`; some tens of them).
+            ``"hold"``: the body height, offset and (on a plane) tilt that maximise the worst tick's load factor,
+            searched first by probe walks of up to two cycles (:func:`~spidersym.gait.best_posture`; at most
+            :data:`~spidersym.gait.posture.MAX_PROBES`), the run then the better of that posture and the nominal one.
         progress: called as ``progress(tick, ticks)``.
         backend: the kinematics backend (default the model's).
 
@@ -74,11 +76,12 @@ def simulate(
     check_run(slope, dt, cycles, turn)  # (before a posture search: a bad input fails at once)
     run = dict(slope=slope, direction=direction, cycles=cycles, dt=dt, target=target, waypoints=waypoints, turn=turn,
                gait=gait, pad=pad, terrain=terrain, statics=statics, backend=backend)
-    chosen = None
-    if posture == "hold":
-        chosen = best_posture(model, slope=slope, terrain=terrain, gait=gait, pad=pad, params=params, statics=statics,
-                              cycles=2 if cycles is None else min(2, cycles), dt=dt)
-        params = chosen.params(params)
-    traj = walk(model, params=params, progress=progress, **run)
+    if posture == "nominal":
+        return walk(model, params=params, progress=progress, **run)
+    probe = dict(slope=slope, terrain=terrain, gait=gait, pad=pad, statics=replace(statics or StaticsOptions(), other=False),
+                 backend=backend, cycles=1, dt=max(dt, PROBE_DT))
+    surface = terrain if terrain is not None else Plane.incline(slope)
+    chosen, traj = search_posture(model, lambda p: walk(model, params=p, **run), lambda p: walk(model, params=p, **probe),
+                                  params, isinstance(surface, Plane))
     traj.posture = chosen
     return traj

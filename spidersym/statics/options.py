@@ -24,12 +24,14 @@ class StaticsOptions:
         distribution: the distribution a run reports first, ``"minimax"`` (force control, the default) or
             ``"passive"`` (stiff position-controlled joints); a gait reports the other's load factor beside it.
         facets: the pyramid's facets.
+        other: whether a gait also reports the other distribution's load factor (a probe walk skips it).
     """
 
     limits: tuple[str, ...] = LIMITS
     cone: str = "exact"
     distribution: str = "minimax"
     facets: int = FACETS
+    other: bool = True
 
     def __post_init__(self) -> None:
         lim = (self.limits,) if isinstance(self.limits, str) else tuple(self.limits)

@@ -74,6 +74,10 @@ class PadRows:
         return cls(iso, frames, caps, dist, cone, int(facets))
 
     @property
+    def _iso_any(self) -> bool:
+        return bool(self.iso.any())
+
+    @property
     def n_feet(self) -> int:
         """g."""
         return len(self.iso)
@@ -159,20 +163,16 @@ class PadRows:
         """Pose ``j``'s isotropic feet whose force in the solution ``x = (phi, s)`` exceeds the exact cone, each with
         the unit direction (world) of its tangential part, along which the cut is tangent to the cone
         (:meth:`cut_row`). Empty for ``cone="pyramid"``."""
-        if self.cone != "exact":
+        if self.cone != "exact" or not self._iso_any:
             return []
         g = self.n_feet
         phi, s = x[:-1].reshape(g, 3), x[-1]
-        fr = self.frames[j]
-        out = []
-        for i in np.flatnonzero(self.iso).tolist():
-            n = fr[i, :, 2]
-            T = phi[i] - (phi[i] @ n) * n
-            t = float(np.linalg.norm(T))
-            _, S, mu, _ = self.caps[j, i]
-            if t - (mu * (phi[i] @ n) + s * S / W) > CUT_TOL * max(t, 1.0):
-                out.append((i, T / t))
-        return out
+        n = self.frames[j, :, :, 2]
+        N = np.einsum("ij,ij->i", phi, n)
+        T = phi - N[:, None] * n
+        t = np.sqrt(np.einsum("ij,ij->i", T, T))
+        over = self.iso & (t - (self.caps[j, :, 2] * N + s * self.caps[j, :, 1] / W) > CUT_TOL * np.maximum(t, 1.0))
+        return [(i, T[i] / t[i]) for i in np.flatnonzero(over).tolist()]
 
     def cut_row(self, j: int, i: int, direction: Array, W: float) -> Array:
         """Pose ``j``'s facet of foot ``i`` tangent to its cone along a tangential ``direction`` (world; projected on

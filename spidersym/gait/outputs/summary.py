@@ -111,6 +111,8 @@ def _posture(traj: Trajectory) -> dict:
     """The body's posture: nominal, or the one chosen to hold on with its probes' worst load factors."""
     p = traj.posture
     if p is None:
-        return {"kind": "nominal", "height_m": traj.plan.path.height, "offset_m": list(traj.plan.params.body_offset)}
-    return {"kind": "hold", "height_m": p.height, "offset_m": list(p.offset), "probe_min_load_factor": p.min_load_factor,
-            "probe_min_load_factor_nominal": p.nominal_min_load_factor, "probes": p.probes}
+        return {"kind": "nominal", "height_m": traj.plan.path.height, "offset_m": list(traj.plan.params.body_offset),
+                "tilt_deg": [math.degrees(v) for v in traj.plan.params.body_tilt]}
+    return {"kind": "hold", "height_m": p.height, "offset_m": list(p.offset), "tilt_deg": [math.degrees(v) for v in p.tilt],
+            "min_load_factor": p.min_load_factor, "nominal_min_load_factor": p.nominal_min_load_factor, "probes": p.probes,
+            "search_s": p.search_s}
