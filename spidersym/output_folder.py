@@ -3,14 +3,14 @@
 :func:`output_folder` stages every file in a hidden folder on the target's own filesystem (beside the target, or
 inside it where the target is a mount point), then swaps it in: the old folder is renamed away, the new one
 renamed into place, the old one removed; a mount point's files are replaced one by one and a previous run's
-files that this run does not write are removed. Termination signals (SIGTERM, SIGHUP, SIGINT) wait while a staging
-folder is made and while the swap runs, and anything that stops the writing removes the staged folder (and the
-parent folders it created). A folder that exists must be empty or hold a run of spidersym (its marker file):
+files that this run does not write are removed. Anything that stops the writing removes the staged folder (and
+the parent folders it created). A folder that exists must be empty or hold a run of spidersym (its marker file):
 spidersym never replaces a folder of other files. :func:`write_file` does the same for one file (a temporary
 file beside it, then a rename).
 
-While the writing runs, SIGTERM (or SIGHUP) raises :class:`Terminated` (:func:`signals_as_exceptions`) so that the cleanups
-run; its ``written`` says whether the output was already in place when the signal came.
+Signals (:mod:`spidersym.signals`): while the writing runs, SIGTERM and SIGHUP raise
+:class:`~spidersym.signals.Terminated` and SIGINT KeyboardInterrupt, so that the cleanups run; they wait while a
+temporary folder or file is made and while it is put in place (``Terminated.written`` then names the output).
 """
 
 from __future__ import annotations
@@ -19,36 +19,17 @@ import contextlib
 import errno
 import os
 import shutil
-import signal
 import tempfile
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import ValidationError
+from .signals import deferred_signals, raise_received, signals_as_exceptions
 
-__all__ = ["MARKER", "Terminated", "check_output_folder", "check_output_file", "output_folder", "write_file", "raise_received",
-           "signals_as_exceptions", "deferred_signals"]
+__all__ = ["MARKER", "check_output_folder", "check_output_file", "output_folder", "write_file"]
 
 #: The file that marks a folder written by spidersym.
 MARKER = ".spidersym-run"
-
-
-class Terminated(BaseException):
-    """A termination signal (SIGTERM, or SIGINT while a swap was running) stopped the program.
-
-    A :class:`BaseException` like :class:`KeyboardInterrupt`, so that no ``except Exception`` on the way turns it
-    into another error.
-
-    Attributes:
-        signum: the signal's number.
-        written: the output that was already in place when the signal came (``None``: nothing was written).
-    """
-
-    def __init__(self, signum: int, written: Path | None = None):
-        super().__init__(f"stopped by signal {signal.Signals(signum).name}")
-        self.signum = signum
-        self.written = written
 
 
 def _nearest_existing(path: Path) -> Path | None:
@@ -117,94 +98,6 @@ def check_output_file(path: str | os.PathLike[str], what: str = "--out") -> Path
     return out
 
 
-#: The signal records of the active :func:`signals_as_exceptions` blocks, one list each: a signal goes into every
-#: record, and an exception Python ignored where it could not propagate (a finaliser, an import lock's release) is
-#: found there before an output is put in place (:func:`raise_received`). A record leaves with its block.
-_ACTIVE: list[list[int]] = []
-#: The signals that stop a run as :class:`Terminated` (SIGTERM; SIGHUP, a closed terminal, where there is one).
-TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
-
-
-@contextlib.contextmanager
-def signals_as_exceptions() -> Iterator[None]:
-    """SIGTERM (and SIGHUP) raises :class:`Terminated` in the main thread while this is active (so cleanups run), and SIGINT
-    :class:`KeyboardInterrupt` as by default; both are recorded for :func:`raise_received` (SIGINT only where its
-    handler was Python's default: a caller's own is left alone)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    record: list[int] = []
-
-    def handler(signum, _frame):
-        for r in _ACTIVE:
-            r.append(signum)
-        raise Terminated(signum)
-
-    def interrupt(signum, frame):
-        for r in _ACTIVE:
-            r.append(signum)
-        signal.default_int_handler(signum, frame)
-
-    previous = {s: signal.getsignal(s) for s in TERMINATING}  # (read first: a signal from here on finds the finally below)
-    previous_int = signal.getsignal(signal.SIGINT)
-    own_int = previous_int is signal.default_int_handler
-    try:
-        _ACTIVE.append(record)
-        for s in TERMINATING:
-            signal.signal(s, handler)
-        if own_int:
-            signal.signal(signal.SIGINT, interrupt)
-        yield
-    finally:
-        _restore(previous, previous_int if own_int else None, record)
-
-
-def _restore(previous: dict, previous_int, record: list[int]) -> None:
-    """The handlers as they were and ``record`` gone, to the end even where a signal comes meanwhile (its exception,
-    the first of them, is raised once all is done)."""
-    stopped: BaseException | None = None
-    while True:
-        try:
-            for s, h in previous.items():
-                signal.signal(s, h)
-            if previous_int is not None:
-                signal.signal(signal.SIGINT, previous_int)
-            _ACTIVE[:] = [r for r in _ACTIVE if r is not record]
-            break
-        except (KeyboardInterrupt, Terminated) as exc:
-            stopped = stopped or exc
-    if stopped is not None:
-        raise stopped
-
-
-def raise_received() -> None:
-    """Raise :class:`KeyboardInterrupt` (SIGINT) or :class:`Terminated` (SIGTERM) where a signal came while an active
-    :func:`signals_as_exceptions` block was, even though the exception it raised was ignored on the way."""
-    for record in _ACTIVE:
-        if record:
-            if record[0] == signal.SIGINT:
-                raise KeyboardInterrupt
-            raise Terminated(record[0])
-
-
-@contextlib.contextmanager
-def deferred_signals(written: Path | None = None) -> Iterator[None]:
-    """SIGTERM, SIGHUP and SIGINT wait until the block ends; then the first one raises :class:`Terminated` (``written``:
-    what the block has put in place)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    pending: list[int] = []
-    previous = {s: signal.signal(s, lambda signum, _f: pending.append(signum)) for s in (*TERMINATING, signal.SIGINT)}
-    try:
-        yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-    if pending:
-        raise Terminated(pending[0], written)
-
-
 def _fail(out: Path, exc: OSError, what: str = "the output folder") -> ValidationError:
     return ValidationError(f"cannot write {what} {str(out)!r}: {exc.strerror or exc}")
 
@@ -235,8 +128,8 @@ def output_folder(path: str | os.PathLike[str], what: str = "--out") -> Iterator
 
     Raises:
         ValidationError: the checks of :func:`check_output_folder`, or a write that fails.
-        Terminated: SIGTERM while writing (nothing is written), or SIGTERM/SIGINT during the swap (``written``
-            is the folder: the new run is in place).
+        Terminated: SIGTERM or SIGHUP while writing (nothing is written), or SIGTERM, SIGHUP or SIGINT during the
+            swap (``written`` is the folder: the new run is in place).
         KeyboardInterrupt: Ctrl-C while writing (nothing is written), also where its exception was swallowed on
             the way (:func:`raise_received`).
     """
@@ -309,7 +202,9 @@ def write_file(path: str | os.PathLike[str], data: str | bytes, what: str = "--o
 
     Raises:
         ValidationError: the checks of :func:`check_output_file`, an existing file with ``exclusive``, a failed write.
-        Terminated: SIGTERM or SIGINT during the rename (``written`` is the file: it is in place).
+        Terminated: SIGTERM or SIGHUP while writing (nothing is written), or SIGTERM, SIGHUP or SIGINT during the
+            rename (``written`` is the file: it is in place).
+        KeyboardInterrupt: Ctrl-C while writing (nothing is written).
     """
     out = check_output_file(path, what)
     if exclusive and os.path.lexists(out):
@@ -318,21 +213,22 @@ def write_file(path: str | os.PathLike[str], data: str | bytes, what: str = "--o
     tmp: str | None = None
     fd: int | None = None
     try:
-        with deferred_signals():  # the temporary file is never made without being known here
-            fd, tmp = tempfile.mkstemp(prefix=f".{out.name}-", suffix=".tmp", dir=out.parent)
-        with os.fdopen(fd, "wb") as fh:
-            fd = None
-            fh.write(payload)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        raise_received()  # (a signal whose exception was swallowed on the way: nothing is put in place)
-        with deferred_signals(written=out):
-            if exclusive:
-                _link_new(tmp, out, what, path)
-            else:
-                os.replace(tmp, out)
-            tmp = None
+        with signals_as_exceptions():  # (SIGTERM too: the temporary file goes)
+            with deferred_signals():  # the temporary file is never made without being known here
+                fd, tmp = tempfile.mkstemp(prefix=f".{out.name}-", suffix=".tmp", dir=out.parent)
+            with os.fdopen(fd, "wb") as fh:
+                fd = None
+                fh.write(payload)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.chmod(tmp, 0o666 & ~_umask())
+            raise_received()  # (a signal whose exception was swallowed on the way: nothing is put in place)
+            with deferred_signals(written=out):
+                if exclusive:
+                    _link_new(tmp, out, what, path)
+                else:
+                    os.replace(tmp, out)
+                tmp = None
     except OSError as exc:
         raise _fail(out, exc, "the file") from exc
     finally:

@@ -26,6 +26,7 @@ import pytest
 from conftest import DATA
 
 import spidersym.output_folder as of
+import spidersym.signals as sig
 from spidersym import JointLimitError, SpiderModel, UnreachableError, ValidationError, __version__
 from spidersym.cli import COMMANDS, EXIT, main
 from spidersym.cli.common import Progress
@@ -358,7 +359,7 @@ def test_sigterm_during_a_run_leaves_nothing(tmp_path, no_cap, signum):
 def test_output_folder_terminated_while_writing(tmp_path, signum):
     """SIGTERM (or SIGHUP) while the files are written: Terminated, the staging folder and the parents it made are
     gone."""
-    with pytest.raises(of.Terminated) as info:
+    with pytest.raises(sig.Terminated) as info:
         with of.output_folder(tmp_path / "a" / "b" / "run") as stage:
             (stage / "half.npz").write_bytes(b"")
             os.kill(os.getpid(), signum)
@@ -379,7 +380,7 @@ def test_output_folder_terminated_during_the_swap(tmp_path, monkeypatch):
         real(*args)
 
     monkeypatch.setattr(of, "_swap", swap)
-    with pytest.raises(of.Terminated) as info:
+    with pytest.raises(sig.Terminated) as info:
         with of.output_folder(out) as stage:
             (stage / "new.txt").write_text("new")
     assert info.value.written == out
@@ -406,9 +407,48 @@ def test_write_file_terminated(tmp_path, monkeypatch):
         time.sleep(5)
 
     monkeypatch.setattr(of.os, "fsync", fsync)
-    with of.signals_as_exceptions(), pytest.raises(of.Terminated):
+    with pytest.raises(sig.Terminated):  # (write_file's own: no caller's handler needed)
         of.write_file(tmp_path / "model.json", "{}", exclusive=True)
     assert listing(tmp_path) == []
+
+
+def _signal_here(signum: int) -> None:
+    os.kill(os.getpid(), signum)
+    for _ in range(10_000):  # (a handler runs at the next bytecode boundaries, here)
+        pass
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"])
+def test_a_deferred_signal_waits_for_the_block_then_acts_as_it_would(signum):
+    """The CLI's, the output folders' and the sweep's deferral alike: the block runs to its end, then the signal
+    stops the run as it would have (KeyboardInterrupt or Terminated; with ``written``, Terminated naming it)."""
+    stop = KeyboardInterrupt if signum == signal.SIGINT else sig.Terminated
+    ran = []
+    with pytest.raises(stop) as info, sig.signals_as_exceptions():
+        with sig.deferred_signals():
+            _signal_here(signum)
+            ran.append("the rest of the block")
+        ran.append("after the block")
+    assert ran == ["the rest of the block"]
+    if stop is sig.Terminated:
+        assert info.value.signum == signum and info.value.written is None
+    with pytest.raises(sig.Terminated) as info, sig.signals_as_exceptions():
+        with sig.deferred_signals(written=Path("run")):
+            _signal_here(signum)
+            ran.append("put in place")
+    assert ran[-1] == "put in place" and info.value.signum == signum and info.value.written == Path("run")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"])
+def test_the_stop_flag_holds_a_signal_until_it_is_checked(signum):
+    stop = KeyboardInterrupt if signum == signal.SIGINT else sig.Terminated
+    with pytest.raises(stop), sig.stop_flag() as flag:
+        _signal_here(signum)
+        assert flag.signum == signum  # (raised by no handler meanwhile)
+        flag.check()
+    with pytest.raises(stop), sig.stop_flag():  # not checked: raised as the block ends
+        _signal_here(signum)
+    assert signal.getsignal(signum) is not None and not isinstance(signal.getsignal(signum), sig.StopFlag)
 
 
 def test_model_command_round_trips(tmp_path, capsys):
@@ -788,7 +828,7 @@ class _SignalInAFinaliser:
 def test_a_signal_whose_exception_was_swallowed_still_puts_nothing_in_place(tmp_path, signum, monkeypatch):
     swallowed = []
     monkeypatch.setattr(sys, "unraisablehook", lambda what: swallowed.append(what.exc_type))
-    stop = of.Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+    stop = sig.Terminated if signum == signal.SIGTERM else KeyboardInterrupt
     with pytest.raises(stop):
         with of.output_folder(tmp_path / "run") as stage:
             (stage / "a.txt").write_text("half of a run")
@@ -798,7 +838,7 @@ def test_a_signal_whose_exception_was_swallowed_still_puts_nothing_in_place(tmp_
     assert swallowed == [stop]
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(stop):
-        with of.signals_as_exceptions():
+        with sig.signals_as_exceptions():
             guard = _SignalInAFinaliser(signum)
             del guard
             of.write_file(tmp_path / "one.txt", "data")
@@ -812,24 +852,25 @@ def test_a_signal_while_a_block_ends_still_restores_everything(tmp_path, monkeyp
     """Ctrl-C arriving while the handlers are put back (a second Ctrl-C as the first unwinds): the block still ends
     whole (handlers back, its record gone), the interrupt is raised, and later writes in the process are not stopped."""
     real = signal.signal
-    calls = []
+    body_ran = []
 
     def signal_then_interrupt(signum, handler):
-        calls.append(signum)
-        if len(calls) == 3:  # (the block's first restore: SIGTERM's handler put back, SIGINT's still ours)
+        if body_ran and signum == signal.SIGHUP:  # (the block's restore: SIGTERM's handler put back, SIGINT's still ours)
+            body_ran.clear()
             os.kill(os.getpid(), signal.SIGINT)
             for _ in range(10_000):  # (the handler runs here)
                 pass
         return real(signum, handler)
 
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
-    monkeypatch.setattr(of.signal, "signal", signal_then_interrupt)
+    monkeypatch.setattr(sig.signal, "signal", signal_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
-        with of.signals_as_exceptions():
-            pass
-    monkeypatch.setattr(of.signal, "signal", real)
+        with sig.signals_as_exceptions():
+            body_ran.append(True)
+    assert not body_ran  # (the interrupt came while the handlers were put back)
+    monkeypatch.setattr(sig.signal, "signal", real)
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
-    assert of._ACTIVE == []
+    assert sig._ACTIVE == []
     of.write_file(tmp_path / "one.txt", "data")
     with of.output_folder(tmp_path / "run") as stage:
         (stage / "a.txt").write_text("a run")

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 
 from ..defaults import usable_cores
 from ..errors import SpiderSymError, SpiderSymWarning
-from ..output_folder import deferred_signals
+from ..signals import deferred_signals
 from .figure_children import ended, first, one_line
 
 if TYPE_CHECKING:

@@ -118,7 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     from ..errors import SpiderSymError, SpiderSymWarning
-    from ..output_folder import Terminated, signals_as_exceptions
+    from ..signals import Terminated, signals_as_exceptions
 
     with warnings.catch_warnings():
         warnings.simplefilter("always", SpiderSymWarning)

@@ -86,7 +86,7 @@ def _plot(args) -> int:
 
 
 def _sweep(args) -> int:
-    from ..output_folder import Terminated
+    from ..signals import Terminated
     from ..sweep import load_spec
     from ..sweep import run as run_sweep
     from .main import EXIT

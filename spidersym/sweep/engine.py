@@ -18,10 +18,9 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 from ..defaults import usable_cores
-from ..output_folder import signals_as_exceptions
+from ..signals import StopFlag, sigint_ignored, signals_as_exceptions, stop_flag
 from .errors import SweepError, require
 from .sampling import Task, tasks
-from .signals import StopFlag, sigint_ignored, stop_flag
 from .spec import Spec, load_spec
 
 if TYPE_CHECKING:

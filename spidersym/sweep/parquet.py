@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
 from ..output_folder import check_output_file
+from ..signals import deferred_signals
 from .columns import METRICS
 from .errors import SweepError, require
-from .signals import deferred_signals
 from .spec import CONDITIONS, MODEL_FIELDS, Spec
 
 if TYPE_CHECKING:
