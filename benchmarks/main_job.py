@@ -8,13 +8,13 @@ Run:  python benchmarks/main_job.py [--runs 5]
   folder of the benchmark's own (``$PYTHONPYCACHEPREFIX``), whatever the shell says; where the shell sets
   ``PYTHONDONTWRITEBYTECODE`` (an editable install then compiles every module of the package at every run), the
   command is also timed as the shell runs it;
-- the same run in one process (as where it cannot fork), split into its parts (imports, the walk with its statics,
-  Matplotlib's import, the files and the figures);
-- the same with ``--no-figures`` (median of ``--runs``): what the figure processes add;
+- the same run from Python, split into its parts (imports, the walk with its statics, Matplotlib's import, the files
+  and the figures);
+- the same with ``--no-figures`` (median of ``--runs``): what the figures add;
 - ``spidersym --help``: median of ten;
 - ``python -X importtime``: the slowest imports of the command's own modules;
-- with ``--timeline N``: N runs of the command with time stamps from inside its processes (the fork, the figure
-  process ready, the work sent, each share of the figures drawn, ``main`` returning), instead of the above.
+- with ``--timeline N``: N runs of the command with time stamps from inside it (the walk done, each figure drawn,
+  ``main`` returning), instead of the above.
 """
 
 from __future__ import annotations
@@ -76,11 +76,10 @@ T0 = time.perf_counter()
 
 MARKS = os.open(os.environ["TIMELINE_MARKS"], os.O_WRONLY | os.O_APPEND | os.O_CREAT)
 
-def mark(what):  # (to a file: a figure process' stderr goes back to the command as warnings)
+def mark(what):
     os.write(MARKS, f"{time.perf_counter() - T0:.3f} {what}\\n".encode())
 
-import spidersym.cli.figure_children as children
-import spidersym.cli.figure_workers as workers
+import spidersym.gait.outputs.files as files
 
 def wrap(owner, name, before, after=None):
     inner = getattr(owner, name)
@@ -93,10 +92,8 @@ def wrap(owner, name, before, after=None):
                 mark(after)
     setattr(owner, name, wrapped)
 
-wrap(workers, "start_figure_workers", "fork")
-wrap(children, "_warm_up", "figure process: Matplotlib's import begins", "figure process: ready")
-wrap(children, "_draw", lambda folder, jobs, results: "draws " + ", ".join(j[0] for j in jobs), "a share drawn")
-wrap(workers.FigureWorkers, "begin", "command: the walk done, the work sent")
+wrap(files, "save_trajectory", "the walk and its statics done: the files begin")
+wrap(files, "_draw", lambda name, draw, what, folder: "draws " + name, "drawn")
 from spidersym.cli.main import main
 code = main(sys.argv[1:])
 mark("main returned")

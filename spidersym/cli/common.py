@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sys
 import time
+import warnings
+from collections.abc import Iterator
 
-__all__ = ["add_model", "load_model", "add_pad", "pad_from", "slope", "Progress"]
+__all__ = ["add_model", "load_model", "add_pad", "pad_from", "slope", "Progress", "logged_as_warnings"]
 
 MODEL_HELP = ("a model as JSON (SI units, radians; the fields of SpiderModel.to_dict, any left out take their "
               "defaults; `spidersym model --out FILE` writes the default one); default: SpiderModel.default()")
@@ -192,6 +195,27 @@ def _release(progress: Progress) -> None:
     global _OPEN
     if _OPEN is progress:
         _OPEN = None
+
+
+@contextlib.contextmanager
+def logged_as_warnings() -> Iterator[None]:
+    """What a library logs at WARNING or above in the block (Matplotlib's notes on its configuration folder, say)
+    said as a warning, which the command line shows as one line ``spidersym: warning: ...``."""
+    import logging
+
+    class AsWarning(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            warnings.warn(record.getMessage(), SpiderSymWarning, stacklevel=2)
+
+    from ..errors import SpiderSymWarning
+
+    handler = AsWarning(logging.WARNING)
+    root = logging.getLogger()
+    root.addHandler(handler)
+    try:
+        yield
+    finally:
+        root.removeHandler(handler)
 
 
 def progress_or_none(quiet: bool, what: str, then: str | None = None) -> Progress | None:

@@ -6,7 +6,7 @@ import json
 import math
 
 from ..defaults import CORNER_DISTANCE
-from .common import add_model, add_pad, load_model, pad_from, progress_or_none, slope
+from .common import add_model, add_pad, load_model, logged_as_warnings, pad_from, progress_or_none, slope
 
 HELP = "walk a gait on an incline, a corner or a pole: trajectory, statics (forces, load factor, torques), summary and figures"
 
@@ -124,35 +124,24 @@ def run(args) -> int:
     terrain = _terrain(args)
     sigma = slope(30.0 if args.slope_deg is None else args.slope_deg) if terrain is None else 0.0
     check_output_folder(args.out)  # (before the run: a bad folder fails at once)
-    import numpy  # noqa: F401  (before the fork: the figure process needs it too, and inherits it)
+    model = load_model(args.model)
+    waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
+    after = ["statics", "files", *(() if args.no_figures else ("figures",)), *(("animation",) if args.animate else ())]
+    then = f"{', '.join(after[:-1])} and {after[-1]}"
+    progress = progress_or_none(args.quiet, "simulating", then=then)  # (its end line: the walk's time, then this)
+    with logged_as_warnings(), progress if progress is not None else contextlib.nullcontext():
+        from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
+        from ..gait.outputs import summary, write_outputs
 
-    from .figure_workers import drawn_here, start_figure_workers
-
-    # the figures' process starts now, before the walk's modules are imported: Matplotlib's import runs beside
-    # them and the walk (docs/benchmarks.md); every way out of the block below stops it
-    painter, unforked = start_figure_workers() if args.animate or not args.no_figures else (None, None)
-    with painter if painter is not None else contextlib.nullcontext():
-        model = load_model(args.model)
-        waypoints = None if args.waypoints is None else _waypoints(args.waypoints)
-        after = ["statics", "files", *(() if args.no_figures else ("figures",)), *(("animation",) if args.animate else ())]
-        then = f"{', '.join(after[:-1])} and {after[-1]}"
-        progress = progress_or_none(args.quiet, "simulating", then=then)  # (its end line: the walk's time, then this)
-        with progress if progress is not None else contextlib.nullcontext():
-            from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
-            from ..gait.outputs import summary, write_outputs
-
-            params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
-                                preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
-            traj = simulate(
-                model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
-                dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
-                gait=args.gait, pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
-            )
-            s = summary(traj)
-            if unforked:
-                drawn_here(unforked)
-            write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, painter=painter,
-                          run_summary=s)
+        params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
+                            preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
+        traj = simulate(
+            model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
+            dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
+            gait=args.gait, pad=pad_from(args), terrain=terrain, posture=args.posture, progress=progress,
+        )
+        s = summary(traj)
+        write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, run_summary=s)
     st = s["statics"]
     lf = "unlimited (level floor)" if st["min_load_factor_unlimited"] else f"{st['min_load_factor']:.3g} at t = {st['min_load_factor_t_s']:.2f} s"
     bind = "" if st["binding"] is None else f" ({st['binding']['leg']} {st['binding']['limit'].replace('_', '-')})"
