@@ -29,7 +29,7 @@ import spidersym.output_folder as of
 import spidersym.signals as sig
 from spidersym import JointLimitError, SpiderModel, UnreachableError, ValidationError, __version__
 from spidersym.cli import COMMANDS, EXIT, main
-from spidersym.cli.common import Progress
+from spidersym.cli.common import Progress, say
 from spidersym.export import model_from_urdf
 from spidersym.kinematics import leg_ik_branches, nominal_stance
 from spidersym.pose import make_transform, rot_y
@@ -682,8 +682,10 @@ def test_progress_on_a_terminal_is_a_bar_with_rate_and_eta():
             time.sleep(0.001)
     text = stream.getvalue()
     frames = text.split("\r")
-    assert any("[###############...............] 5/10" in f and "/s ETA" in f for f in frames), text
+    bar = re.compile(r"simulating: +50%\|.*\| 5/10 \[\d\d:\d\d<\d\d:\d\d, +[\d.]+step/s\]")  # (done, elapsed<ETA, rate)
+    assert any(bar.fullmatch(f.rstrip()) for f in frames), text
     assert text.endswith("\n") and text.count("\n") == 1  # one line, rewritten in place
+    assert re.fullmatch(r"simulating: done, 10 steps in \d+\.\d\d s", frames[-1].strip()), text  # (the bar gone)
 
 
 def test_progress_on_a_terminal_ends_its_line_on_an_error():
@@ -692,7 +694,24 @@ def test_progress_on_a_terminal_ends_its_line_on_an_error():
     with pytest.raises(ValueError), progress:
         progress(3, 10)
         raise ValueError("boom")
-    assert stream.getvalue().endswith("\n") and "done" not in stream.getvalue()
+    text = stream.getvalue()
+    assert text.endswith("\n") and "done" not in text
+    assert " 3/10 " in text.rstrip("\n").split("\r")[-1]  # the bar stays as far as it got
+
+
+def test_a_message_while_the_bar_is_shown_has_a_line_of_its_own(monkeypatch):
+    stream = _Terminal()
+    monkeypatch.setattr(sys, "stderr", stream)
+    progress = Progress("simulating", every=0.0)
+    with progress:
+        for i in range(1, 11):
+            progress(i, 10)
+            if i == 5:
+                say("spidersym: warning: something to say")
+    lines = stream.getvalue().split("\n")
+    said = [k for k, line in enumerate(lines) if "something to say" in line]
+    assert len(said) == 1 and lines[said[0]].split("\r")[-1] == "spidersym: warning: something to say", lines
+    assert " 6/10 " in lines[said[0] + 1]  # the bar goes on below it
 
 
 def test_progress_in_a_log_is_a_start_and_an_end_line():

@@ -10,7 +10,7 @@ import time
 import warnings
 from collections.abc import Iterator
 
-__all__ = ["add_model", "load_model", "add_pad", "pad_from", "slope", "Progress", "logged_as_warnings"]
+__all__ = ["add_model", "load_model", "add_pad", "pad_from", "slope", "Progress", "say", "logged_as_warnings"]
 
 MODEL_HELP = ("a model as JSON (SI units, radians; the fields of SpiderModel.to_dict, any left out take their "
               "defaults; `spidersym model --out FILE` writes the default one); default: SpiderModel.default()")
@@ -56,24 +56,15 @@ def slope(degrees: float, name: str = "--slope-deg") -> float:
     return math.radians(degrees)
 
 
-#: The progress display whose terminal line is open (messages end it first: see :func:`end_progress_line`).
-_OPEN: Progress | None = None
-
-
-def end_progress_line() -> None:
-    """End an open progress line on the terminal, so that a warning or an error starts a line of its own."""
-    if _OPEN is not None:
-        _OPEN.break_line()
-
-
 class Progress:
-    """A progress display: on a terminal a bar with rate and ETA; elsewhere (a log, a pipe) a start and an end line.
+    """A progress display: on a terminal a bar with rate and ETA (:mod:`tqdm`); elsewhere (a log, a pipe) a start and
+    an end line, and no bar.
 
     Called as ``progress(step, steps)``. With ``then`` (what follows the last step, e.g. "statics and files"),
     the display stays open after the last step and :meth:`close` ends it (its end line gives the steps' time and
-    then that of ``then``); without, the last step ends it. Use it
-    as a context manager: on success it is closed, on an error a terminal's bar line is ended (so the error
-    starts a line of its own) and no end line is written.
+    then that of ``then``); without, the last step ends it. Use it as a context manager: on success it is closed, on
+    an error a terminal's bar stays as far as it got, its line ended (so that the error starts a line of its own),
+    and no end line is written. Messages printed meanwhile go through :func:`say`, which keeps the bar below them.
     """
 
     def __init__(self, what: str, stream=None, *, every: float = 0.2, then: str | None = None):
@@ -83,36 +74,22 @@ class Progress:
         self.every = every
         self.then = then
         self.start = time.perf_counter()
-        self.first: tuple[int, float] | None = None  # (step, time) of the first call: the rate counts from there
-        self.last = -1.0
+        self.bar = None  # the terminal's tqdm bar, while it is shown
+        self.counting = False  # (the first step reported: the bar counts from there)
         self.n = 0
         self.steps_done: float | None = None  # (time of the last step: the end line splits the steps from ``then``)
-        self.open = False  # a terminal line without its newline yet
         self.closed = False
-        self.width = 0
 
-    def _line(self, text: str, end: str = "") -> None:
-        global _OPEN
-        pad = " " * max(0, self.width - len(text))
-        self.stream.write(f"\r{text}{pad}{end}")
-        self.width = 0 if end else len(text)
-        self.open = not end
-        _OPEN = self if self.open else None
-        self.stream.flush()
+    def _bar(self, total: int | None = None, initial: int = 0, postfix: str | None = None):
+        from tqdm import tqdm
 
-    def break_line(self) -> None:
-        """End the open terminal line so that a message can be printed (the bar goes on below it)."""
-        global _OPEN
-        if self.open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open, self.width, self.last = False, 0, -1.0
-        _OPEN = None
+        return tqdm(desc=self.what, total=total, initial=initial, file=self.stream, mininterval=self.every, miniters=1,
+                    unit="step", leave=False, dynamic_ncols=True, disable=False, postfix=postfix)
 
     def begin(self) -> None:
         """Show at once that the work has begun (a terminal only; a log's start line names the steps)."""
-        if self.tty and self.first is None:
-            self._line(f"{self.what}: preparing ...")
+        if self.tty and self.bar is None and not self.counting:
+            self.bar = self._bar(postfix="preparing")
 
     def __call__(self, i: int, n: int) -> None:
         """Step ``i`` of ``n`` is done."""
@@ -120,26 +97,27 @@ class Progress:
         self.n = n
         if i == n:
             self.steps_done = now
-        if self.first is None:
-            self.first = (i - 1, now) if i > 0 else (0, now)
-            if not self.tty:
+        if not self.counting:  # (the rate counts from the first step reported)
+            self.counting = True
+            if self.tty:
+                self._drop_bar()
+                self.bar = self._bar(total=n, initial=max(i - 1, 0))
+            else:
                 self.stream.write(f"{self.what}: {n:,} steps\n")
                 self.stream.flush()
-        if self.tty:
-            if now - self.last >= self.every or i == n:
-                self.last = now
-                i0, t0 = self.first
-                rate = (i - i0) / (now - t0) if now > t0 and i > i0 else 0.0
-                eta = f"ETA {(n - i) / rate:5.1f} s" if rate > 0 else "ETA   ?"
-                done = int(30 * i / n) if n > 0 else 30
-                bar = f"{self.what} [{'#' * done}{'.' * (30 - done)}] {i:,}/{n:,} {rate:,.0f}/s {eta}"
-                if i == n and self.then:
-                    bar += f"; {self.then} ..."
-                self._line(bar, "" if i < n or self.then else "\n")
-                if i == n and not self.then:
-                    self.closed = True
-        elif i == n and not self.then:
+        if self.bar is not None:
+            self.bar.update(i - self.bar.n)
+            if i == n and self.then:
+                self.bar.set_postfix_str(f"{self.then} ...")
+        if i == n and not self.then:
             self._end(now)
+
+    def _drop_bar(self, keep: bool = False) -> None:
+        """Close the terminal's bar: cleared, or with ``keep`` left as it is, its line ended."""
+        bar, self.bar = self.bar, None
+        if bar is not None:
+            bar.leave = keep
+            bar.close()
 
     def _end(self, now: float) -> None:
         split = bool(self.then) and self.steps_done is not None  # (the steps' time, then that of what followed)
@@ -147,37 +125,21 @@ class Progress:
         text = f"{self.what}: done, {self.n:,} steps in {steps - self.start:.2f} s"
         if split:
             text += f", {self.then} {now - steps:.2f} s"
-        if self.tty:
-            self._line(text, "\n")
-        else:
-            self.stream.write(text + "\n")
-            self.stream.flush()
+        self._drop_bar()
+        self.stream.write(text + "\n")
+        self.stream.flush()
         self.closed = True
 
     def close(self) -> None:
         """The end line (once; nothing when no step was reported)."""
-        if not self.closed and self.first is not None:
+        if not self.closed and self.counting:
             self._end(time.perf_counter())
-        else:
-            self._clear()
+        self._drop_bar()
         self.closed = True
 
-    def _clear(self) -> None:
-        if self.open:
-            self.stream.write("\r" + " " * self.width + "\r")
-            self.stream.flush()
-            self.open, self.width = False, 0
-        _release(self)
-
     def abort(self) -> None:
-        """End a terminal's open line, without an end line: a bar stays (how far it got), "preparing" goes."""
-        if self.open and self.first is None:
-            self._clear()
-        elif self.open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open = False
-        _release(self)
+        """End a terminal's bar without an end line: a bar stays (how far it got), "preparing" goes."""
+        self._drop_bar(keep=self.counting)
         self.closed = True
 
     def __enter__(self) -> Progress:
@@ -189,12 +151,6 @@ class Progress:
             self.close()
         else:
             self.abort()
-
-
-def _release(progress: Progress) -> None:
-    global _OPEN
-    if _OPEN is progress:
-        _OPEN = None
 
 
 @contextlib.contextmanager
@@ -216,6 +172,14 @@ def logged_as_warnings() -> Iterator[None]:
         yield
     finally:
         root.removeHandler(handler)
+
+
+def say(line: str) -> None:
+    """``line`` on stderr, above a progress bar that is shown (tqdm ends the bar's line first and draws it again
+    below)."""
+    from tqdm import tqdm
+
+    tqdm.write(line, file=sys.stderr)
 
 
 def progress_or_none(quiet: bool, what: str, then: str | None = None) -> Progress | None:

@@ -90,18 +90,16 @@ class _Warnings:
         text = _one_line(message)
         if text not in self.seen:
             self.seen.add(text)
-            from .common import end_progress_line
+            from .common import say
 
-            end_progress_line()
-            print(f"spidersym: warning: {text}", file=sys.stderr)
+            say(f"spidersym: warning: {text}")
 
 
 def _error(message: object) -> None:
-    from .common import end_progress_line
+    from .common import say
 
-    end_progress_line()
     sys.stdout.flush()
-    print(f"spidersym: error: {_one_line(message)}", file=sys.stderr)
+    say(f"spidersym: error: {_one_line(message)}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
