@@ -163,10 +163,12 @@ def test_figure_data_is_what_the_trajectory_says():
     assert np.allclose(d.force_normal, normal)
     assert np.allclose(d.force_shear, np.linalg.norm(traj.force - normal[..., None] * traj.normal, axis=-1))
     for k, leg in enumerate(model.leg_names):
-        pad = pads[leg]
-        assert (d.pull_off[k], d.shear_capacity[k], d.friction[k]) == (pad.pull_off, pad.shear, pad.friction), leg
+        assert d.pull_off[k] == pads[leg].pull_off, leg
+    assert np.array_equal(d.utilisation, traj.utilisation)
     assert np.array_equal(d.load_factor, traj.load_factor) and np.array_equal(d.torque, traj.torque)
-    assert d.torque_limits == tuple(model.torque_limits)
+    assert np.array_equal(d.other_load_factor, traj.other_load_factor) and d.distributions == ("minimax", "passive")
+    assert d.limits == "pads and motors"
+    assert np.array_equal(d.torque_limits, np.broadcast_to(model.torque_limits, (n, 4)))
     events = traj.slip_events()
     assert events and d.slip_spans == tuple((ev["t_start"], ev["t_end"]) for ev in events)
 

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..defaults import TIE
 from ..model import SpiderModel
 from ..stance import Stance
-from ..statics import Pad, StaticsOptions
+from ..statics import DirectionalPad, Pad, StaticsOptions
 from ..surfaces import Surface
 from .plan import GaitPlan
 from .swing import true_runs
@@ -65,7 +65,7 @@ class Trajectory:
     binding: list
     surface: Surface
     model: SpiderModel
-    pads: Pad | dict
+    pads: Pad | DirectionalPad | dict
     plan: GaitPlan = field(repr=False)
     posture: Posture | None = None
     statics: StaticsOptions | None = None
@@ -132,9 +132,9 @@ class Trajectory:
         tangential = self.force - self.force_normal[..., None] * self.normal
         return np.linalg.norm(tangential, axis=-1)
 
-    def pad_of(self, leg: int) -> Pad:
-        """The pad of ``leg``."""
-        if isinstance(self.pads, Pad):
+    def pad_of(self, leg: int) -> Pad | DirectionalPad:
+        """The pad of ``leg`` (the default pad for a leg a mapping leaves out: one that never supports)."""
+        if isinstance(self.pads, (Pad, DirectionalPad)):
             return self.pads
         by = {self.model.leg_index(k): v for k, v in self.pads.items()}
         return by.get(leg, Pad.default())

@@ -17,6 +17,7 @@ import numpy as np
 
 from ...defaults import LIFTOFF_BETA_DEG, WINDOW_DEG
 from ...plotting import leg_color
+from ...statics import Pad, StaticsOptions
 from ..schedule import Phase
 from ..swing import true_runs
 from ..trajectory import Trajectory
@@ -49,11 +50,13 @@ class WalkFigureData:
         window_deg: the support window ``(lo, hi)`` [deg]; liftoff_deg: the lift-off angle [deg].
         force_normal, force_shear: (T, n) each foot's normal force (surface on foot along the surface normal,
             negative pulling off) and shear magnitude [N].
-        pull_off, shear_capacity, friction: (n,) each foot's pad: pull-off and shear capacities [N], friction [-].
-        load_factor: (T,) the load factor (``inf``: nothing limits it).
+        pull_off: (n,) each foot's isotropic pad's pull-off capacity [N] (NaN for a directional pad).
+        utilisation: (T, n) each foot's pad utilisation (the gauge of its exact set; 1 at its limit).
+        load_factor: (T,) the load factor (``inf``: nothing limits it); other_load_factor: (T,) the other
+            distribution's, or ``None``; distributions: the two distributions' names; limits: the limits that count.
         slip_spans: ``(t_start, t_end)`` [s] of every slip event.
         torque: (T, n, 4) joint torques [N m], positive about each joint's own z axis.
-        torque_limits: (4,) each joint's torque limit [N m].
+        torque_limits: (n, 4) each joint's torque limit [N m].
     """
 
     t: np.ndarray
@@ -70,12 +73,14 @@ class WalkFigureData:
     force_normal: np.ndarray
     force_shear: np.ndarray
     pull_off: np.ndarray
-    shear_capacity: np.ndarray
-    friction: np.ndarray
+    utilisation: np.ndarray
     load_factor: np.ndarray
+    other_load_factor: np.ndarray | None
+    distributions: tuple[str, str]
+    limits: str
     slip_spans: tuple[tuple[float, float], ...]
     torque: np.ndarray
-    torque_limits: tuple[float, ...]
+    torque_limits: np.ndarray
 
 
 def _figure(width: float, height: float):
@@ -153,7 +158,10 @@ def _load_factor_axis(ax, d: WalkFigureData) -> None:
     if np.isfinite(lf).any():
         from matplotlib.ticker import LogFormatter
 
-        ax.semilogy(d.t, lf, color="k", lw=1.3, label="load factor")
+        ax.semilogy(d.t, lf, color="k", lw=1.3, label=f"load factor ({d.distributions[0]})")
+        if d.other_load_factor is not None:
+            other = np.where(np.isinf(d.other_load_factor) | (d.other_load_factor <= 0), np.nan, d.other_load_factor)
+            ax.semilogy(d.t, other, color="0.5", lw=1.0, ls="-.", label=f"{d.distributions[1]} split")
         # plain numbers ("10", "20"), not the default's 10^x in mathtext, whose parser costs a tenth of a second
         ax.yaxis.set_major_formatter(LogFormatter())
         ax.yaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
@@ -163,30 +171,28 @@ def _load_factor_axis(ax, d: WalkFigureData) -> None:
     ax.axhline(1.0, color="r", ls="--", lw=1, label="holds above 1")
     for t0, t1 in d.slip_spans:
         ax.axvspan(t0, t1, color="r", alpha=0.2)
-    ax.set_ylabel("load factor")
+    ax.set_ylabel(f"load factor\n({d.limits})")
 
 
 def draw_forces(d: WalkFigureData, path: str | os.PathLike[str]) -> None:
-    """Each stance foot's normal force (pull-off negative) against its pad's pull-off limit, its shear against the
-    pad's shear capacity plus friction, and the load factor."""
+    """Each stance foot's normal force (pull-off negative) against its isotropic pad's pull-off limit, each foot's pad
+    utilisation (either kind of pad: 1 at its limit), and the load factor of both distributions."""
     fig = _figure(10, 8)
     axes = fig.subplots(3, 1, sharex=True)
     fig.subplots_adjust(left=0.09, right=0.80, top=0.94, bottom=0.07, hspace=0.15)
     N = _in_contact(d, d.force_normal)
-    shear = _in_contact(d, d.force_shear)
-    # each foot against its own pad: its pull-off limit, and its shear capacity plus friction of its own press
-    cap = _in_contact(d, d.shear_capacity + d.friction * np.maximum(d.force_normal, 0.0))
-    one_pull_off = len(set(d.pull_off.tolist())) == 1
+    util = _in_contact(d, np.where(np.isinf(d.utilisation), np.nan, d.utilisation))
+    pulls = {float(v) for v in d.pull_off if np.isfinite(v)}
     for k, (name, colour) in enumerate(zip(d.leg_names, d.leg_colours)):
         axes[0].plot(d.t, N[:, k], color=colour, lw=1.1, label=name)
-        axes[1].plot(d.t, shear[:, k], color=colour, lw=1.1)
-        axes[1].plot(d.t, cap[:, k], color=colour, ls=":", lw=0.9, label="each foot's limit:\nshear + friction" if k == 0 else None)
-        if not one_pull_off:
+        axes[1].plot(d.t, util[:, k], color=colour, lw=1.1)
+        if len(pulls) > 1 and np.isfinite(d.pull_off[k]):
             axes[0].plot(d.t, np.where(d.contact[:, k], -d.pull_off[k], np.nan), color=colour, ls="--", lw=0.9)
-    if one_pull_off:
-        axes[0].axhline(-d.pull_off[0], color="r", ls="--", lw=1, label="pull-off limit")
+    if len(pulls) == 1:
+        axes[0].axhline(-pulls.pop(), color="r", ls="--", lw=1, label="pull-off limit")
+    axes[1].axhline(1.0, color="r", ls="--", lw=1, label="at the pad's limit")
     axes[0].set_ylabel("normal force [N]\n(negative: pulling off)")
-    axes[1].set_ylabel("shear force [N]")
+    axes[1].set_ylabel("pad utilisation\n(at 1 g)")
     _load_factor_axis(axes[2], d)
     for ax in axes:
         _legend(ax)
@@ -199,7 +205,7 @@ def draw_torques(d: WalkFigureData, path: str | os.PathLike[str]) -> None:
     """Each leg's largest motor torque against its limit (``max_j |tau_j| / limit_j``), and which joint it is."""
     fig = _figure(10, 4)
     ax = fig.add_axes((0.09, 0.14, 0.72, 0.74))
-    util = np.abs(d.torque) / np.asarray(d.torque_limits)  # (T, n, 4)
+    util = np.abs(d.torque) / d.torque_limits  # (T, n, 4)
     worst = util.max(axis=-1)
     for k, (name, colour) in enumerate(zip(d.leg_names, d.leg_colours)):
         ax.plot(d.t, worst[:, k], color=colour, lw=1.1, label=name)
@@ -211,7 +217,7 @@ def draw_torques(d: WalkFigureData, path: str | os.PathLike[str]) -> None:
     ax.set_ylim(0.0, max(1.05, float(util.max()) * 1.15))
     _legend(ax)
     _time_axis(ax, d)
-    limits = ", ".join(f"{v:g}" for v in d.torque_limits)
+    limits = ", ".join(f"{v:g}" for v in sorted(set(d.torque_limits.ravel().tolist())))
     ax.set_title(f"Motor torques against their limits ({limits} N m; positive about each joint's own z axis)", fontsize=9)
     _save(fig, path)
 
@@ -227,6 +233,7 @@ def figure_data(traj: Trajectory) -> WalkFigureData:
     model = traj.model
     n = model.n_legs
     pads = [traj.pad_of(k) for k in range(n)]
+    opts = traj.statics or StaticsOptions()
     runs = {name: tuple((k, i, j) for k in range(n) for i, j in true_runs(traj.phase[:, k] == Phase[name.upper()].code))
             for name in PHASE_COLOURS}
     return WalkFigureData(
@@ -235,10 +242,12 @@ def figure_data(traj: Trajectory) -> WalkFigureData:
         approach_deg=np.degrees(traj.approach), margin_deg=np.degrees(model.limit_margin(traj.q).min(axis=-1)),
         window_deg=tuple(WINDOW_DEG), liftoff_deg=float(LIFTOFF_BETA_DEG),
         force_normal=traj.force_normal, force_shear=traj.force_shear,
-        pull_off=np.array([p.pull_off for p in pads]), shear_capacity=np.array([p.shear for p in pads]),
-        friction=np.array([p.friction for p in pads]), load_factor=traj.load_factor,
+        pull_off=np.array([p.pull_off if isinstance(p, Pad) else np.nan for p in pads]), utilisation=traj.utilisation,
+        load_factor=traj.load_factor, other_load_factor=traj.other_load_factor,
+        distributions=(opts.distribution, "passive" if opts.distribution == "minimax" else "minimax"),
+        limits=" and ".join(opts.limits),
         slip_spans=tuple((float(ev["t_start"]), float(ev["t_end"])) for ev in traj.slip_events()),
-        torque=traj.torque, torque_limits=tuple(float(v) for v in model.torque_limits),
+        torque=traj.torque, torque_limits=np.asarray(model.torque_limits_per_leg),
     )
 
 
