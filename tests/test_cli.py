@@ -503,7 +503,8 @@ def test_solve_out_of_reach_and_optimal(capsys):
     assert code == EXIT["ok"] and err == ""
     data = json.loads(out)
     assert data["status"] == "optimal"
-    np.testing.assert_allclose(data["pose"][:3], [0, 0, 0.08], atol=1e-9)
+    s = np.radians(30.0)  # (--pose is in the substrate frame of the default 30 deg incline: 8 cm along its normal)
+    np.testing.assert_allclose(data["pose"][:3], [-0.08 * np.sin(s), 0, 0.08 * np.cos(s)], atol=1e-9)
 
 
 # ---------------------------------------------------------------------------------------------------- models

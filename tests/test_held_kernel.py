@@ -168,7 +168,9 @@ def test_the_compiled_held_solve_is_the_python_one_for_other_terms(config, rng):
     for name in ("two planes", "tetrapod"):
         iterations, _ = compare(*cases()[name], random_targets(cases()[name][2], rng), CONFIGS[config])
         compiled += len(iterations)
-    assert compiled >= 5
+    # (far optimum: the solves end at the optimum on the joint limits, where most ticks need the nudged starts the
+    # kernel leaves to Python; before the solver's restart at the target many ended short of it, off the limits)
+    assert compiled >= (2 if config == "far optimum" else 5)
 
 
 def random_targets(T0, rng, n=40):

@@ -286,7 +286,7 @@ def test_cli_solve_exit_codes(capsys, tmp_path):
     contacts = tmp_path / "c.json"
     plane, T0, feet = stance(0.0)
     contacts.write_text(json.dumps({MODEL.leg_names[k]: feet[k].tolist() for k in (7, 5, 1, 3)}))
-    assert main(["solve", "--pose", *map(str, transform_to_pose(T0)), "--contacts", str(contacts)]) == 0
+    assert main(["solve", "--pose", *map(str, transform_to_pose(T0)), "--contacts", str(contacts), "--slope-deg", "0"]) == 0
     text = capsys.readouterr().out
     assert "status: optimal" in text and "R1   yes" in text and "L1   no" in text
     assert main(["solve", "--pose", "0.08", "0", "0.04", "0", "0", "0"]) == 3  # out of reach: the nearest pose

@@ -11,16 +11,37 @@ DESCRIPTION = (
 )
 
 
+#: What ``--pose`` means, in every subcommand that takes one (``solve``, ``statics``).
+POSE_HELP = ("body pose: position [m] and ZYZ angles [rad], in the substrate frame by default (the incline's, "
+             "origin at the world origin, x uphill, z along the surface normal: 0 0 h 0 0 0 is the body parallel to the "
+             "incline at height h over it; see --frame)")
+FRAME_HELP = "the frame of --pose: the incline's (see --pose), or the world's (z up)"
+SLOPE_HELP = "the incline under the feet: 0 floor, 90 wall, 180 ceiling"
+#: The incline when none is given [deg], in every subcommand.
+SLOPE_DEG = 30.0
+
+
+def add_pose(p, *, required: bool, help: str = POSE_HELP) -> None:
+    """``--pose``, ``--frame`` and ``--slope-deg``: one meaning in every subcommand."""
+    p.add_argument("--pose", type=float, nargs=6, required=required, metavar=("X", "Y", "Z", "PHI", "THETA", "PSI"), help=help)
+    p.add_argument("--frame", choices=["substrate", "world"], default="substrate", help=FRAME_HELP)
+    p.add_argument("--slope-deg", type=float, default=SLOPE_DEG, help=SLOPE_HELP)
+
+
+def pose_target(args, plane):
+    """``--pose`` as ``T_world_body`` (4x4) on ``plane`` (the incline of ``--slope-deg``)."""
+    from ..pose import pose_to_transform
+
+    target = pose_to_transform(args.pose)
+    return plane.frame() @ target if args.frame == "substrate" else target
+
+
 def add(sub, formatter) -> None:
     """The subcommand's arguments."""
     p = sub.add_parser("solve", help=HELP, description=DESCRIPTION, formatter_class=formatter)
-    p.add_argument("--pose", type=float, nargs=6, required=True, metavar=("X", "Y", "Z", "PHI", "THETA", "PSI"),
-                   help="target body pose: position [m] and ZYZ angles [rad]")
-    p.add_argument("--frame", choices=["world", "substrate"], default="world",
-                   help="the pose is in the world frame, or in the substrate's (x uphill, z normal)")
+    add_pose(p, required=True, help="the target " + POSE_HELP)
     p.add_argument("--contacts", metavar="FILE.json", help="stance legs: {\"L1\": [x, y, z], ...} world points [m]; "
                    "default every foot of the nominal stance")
-    p.add_argument("--slope-deg", type=float, default=0.0, help="substrate slope, 0 floor .. 90 wall .. 180 ceiling")
     from .common import add_model
 
     add_model(p)
@@ -34,7 +55,6 @@ def run(args) -> int:
 
     from ..kinematics import nominal_stance
     from ..optimize import Status, solve_body_pose
-    from ..pose import pose_to_transform
     from ..surfaces import Plane
     from .common import contacts_file, load_model, slope
     from .main import EXIT
@@ -43,9 +63,7 @@ def run(args) -> int:
     plane = Plane.incline(slope(args.slope_deg))
     T_nominal, feet_array = nominal_stance(model, plane)
     feet = contacts_file(args.contacts) if args.contacts else dict(zip(model.leg_names, feet_array))
-    target = pose_to_transform(args.pose)
-    if args.frame == "substrate":
-        target = plane.frame() @ target
+    target = pose_target(args, plane)
     result = solve_body_pose(model, target, feet, substrate=plane, q0=model.nominal_robot_q(), T0=T_nominal)
     code = {Status.OPTIMAL: EXIT["ok"], Status.TARGET_UNREACHABLE: EXIT["unreachable"], Status.INFEASIBLE: EXIT["infeasible"]}[result.status]
     infeasible = result.status is Status.INFEASIBLE
@@ -61,7 +79,8 @@ def run(args) -> int:
     if infeasible:
         print(f"spidersym: error: infeasible: no pose holds: {result.reason} (exit code {code})", file=sys.stderr)
     elif result.status is Status.TARGET_UNREACHABLE:
-        print(f"spidersym: error: target_unreachable: the target is out of reach; the nearest pose that holds every "
+        why = f" ({result.reason})" if result.reason else ""
+        print(f"spidersym: error: target_unreachable: the target is out of reach{why}; the nearest pose that holds every "
               f"constraint is printed (exit code {code})", file=sys.stderr)
     return code
 
@@ -85,4 +104,6 @@ def _table(model, result, head: str) -> str:
     out.append("active: " + (", ".join(result.active) if result.active else "none"))
     if result.status.value == "target_unreachable":
         out.append("the target is out of reach: this is the nearest pose that holds every constraint")
+        if result.reason:
+            out.append(f"why: {result.reason}")
     return "\n".join(out) + "\n"

@@ -10,14 +10,12 @@ HELP = "the statics of a stance: contact forces, pad utilisations, motor torques
 def add(sub, formatter) -> None:
     """The subcommand's arguments."""
     from .common import add_model, add_pad
+    from .solve import POSE_HELP, add_pose
 
     p = sub.add_parser("statics", help=HELP, description=HELP + ". The stance is the nominal one on the incline (all feet, or "
                        "--legs), the body optionally moved to --pose first (as spidersym solve).", formatter_class=formatter)
-    p.add_argument("--slope-deg", type=float, default=30.0, help="the incline: 0 floor, 90 wall, 180 ceiling")
+    add_pose(p, required=False, help="move the body to this pose first (as spidersym solve): " + POSE_HELP)
     p.add_argument("--legs", metavar="L1,L2,...", help="the stance legs (default every leg); e.g. R1,R3,L2,L4 for a tetrapod")
-    p.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "PHI", "THETA", "PSI"),
-                   help="move the body to this pose first: position [m] and ZYZ angles [rad]")
-    p.add_argument("--frame", choices=["world", "substrate"], default="substrate", help="the frame of --pose")
     p.add_argument("--contacts", metavar="FILE.json", help="stance feet {\"L1\": [x, y, z], ...} world points [m] (instead of --legs)")
     add_pad(p)
     add_model(p)
@@ -63,11 +61,11 @@ def run(args) -> int:
 
     from ..kinematics import nominal_stance
     from ..optimize import Status, solve_body_pose
-    from ..pose import pose_to_transform
     from ..statics import solve_contact_forces
     from ..surfaces import Plane
     from .common import load_model, pad_from, slope
     from .main import EXIT
+    from .solve import pose_target
 
     model = load_model(args.model)
     plane = Plane.incline(slope(args.slope_deg))
@@ -75,9 +73,7 @@ def run(args) -> int:
     contacts = _stance(args, model, feet)
     Q = model.nominal_robot_q()
     if args.pose is not None or args.contacts:
-        target = T if args.pose is None else pose_to_transform(args.pose)
-        if args.pose is not None and args.frame == "substrate":
-            target = plane.frame() @ target
+        target = T if args.pose is None else pose_target(args, plane)
         res = solve_body_pose(model, target, contacts, substrate=plane, q0=Q, T0=T)
         if res.status is Status.INFEASIBLE:
             print(f"spidersym: error: no pose holds this stance: {res.reason}", file=sys.stderr)

@@ -42,7 +42,8 @@ class BodyPoseResult:
         iterations: SQP iterations (QPs solved).
         solve_time: wall time [s].
         problem: the validated problem.
-        reason: why it is infeasible (empty otherwise).
+        reason: why it is infeasible, or what keeps the target out of reach (for target_unreachable: the joint
+            limit, window or reach that binds at the target, leg by leg); empty when optimal.
 
     ``residuals``, ``active`` and ``forces`` are computed on first access.
     """
@@ -77,7 +78,7 @@ class BodyPoseResult:
             "target_orientation": float(np.linalg.norm(e[3:])),
             "foot": float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d), initial=0.0))),
             "approach_window": max(window, 0.0),
-            "joint_limits": float(max(-model.limit_margin(self.q).min(), 0.0)),
+            "joint_limits": float(max(-model.limit_margin(self.q).min(), 0.0)) + 0.0,  # (+ 0.0: no -0.0)
         }
 
     @cached_property

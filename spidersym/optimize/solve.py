@@ -21,7 +21,7 @@ from ..model import SpiderModel
 from ..pose import difference
 from ..stance import Stance
 from ..surfaces import Surface
-from .held import solve_held
+from .held import held_state, solve_held
 from .linearization import linearize
 from .osqp_session import QPWorkspace
 from .problem import BodyPoseProblem
@@ -29,6 +29,7 @@ from .qp import check_solver
 from .result import BodyPoseResult, Status
 from .sqp import TARGET_TOL, sqp
 from .start import feasible_start, warm_start
+from .target_scan import TargetScan, scan_target
 from .terms import Limit, Term
 
 __all__ = ["solve_body_pose", "solve_problem", "solver_options", "check_iterations", "result_of", "NEAR", "PRIORITY",
@@ -89,8 +90,12 @@ def solve_problem(problem: BodyPoseProblem, *, T0: ArrayLike | None = None, solv
     st = problem.stance
     init = warm_start(problem, T0) or feasible_start(problem, T0)
     if init is None:
+        scan = scan_target(problem)
+        if scan.ok:  # (the target itself holds the stance, at angles the few of feasible_start missed)
+            return _from_target(problem, scan, 0, start, solver=solver, options=opts, max_iter=max_iter, reduced=reduced)
         T, Q = problem.T_target, np.array(problem.swing_rest)
-        reason = "no body pose holds every stance foot on its point inside the joint limits and the approach window"
+        reason = ("no body pose holds every stance foot on its point inside the joint limits and the approach window "
+                  f"({scan.certificate(problem)})")
         return result_of(problem, Status.INFEASIBLE, T, Q, linearize(problem, T, Q).beta, st.candidates, 0, start, reason)
     T, Q, candidates = init[:3]
     held_start = init[3] if len(init) > 3 else None
@@ -114,8 +119,53 @@ def solve_problem(problem: BodyPoseProblem, *, T0: ArrayLike | None = None, solv
             T, Q, it2, _, lin = sqp(held, T, Q, candidates, target_tol=-1.0, **run)
             iterations += it2
     lin = linearize(problem, T, Q)
-    status = Status.OPTIMAL if np.max(np.abs(lin.error)) <= target_tol else Status.TARGET_UNREACHABLE
-    return result_of(problem, status, T, Q, lin.beta, candidates, iterations, start)
+    if np.max(np.abs(lin.error)) <= target_tol:
+        return result_of(problem, Status.OPTIMAL, T, Q, lin.beta, candidates, iterations, start)
+    return _unreachable(problem, T, Q, lin.beta, candidates, iterations, start, solver=solver, options=opts,
+                        max_iter=max_iter, target_tol=target_tol, reduced=reduced)
+
+
+def _unreachable(problem: BodyPoseProblem, T, Q, beta, candidates, iterations: int, start: float, *, solver: str,
+                 options: dict, max_iter: int, target_tol: float, reduced: bool) -> BodyPoseResult:
+    """The SQP stopped short of the target: the target itself where :func:`scan_target` finds that it holds the
+    stance (the restart, in the iterations of ``max_iter`` left), else the nearest pose found, its reason the
+    limit that binds at the target."""
+    scan = scan_target(problem)
+    if scan.ok and problem.target_first and iterations < max_iter:
+        out = _from_target(problem, scan, iterations, start, solver=solver, options=options,
+                           max_iter=max_iter - iterations, reduced=reduced)
+        if out.status is Status.OPTIMAL and np.max(np.abs(difference(problem.T_target, out.T_world_body))) <= target_tol:
+            return out
+        reason = out.reason or "the target holds every stance foot, but the solve from there did not converge"
+    elif scan.ok and problem.target_first:
+        reason = f"the target holds every stance foot, but the {max_iter} iterations of max_iter ended first"
+    elif scan.ok:
+        reason = "the target holds every stance foot; a term competing with the target keeps the solution from it"
+    else:
+        reason = scan.certificate(problem)
+    return result_of(problem, Status.TARGET_UNREACHABLE, T, Q, beta, candidates, iterations, start, reason)
+
+
+def _from_target(problem: BodyPoseProblem, scan: TargetScan, iterations: int, start: float, *, solver: str,
+                 options: dict, max_iter: int, reduced: bool) -> BodyPoseResult:
+    """The solve restarted at the target, each stance leg at its angle and candidate of ``scan``: the held QP (or
+    the SQP with the target held) resolves the redundancy."""
+    st = problem.stance
+    held = problem.held()
+    Q = np.array(problem.swing_rest)
+    Q[st.rows] = scan.q
+    candidates = scan.candidates
+    if reduced and held.held_form:
+        state = held_state(held, scan.q)
+        out = None if state is None else solve_held(held, scan.q, candidates, start=state, max_iter=max_iter,
+                                                    solver=solver, options=options)
+        if out is not None:
+            Q, beta, it = out
+            return result_of(problem, Status.OPTIMAL, problem.T_target, Q, beta, candidates, iterations + it, start)
+    T, Q, it, _, lin = sqp(held, problem.T_target, Q, candidates, target_tol=-1.0, solver=solver, options=options,
+                           max_iter=max_iter)
+    status = Status.OPTIMAL if np.max(np.abs(lin.error)) <= TARGET_TOL else Status.TARGET_UNREACHABLE
+    return result_of(problem, status, T, Q, lin.beta, candidates, iterations + it, start)
 
 
 def solve_body_pose(

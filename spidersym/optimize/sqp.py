@@ -5,7 +5,8 @@ of its terms (:func:`~spidersym.optimize.qp.build_qp`) and solves it (OSQP throu
 kept-up :class:`~spidersym.optimize.osqp_session.QPWorkspace`). The step is then made exact: the body moves by
 the QP's tangent increment, and every stance leg is put back on its contact point by the closed-form contact IK
 at the QP's predicted approach angle made admissible (clipped into the window), on the leg's own candidate (no
-knee flips). A step whose exact joints leave their limits is halved, the trust region with it.
+knee flips). A step whose exact joints leave their limits is halved, the trust region with it; cut back below
+:data:`MIN_TRUST`, the iterations stop.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
     from .osqp_session import QPWorkspace
     from .problem import BodyPoseProblem
 
-__all__ = ["project", "sqp", "STEP_TOL", "CONVERGED_STEP", "TARGET_TOL"]
+__all__ = ["project", "sqp", "STEP_TOL", "CONVERGED_STEP", "TARGET_TOL", "MIN_TRUST"]
 
 #: An SQP step below this [m, rad] ends the iterations (the QP's own accuracy is ~1e-9).
 STEP_TOL = 1e-9
@@ -31,6 +32,9 @@ STEP_TOL = 1e-9
 CONVERGED_STEP = 1e-6
 #: Target residual [m, rad] below which a pose counts as met.
 TARGET_TOL = 1e-7
+#: A step cut back by the halvings below this fraction of the trust region ends the iterations (stalled: the
+#: caller restarts, :func:`~spidersym.optimize.target_scan.scan_target`).
+MIN_TRUST = 1e-3
 
 Array = NDArray[np.float64]
 
@@ -98,6 +102,8 @@ def sqp(problem: BodyPoseProblem, T: Array, Q: Array, candidates: NDArray[np.int
             xi, dq, dbeta = xi * 0.5, dq * 0.5, dbeta * 0.5
             trust *= 0.5
         if not accepted:
+            break
+        if trust < MIN_TRUST:  # (steps this much cut back crawl along a limit the linearisation misses: stalled)
             break
         trust = min(1.0, trust * 2.0)
         Q_new = np.clip(Q + dq, model.lower, model.upper)
