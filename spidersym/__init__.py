@@ -21,6 +21,7 @@ _WHERE = {
     **{name: ".model" for name in ("GROUP_A", "GROUP_B", "JOINT_NAMES", "LEG_NAMES", "SpiderModel")},
     **{name: ".pose" for name in ("matrix_to_zyz", "pose_to_transform", "transform_to_pose", "zyz_to_matrix")},
     "Plane": ".surfaces", "Surface": ".surfaces", "Cylinder": ".surfaces", "Terrain": ".surfaces",
+    "Trajectory": ".gait", "load": ".gait",
 }
 
 
@@ -49,6 +50,7 @@ if TYPE_CHECKING:
         UnreachableError,
         ValidationError,
     )
+    from .gait import Trajectory, load
     from .kinematics import Branch, ContactSolution, Pitch
     from .model import GROUP_A, GROUP_B, JOINT_NAMES, LEG_NAMES, SpiderModel
     from .pose import matrix_to_zyz, pose_to_transform, transform_to_pose, zyz_to_matrix
@@ -75,9 +77,11 @@ __all__ = [
     "SpiderSymWarning",
     "Surface",
     "Terrain",
+    "Trajectory",
     "UnknownLegError",
     "UnreachableError",
     "ValidationError",
+    "load",
     "default_backend",
     "matrix_to_zyz",
     "pose_to_transform",

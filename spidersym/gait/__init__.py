@@ -6,12 +6,13 @@ from .paths import BodyPath, CylinderPath, PlanePath, ProfilePath
 from .plan import GaitError, GaitPlan, PlanSamples
 from .posture import POSTURES, Posture, best_posture
 from .run import default_gait, estimate_bytes, max_bytes, walk
-from .schedule import GAITS, ContactSchedule, Phase, schedule
-from .trajectory import Trajectory
+from .schedule import GAITS, MIN_SUPPORT, ContactSchedule, Phase, schedule, walkable
+from .trajectory import Trajectory, load
 from .walk import simulate
 
 __all__ = [
     "GAITS",
+    "MIN_SUPPORT",
     "POSTURES",
     "Posture",
     "best_posture",
@@ -28,8 +29,10 @@ __all__ = [
     "Trajectory",
     "default_gait",
     "estimate_bytes",
+    "load",
     "max_bytes",
     "schedule",
     "simulate",
     "walk",
+    "walkable",
 ]

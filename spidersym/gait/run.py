@@ -20,7 +20,7 @@ from .params import GaitParams
 from .paths import ProfilePath
 from .plan import GaitError, GaitPlan, stance_radius
 from .route import MAX_AUTO_CYCLES, route
-from .schedule import Phase, schedule
+from .schedule import Phase, default_gait, schedule
 from .trajectory import Trajectory
 from .walker import run_plan
 
@@ -48,11 +48,6 @@ def estimate_bytes(ticks: int, n_legs: int) -> int:
     """A run's peak memory [bytes]: about 2.6 KB per tick and leg (the plan's samples, every IK branch of the swing
     legs, the trajectory and its statics)."""
     return int(ticks) * (600 + 2600 * int(n_legs))
-
-
-def default_gait(n_legs: int) -> str:
-    """The alternating gait's name: ``tetrapod`` for eight legs, ``tripod`` for six, else ``alternating``."""
-    return {8: "tetrapod", 6: "tripod"}.get(n_legs, "alternating")
 
 
 def check_run(slope, dt, cycles, turn) -> tuple[float, float, float]:

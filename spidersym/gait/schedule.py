@@ -11,6 +11,10 @@ contact (supporting, or detaching) except in its own slot's return and attach, s
   leg, :func:`spidersym.model.alternating_groups`); any even number of legs has this alternating gait.
 - ``wave``: one leg at a time, back to front on the left, then on the right (metachronal): n - 1 feet down.
 - ``ripple``: two non-adjacent legs at a time, one on each side (n/2 slots).
+
+A body stands on no fewer than :data:`MIN_SUPPORT` feet, so a gait needs that many down while its largest group
+swings: the alternating gaits need six legs or more, ripple five, wave four. The default gait
+(:func:`default_gait`) is the alternating one where the model can walk it, else wave.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from numpy.typing import NDArray
 from ..errors import ValidationError
 from ..model import alternating_groups
 
-__all__ = ["Phase", "ContactSchedule", "GAITS", "schedule"]
+__all__ = ["Phase", "ContactSchedule", "GAITS", "MIN_SUPPORT", "schedule", "default_gait", "walkable"]
 
 
 class Phase(Enum):
@@ -45,6 +49,8 @@ class Phase(Enum):
 
 #: The schedules by name.
 GAITS = ("tetrapod", "tripod", "alternating", "wave", "ripple")
+#: The fewest feet a body stands on (three points make a support plane).
+MIN_SUPPORT = 3
 
 
 @dataclass(frozen=True)
@@ -88,21 +94,55 @@ def _adjacent(a: int, b: int, n: int) -> bool:
     return (a - b) % n in (1, n - 1)
 
 
+def _alternating(n_legs: int) -> str:
+    return {8: "tetrapod", 6: "tripod"}.get(n_legs, "alternating")
+
+
+def walkable(n_legs: int) -> tuple[str, ...]:
+    """The gaits of :data:`GAITS` a model of ``n_legs`` legs can walk (at least :data:`MIN_SUPPORT` feet down)."""
+    return tuple(name for name in GAITS if name in (_alternating(n_legs), "alternating", "wave", "ripple")
+                 and _build(name, n_legs).min_contact() >= MIN_SUPPORT)
+
+
+def default_gait(n_legs: int) -> str:
+    """The default gait of ``n_legs`` legs: the alternating one (``tetrapod`` for eight, ``tripod`` for six, else
+    ``alternating``) where it keeps :data:`MIN_SUPPORT` feet down (six legs or more), else ``wave``."""
+    name = _alternating(n_legs)
+    return name if n_legs // 2 >= MIN_SUPPORT else "wave"
+
+
 def schedule(name: str, n_legs: int) -> ContactSchedule:
     """The contact schedule called ``name`` (one of :data:`GAITS`) for ``n_legs`` legs.
 
     Raises:
         ValidationError: an unknown name, or a gait this number of legs cannot walk (``tetrapod`` needs 8 legs,
-            ``tripod`` 6).
+            ``tripod`` 6; and every gait :data:`MIN_SUPPORT` feet down while its largest group swings).
     """
     if name not in GAITS:
         raise ValidationError(f"unknown gait {name!r}; valid gaits are {', '.join(GAITS)}")
+    need = {"tetrapod": 8, "tripod": 6}.get(name)
+    if need is not None and n_legs != need:
+        raise ValidationError(f"the {name} gait needs {need} legs, this model has {n_legs}: {_advice(n_legs)}")
+    out = _build(name, n_legs)
+    lifted = max(len(s) for s in out.slots)
+    if out.min_contact() < MIN_SUPPORT:
+        raise ValidationError(
+            f"the {name} gait lifts {lifted} of this model's {n_legs} legs at once, leaving {out.min_contact()} feet "
+            f"down; the body needs at least {MIN_SUPPORT} to stand on: {_advice(n_legs)}")
+    return out
+
+
+def _advice(n_legs: int) -> str:
+    ok = walkable(n_legs)
+    if not ok:
+        return f"no gait walks on {n_legs} legs"
+    return f"use --gait {ok[0]} (gait={ok[0]!r})" + (f", or {', '.join(ok[1:])}" if len(ok) > 1 else "")
+
+
+def _build(name: str, n_legs: int) -> ContactSchedule:
+    """The schedule ``name`` of ``n_legs`` legs, unchecked for its support."""
     half = n_legs // 2
     if name in ("tetrapod", "tripod", "alternating"):
-        need = {"tetrapod": 8, "tripod": 6}.get(name)
-        if need is not None and n_legs != need:
-            other = {8: "tetrapod", 6: "tripod"}.get(n_legs, "alternating")
-            raise ValidationError(f"the {name} gait needs {need} legs, this model has {n_legs} (its alternating gait is {other!r})")
         a, b = alternating_groups(n_legs)
         return ContactSchedule(name, (b, a), n_legs)
     # left legs back to front (L(n/2) .. L1), then right legs back to front (R(n/2) .. R1)

@@ -1,26 +1,35 @@
-"""A simulated walk: every tick's pose, joints, contacts, feet and statics."""
+"""A simulated walk: every tick's pose, joints, contacts, feet and statics; read back from a run's folder
+(:func:`load`) and as a table (:meth:`Trajectory.to_pandas`)."""
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import zipfile
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..defaults import TIE
+from ..errors import ValidationError
 from ..model import SpiderModel
 from ..stance import Stance
 from ..statics import Pad
-from ..surfaces import Surface
+from ..surfaces import Cylinder, Plane, Surface, Terrain
 from .plan import GaitPlan
+from .schedule import Phase
 from .swing import true_runs
 
 if TYPE_CHECKING:
+    import pandas
+
     from .posture import Posture
 
-__all__ = ["Trajectory"]
+__all__ = ["Trajectory", "load"]
 
 Array = NDArray[np.float64]
 
@@ -39,8 +48,9 @@ class Trajectory:
         force: (T, n, 3) the surface's force on each foot, world frame [N]; torque: (T, n, 4) motor torques [N m]
             (:mod:`spidersym.statics`); utilisation: (T, n); load_factor: (T,) (inf where nothing limits it);
             com: (T, 3) centre of mass, world [m]; binding: (T,) the binding ``(leg, limit)`` or ``None``.
-        surface: the surface walked on; model: the model; pads: the pad(s); plan: the plan; posture: the posture
-            chosen to hold on (``simulate(posture="hold")``), ``None`` for the nominal one.
+        surface: the surface walked on; model: the model; pads: the pad(s); plan: the plan (``None`` for a run
+            read back by :func:`load`: its files hold the walk, not its plan); posture: the posture chosen to hold
+            on (``simulate(posture="hold")``), ``None`` for the nominal one.
     """
 
     t: Array
@@ -63,8 +73,49 @@ class Trajectory:
     surface: Surface
     model: SpiderModel
     pads: Pad | dict
-    plan: GaitPlan = field(repr=False)
+    plan: GaitPlan | None = field(repr=False)
     posture: Posture | None = None
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike[str]) -> Trajectory:
+        """The run written into ``folder`` (``simulate --out``, :func:`~spidersym.gait.outputs.write_outputs`):
+        :func:`load`."""
+        return load(folder)
+
+    def to_pandas(self) -> pandas.DataFrame:
+        """One row per tick and leg (tick-major, legs in the model's order), the units in the column names: the
+        tick, ``t_s``, ``leg``, ``phase`` (its name), ``contact``, the joints ``theta1_rad`` .. ``theta4_rad``, the
+        foot ``foot_x_m`` .., ``approach_rad``, the ``normal_x`` .., ``surface_id``, the surface's force on the foot
+        ``force_x_N`` .. and its ``force_normal_N``, ``force_shear_N``, the motor torques ``tau1_Nm`` .., the pad's
+        ``utilisation``; and the tick's body pose ``body_x_m`` .. ``body_psi_rad`` (ZYZ), ``com_x_m`` ..,
+        ``load_factor`` and ``solver_status``. Needs pandas (the ``sweep`` extra)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Trajectory.to_pandas needs pandas: pip install 'spidersym[sweep]' (or pip install pandas)") from None
+        T, n = self.contact.shape
+        per_tick = lambda a: np.repeat(a, n)  # noqa: E731
+        cols: dict[str, object] = {"tick": per_tick(np.arange(T)), "t_s": per_tick(self.t),
+                                   "leg": np.tile(np.array(self.model.leg_names), T)}
+        names = {p.code: p.name.lower() for p in Phase}
+        cols["phase"] = pd.Categorical([names.get(int(c), str(int(c))) for c in self.phase.reshape(-1)],
+                                       categories=list(names.values()))
+        cols["contact"] = self.contact.reshape(-1)
+        cols.update({f"theta{j + 1}_rad": self.q[..., j].reshape(-1) for j in range(4)})
+        cols.update({f"foot_{a}_m": self.foot[..., i].reshape(-1) for i, a in enumerate("xyz")})
+        cols["approach_rad"] = self.approach.reshape(-1)
+        cols.update({f"normal_{a}": self.normal[..., i].reshape(-1) for i, a in enumerate("xyz")})
+        cols["surface_id"] = self.surface_id.reshape(-1)
+        cols.update({f"force_{a}_N": self.force[..., i].reshape(-1) for i, a in enumerate("xyz")})
+        cols["force_normal_N"], cols["force_shear_N"] = self.force_normal.reshape(-1), self.force_shear.reshape(-1)
+        cols.update({f"tau{j + 1}_Nm": self.torque[..., j].reshape(-1) for j in range(4)})
+        cols["utilisation"] = self.utilisation.reshape(-1)
+        body = ("x_m", "y_m", "z_m", "phi_rad", "theta_rad", "psi_rad")
+        cols.update({f"body_{name}": per_tick(self.pose[:, i]) for i, name in enumerate(body)})
+        cols.update({f"com_{a}_m": per_tick(self.com[:, i]) for i, a in enumerate("xyz")})
+        cols["load_factor"] = per_tick(self.load_factor)
+        cols["solver_status"] = per_tick(np.array(self.solver_status, dtype=object))
+        return pd.DataFrame(cols)
 
     def stances(self) -> list[Stance]:
         """Every tick's supporting feet as a :class:`~spidersym.stance.Stance` (world points and normals), one object
@@ -145,3 +196,79 @@ def _lowest(lf: Array) -> int:
     """The tick of the smallest load factor of ``lf (T,)``: the first within :data:`TIE` (relative) of it."""
     low = float(lf.min())
     return int(np.argmax(lf <= low + TIE * abs(low))) if math.isfinite(low) else int(np.argmin(lf))
+
+
+#: The arrays of ``trajectory.npz`` and their shapes after the tick count T (``n``: the legs).
+_ARRAYS = {"t": (), "T_world_body": (4, 4), "pose": (6,), "q": ("n", 4), "contact": ("n",), "foot": ("n", 3),
+           "approach": ("n",), "phase": ("n",), "normal": ("n", 3), "surface": ("n",), "force": ("n", 3),
+           "torque": ("n", 4), "utilisation": ("n",), "load_factor": (), "com": (3,)}
+
+
+def load(folder: str | os.PathLike[str]) -> Trajectory:
+    """The :class:`Trajectory` of a run's output folder (``spidersym simulate --out FOLDER``): its
+    ``trajectory.npz`` (the arrays, the model) and ``summary.json`` (the surface, the pads, the posture). The
+    plan is not kept (``plan`` is ``None``). A folder written before the per-tick solver statuses and binding
+    feet were saved gives the statuses where the summary's counts name one for every tick (else ``"unknown"``)
+    and no binding foot.
+
+    Raises:
+        ValidationError: the folder holds no run, or its files are not those a run writes.
+    """
+    path = Path(folder)
+    for name in ("trajectory.npz", "summary.json"):
+        if not (path / name).is_file():
+            raise ValidationError(f"{str(folder)!r} holds no {name}: give the output folder of a run (spidersym simulate --out)")
+    try:
+        with np.load(path / "trajectory.npz", allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        info = json.loads((path / "summary.json").read_text())
+        model = SpiderModel.from_dict(json.loads(str(arrays["model"])))
+        surface, pads = _surface(info["terrain"]), _pads(info["statics"]["pad"])
+    except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as e:
+        raise ValidationError(f"{str(folder)!r} is not a run's output folder spidersym can read ({type(e).__name__}: {e})") from None
+    ticks = len(arrays.get("t", ()))
+    for key, tail in _ARRAYS.items():
+        shape = (ticks, *(model.n_legs if d == "n" else d for d in tail))
+        if key not in arrays or arrays[key].shape != shape:
+            got = arrays[key].shape if key in arrays else "missing"
+            raise ValidationError(f"{str(folder)!r}: trajectory.npz's {key} must have shape {shape}, got {got}")
+    status = arrays["solver_status"].tolist() if "solver_status" in arrays else _statuses(info, ticks)
+    binding = [None if not leg else (leg, limit) for leg, limit in arrays["binding"].tolist()] if "binding" in arrays \
+        else [None] * ticks
+    a = arrays
+    return Trajectory(a["t"], a["T_world_body"], a["pose"], a["q"], a["contact"], a["foot"], a["approach"], a["phase"],
+                      a["normal"], a["surface"], status, a["force"], a["torque"], a["utilisation"], a["load_factor"],
+                      a["com"], binding, surface, model, pads, None, _posture(info.get("posture")))
+
+
+def _surface(d: dict) -> Surface:
+    """The surface of its :meth:`~spidersym.surfaces.Surface.describe`."""
+    kind = d["type"]
+    if kind == "Plane":
+        return Plane(tuple(d["point"]), tuple(d["normal"]))
+    if kind == "Cylinder":
+        return Cylinder(tuple(d["point"]), tuple(d["axis"]), float(d["radius"]))
+    if kind == "Terrain":
+        return Terrain(tuple(tuple(p) for p in d["profile"]))
+    raise ValueError(f"unknown surface type {kind!r}")
+
+
+def _pads(d: dict) -> Pad | dict:
+    """The pad, or the pads by leg name, of the summary's ``statics.pad``."""
+    if "pull_off" in d:
+        return Pad(**d)
+    return {leg: Pad(**v) for leg, v in d.items()}
+
+
+def _posture(d: dict | None):
+    from .posture import Posture
+
+    if not d or d.get("kind") != "hold":
+        return None
+    return Posture(float(d["height_m"]), tuple(d["offset_m"]), float(d["probe_min_load_factor"]),
+                   float(d["probe_min_load_factor_nominal"]), int(d["probes"]))
+
+
+def _statuses(info: dict, ticks: int) -> list[str]:
+    counts = info.get("body_solver_status", {})
+    return [next(iter(counts))] * ticks if len(counts) == 1 else ["unknown"] * ticks

@@ -74,12 +74,15 @@ def job_inputs(traj: Trajectory, jobs: Sequence[FigureJob]) -> list[Any]:
 
 
 def save_trajectory(traj: Trajectory, path: str | os.PathLike[str]) -> None:
-    """``trajectory.npz``: every tick's arrays (see :class:`~spidersym.gait.Trajectory`) and the model as JSON."""
+    """``trajectory.npz``: every tick's arrays (see :class:`~spidersym.gait.Trajectory`; ``binding`` (T, 2) leg and
+    limit, empty strings where nothing binds) and the model as JSON (:meth:`Trajectory.load` reads it back)."""
     np.savez_compressed(
         path,
         t=traj.t, T_world_body=traj.T_world_body, pose=traj.pose, q=traj.q, contact=traj.contact, foot=traj.foot,
         approach=traj.approach, phase=traj.phase, normal=traj.normal, surface=traj.surface_id, force=traj.force,
         torque=traj.torque, utilisation=traj.utilisation, load_factor=traj.load_factor, com=traj.com,
+        solver_status=np.array(traj.solver_status, dtype=str).reshape(-1),
+        binding=np.array([("", "") if b is None else (str(b[0]), str(b[1])) for b in traj.binding], dtype=str).reshape(-1, 2),
         model=np.array(json.dumps(traj.model.to_dict())),
     )
 
