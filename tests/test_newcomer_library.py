@@ -2,6 +2,8 @@
 errors give advice the command line can follow, and a run's folder reads back as a Trajectory and a table."""
 
 import json
+import re
+import shutil
 import sys
 
 import numpy as np
@@ -140,3 +142,67 @@ def test_a_run_on_a_floor_reads_back_too(tmp_path):
     back = spidersym.load(write_outputs(traj, tmp_path / "floor", figures=False))
     assert back.binding == traj.binding and isinstance(back.surface, Plane)
     np.testing.assert_array_equal(back.load_factor, traj.load_factor)
+
+
+def simulate_options(capsys) -> set[str]:
+    """The options ``simulate --help`` lists."""
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    return set(re.findall(r"^\s+(--[a-z-]+)", capsys.readouterr().out, flags=re.M))
+
+
+def fails(tmp_path, capsys, *args) -> str:
+    """The one error line of ``simulate ARGS`` (exit 2, nothing written); each option it advises is one of
+    simulate's."""
+    code = main(["simulate", *args, "--cycles", "1", "--dt", "0.05", "--out", str(tmp_path / "run"), "--quiet", "--no-figures"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("spidersym: error:"), err
+    assert not (tmp_path / "run").exists()
+    assert set(re.findall(r"--[a-z-]+", err)) <= simulate_options(capsys) and "--stance-radius" in simulate_options(capsys), err
+    return err
+
+
+def runs(tmp_path, capsys, *args) -> bool:
+    code = main(["simulate", *args, "--cycles", "1", "--dt", "0.05", "--out", str(tmp_path / "ok"), "--quiet", "--no-figures"])
+    capsys.readouterr()
+    shutil.rmtree(tmp_path / "ok", ignore_errors=True)
+    return code == 0
+
+
+def test_a_body_too_high_is_told_the_heights_that_reach(tmp_path, capsys):
+    """``--height 1``: no stride or stance radius helps; the advice is the heights that reach, and its top one walks."""
+    err = fails(tmp_path, capsys, "--height", "1")
+    assert "stance_radius" not in err and "--stride" not in err and "--stance-radius" not in err
+    top = float(re.search(r"--height [\d.]+\.\.([\d.]+) m", err).group(1))
+    assert 0.041 < top < 0.2
+    assert runs(tmp_path, capsys, "--height", str(top))
+
+
+def test_a_stride_too_long_is_told_a_stride_that_reaches(tmp_path, capsys):
+    """``--stride 0.2``: the advised stride clears every foothold; what fails after it (the detach, at this
+    stride) advises a smaller stride again, never an option the CLI does not have."""
+    err = fails(tmp_path, capsys, "--stride", "0.2")
+    stride = float(re.search(r"--stride at most about ([\d.]+) m", err).group(1))
+    assert 0.03 < stride < 0.2
+    code = main(["simulate", "--stride", str(stride), "--cycles", "1", "--dt", "0.05", "--out", str(tmp_path / "s"),
+                 "--quiet", "--no-figures"])
+    err = capsys.readouterr().err
+    assert code == 0 or ("foothold" not in err and "--stride" in err and "detach angle" not in err)
+
+
+def test_a_detach_out_of_reach_names_options_the_cli_has(tmp_path, capsys):
+    err = fails(tmp_path, capsys, "--height", "0.09")
+    assert "--height nearer the nominal" in err and "detach angle" not in err and "lift (now" not in err
+
+
+def test_stance_radius_on_the_command_line_is_the_gait_parameter(tmp_path, capsys):
+    from spidersym.gait import GaitParams
+
+    assert main(["simulate", "--stance-radius", "0.15", "--cycles", "1", "--dt", "0.05", "--out", str(tmp_path / "r"),
+                 "--quiet", "--no-figures"]) == 0
+    capsys.readouterr()
+    cli = spidersym.load(tmp_path / "r")
+    lib = simulate(SpiderModel.default(), slope=np.radians(30.0), cycles=1, dt=0.05, params=GaitParams(stance_radius=0.15))
+    default = simulate(SpiderModel.default(), slope=np.radians(30.0), cycles=1, dt=0.05)
+    np.testing.assert_allclose(cli.foot, lib.foot, atol=1e-12)
+    assert not np.allclose(cli.foot, default.foot, atol=1e-3)

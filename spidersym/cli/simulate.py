@@ -29,7 +29,8 @@ def add(sub, formatter) -> None:
     p.add_argument("--radius", type=float, metavar="M", help="with --terrain cylinder: the pole's radius [m]")
     p.add_argument("--axis-slope-deg", type=float, metavar="DEG", help="with --terrain cylinder: the axis' slope [deg]; "
                    "default 90 (vertical)")
-    p.add_argument("--gait", help="tetrapod (8 legs), tripod (6), alternating, wave, ripple; default the model's alternating gait")
+    p.add_argument("--gait", help="tetrapod (8 legs), tripod (6), alternating, wave, ripple; default the model's alternating gait "
+                   "(wave for 4 legs: three feet down)")
     p.add_argument("--cycles", type=int, help="cycles of the gait (a tetrapod's fundamental steps); default 3, on a corner as many as "
                    "bring every foot onto the wall (not with --target or --waypoints)")
     p.add_argument("--direction-deg", type=float, help="direction of motion in the incline's plane, from uphill towards y_W; default 0 "
@@ -42,6 +43,8 @@ def add(sub, formatter) -> None:
     p.add_argument("--stride", type=float, default=0.03, help="body advance per cycle [m]")
     p.add_argument("--slot-time", type=float, default=1.0, help="duration of one group's detach, return and attach [s]")
     p.add_argument("--height", type=float, help="body height over the surface [m]; default the nominal posture's")
+    p.add_argument("--stance-radius", type=float, metavar="M", help="the footholds' distance from the body centre in the "
+                   "surface's plane [m]; default 0.923 of the way from the hip to the nominal foot")
     p.add_argument("--posture", choices=("nominal", "hold"), default="nominal", help="the body's posture: nominal (its "
                    "height and no offset), or hold: the height and offset that maximise the worst tick's load factor, "
                    "searched by some tens of probe walks first (a few seconds)")
@@ -141,7 +144,7 @@ def run(args) -> int:
             from ..gait import GaitParams, simulate  # (imported under the display: it shows at once that work began)
             from ..gait.outputs import summary, write_outputs
 
-            params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height,
+            params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height, stance_radius=args.stance_radius,
                                 preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
             traj = simulate(
                 model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),

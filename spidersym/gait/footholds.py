@@ -7,7 +7,9 @@ cannot be held through the support interval (near a terrain edge, on a thin pole
 grid around it that can be is taken (:func:`settle`): a foothold is *held* when the leg reaches it at the body's
 planned poses through its support interval, each at some approach angle of the support window, with
 the metatarsus pitched out and the joints inside their limits (at five poses from touch-down to lift-off), and
-where the leg lifts off it again, along the detach ramp and its hold until lift-off too.
+where the leg lifts off it again, along the detach ramp and its hold until lift-off too. Where a foothold
+cannot be reached, :func:`advice` says which one change of the body height, the stride or the stance radius
+(each a ``simulate`` option) would reach it.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from ..backends import Backend
 from ..model import SpiderModel
 from ..surfaces import Surface, contact_rotation
 
-__all__ = ["GRIDS", "stance_points", "reaches", "reachable", "settle", "touchdown"]
+__all__ = ["GRIDS", "stance_points", "reaches", "reachable", "settle", "touchdown", "advice", "gentler"]
 
 Array = NDArray[np.float64]
 
@@ -156,3 +158,56 @@ def _score(model, backend, surface, leg, cand: Array, support: Array, betas: Arr
         poses = np.tile(down[2], (len(idx), 1, 1))
         held[idx] = reachable(model, backend, leg, poses, pts, betas, surface).any(axis=1).reshape(len(idx), 3).all(axis=1)
     return np.where(held, ok.sum(axis=(1, 2)), 0)
+
+
+#: The body heights [m], stride fractions and stance radii [m] :func:`advice` tries.
+_HEIGHTS = np.arange(0.005, 0.2001, 0.001)
+_STRIDES = np.linspace(0.0, 1.0, 51)[:-1]
+_RADII = np.arange(0.05, 0.3001, 0.0025)
+
+
+def advice(model: SpiderModel, backend: Backend, surface: Surface, feet: list[tuple[int, Array, Array]], betas: Array, *,
+           height: float, stride: float, radius: float) -> str:
+    """Which one change would let every ``(leg, body (4, 4), point (3,))`` of ``feet`` reach its foothold [m] from
+    its body pose (at some angle of ``betas``): the body ``height`` [m] over the surface (moved along the normal
+    there), the ``stride`` [m] (each foothold's offset from the stance rule's point under its body scaled with
+    it), the stance ``radius`` [m] (the rule's points moved, the offsets kept); in the ``simulate`` options'
+    words, the nominal height named (a walk's other steps go best near it)."""
+    heights = np.ones(len(_HEIGHTS), dtype=bool)
+    strides = np.ones(len(_STRIDES), dtype=bool)
+    radii = np.ones(len(_RADII), dtype=bool)
+    for leg, body, point in feet:
+        rule = stance_points(model, surface, radius, leg, body[None])[0]
+        offset = point - rule
+
+        def ok(bodies: Array, points: Array, leg: int = leg) -> NDArray[np.bool_]:
+            return reachable(model, backend, leg, bodies, points, betas, surface).any(axis=1)
+
+        lifted = np.repeat(body[None], len(_HEIGHTS), axis=0)
+        lifted[:, :3, 3] += (_HEIGHTS - height)[:, None] * surface.normal_at(point)
+        heights &= ok(lifted, np.repeat(point[None], len(_HEIGHTS), axis=0))
+        strides &= ok(np.repeat(body[None], len(_STRIDES), axis=0), rule + _STRIDES[:, None] * offset)
+        moved = np.array([stance_points(model, surface, r, leg, body[None])[0] for r in _RADII]) + offset
+        radii &= ok(np.repeat(body[None], len(_RADII), axis=0), moved)
+    tips = []
+    h, s, r = _HEIGHTS[heights], _STRIDES[strides] * stride, _RADII[radii]
+    if len(h):
+        tips.append(f"--height {h.min():.3g}..{h.max():.3g} m (now {height:.3g} m; the nominal {model.nominal_height:.3g} m)")
+    if stride > 0 and len(s):
+        tips.append(f"--stride at most about {s.max():.3g} m (now {stride:.3g} m)")
+    if len(r):
+        tips.append(f"--stance-radius {r.min():.3g}..{r.max():.3g} m (now {radius:.4g} m)")
+    which = "this foothold is" if len(feet) == 1 else "these footholds are"
+    if not tips:
+        return (f"no one change of --height, --stride or --stance-radius reaches {which[:-3]} (the legs are too short "
+                "for this surface here)")
+    return f"{which} reached with " + ", or ".join(tips)
+
+
+def gentler(stride: float, height: float, nominal_height: float) -> str:
+    """The ``simulate`` options that make a walk's steps easier on its legs: a smaller stride [m], and a body
+    height [m] nearer the nominal one where it is off it by more than a millimetre."""
+    tip = f"try a smaller --stride (now {stride:.3g} m)"
+    if abs(height - nominal_height) > 1e-3:
+        tip += f" or a --height nearer the nominal {nominal_height:.3g} m (now {height:.3g} m)"
+    return tip

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from ..backends import Backend
 from ..errors import SpiderSymError
 from ..model import SpiderModel
-from .footholds import reachable, settle, stance_points, touchdown
+from .footholds import advice, reachable, settle, stance_points, touchdown
 from .params import STANCE_FRACTION, GaitParams
 from .paths import BodyPath
 from .schedule import ContactSchedule, Phase, phases
@@ -225,13 +225,16 @@ class GaitPlan:
             rest = rows[~ok[rows, 0]]  # the usual first angle, then the others where it fails
             if len(rest):
                 ok[rest, 1:] = reachable(self.model, self.backend, leg, bodies[rest], points[rest], betas[1:], self.surface)
+        bad = np.flatnonzero(~ok.any(axis=1))
+        if len(bad):
+            (leg, b), more = keys[bad[0]], f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+            tip = advice(self.model, self.backend, self.surface, [(keys[i][0], bodies[i], points[i]) for i in bad], betas,
+                         height=self.path.height, stride=self.params.stride, radius=self.stance_radius)
+            raise GaitError(
+                f"foothold {b} of {self.model.leg_names[leg]} at {np.round(self.foothold(leg, b), 4).tolist()} m{more} cannot be "
+                f"reached inside the joint limits at any approach angle of the support window; {tip}"
+            )
         for i, (leg, b) in enumerate(keys):
-            if not ok[i].any():
-                raise GaitError(
-                    f"foothold {b} of {self.model.leg_names[leg]} at {np.round(self.foothold(leg, b), 4).tolist()} m cannot be "
-                    f"reached inside the joint limits at any approach angle of the support window; try a smaller stride "
-                    f"(now {self.params.stride} m) or another stance_radius (now {self.stance_radius:.4f} m)"
-                )
             self._landing_beta[(leg, b)] = float(self.params.support_beta + offsets[int(np.argmax(ok[i]))])
 
     def detach_ramps(self, t: Array) -> Array:

@@ -24,6 +24,7 @@ from ..model import SpiderModel
 from ..optimize import BodyPoseTracker, QPWorkspace
 from ..pose import angle_difference
 from ..stance import Stance
+from .footholds import gentler
 from .joint_swing import joint_swing
 from .plan import GaitError, GaitPlan, PlanSamples
 from .schedule import Phase
@@ -118,7 +119,7 @@ class _Walker:
         bad = [self.model.leg_names[k] for k, good in zip(legs, ok) if not good]
         if bad:
             raise GaitError(f"t = {s.t[i]:.3f} s: detaching leg(s) {bad} cannot reach their approach-angle ramp within the "
-                            f"joint limits; try a smaller stride (now {p.stride} m) or a lower detach angle")
+                            f"joint limits; {gentler(p.stride, self.plan.path.height, self.model.nominal_height)}")
         Q[legs] = qd
         beta_now[legs] = betas
 
@@ -150,7 +151,7 @@ class _Walker:
             qk = self._resolve(i, k, T, previous) if k in self.dirty else self.resolved[k][1][i - self.resolved[k][0]]
             if np.isnan(qk[0]):
                 raise GaitError(f"t = {s.t[i]:.3f} s: the swing path of {self.model.leg_names[k]} leaves the reach or the joint "
-                                f"limits; try a smaller stride (now {self.params.stride} m) or lift (now {self.params.lift} m)")
+                                f"limits; {gentler(self.params.stride, self.plan.path.height, self.model.nominal_height)}")
             Q[k] = qk
 
     def _joint_run(self, i: int, b: int, k: int, start: Array, run: Array) -> Array:
