@@ -91,12 +91,14 @@ def solve_problem(problem: BodyPoseProblem, *, T0: ArrayLike | None = None, solv
     init = warm_start(problem, T0) or feasible_start(problem, T0)
     if init is None:
         scan = scan_target(problem)
-        if scan.ok:  # (the target itself holds the stance, at angles the few of feasible_start missed)
+        if not scan.ok:
+            T, Q = problem.T_target, np.array(problem.swing_rest)
+            reason = ("no body pose holds every stance foot on its point inside the joint limits and the approach "
+                      f"window ({scan.certificate(problem)})")
+            return result_of(problem, Status.INFEASIBLE, T, Q, linearize(problem, T, Q).beta, st.candidates, 0, start, reason)
+        if problem.target_first:  # (the target itself holds the stance, at angles the few of feasible_start missed)
             return _from_target(problem, scan, 0, start, solver=solver, options=opts, max_iter=max_iter, reduced=reduced)
-        T, Q = problem.T_target, np.array(problem.swing_rest)
-        reason = ("no body pose holds every stance foot on its point inside the joint limits and the approach window "
-                  f"({scan.certificate(problem)})")
-        return result_of(problem, Status.INFEASIBLE, T, Q, linearize(problem, T, Q).beta, st.candidates, 0, start, reason)
+        init = (problem.T_target, _with_stance(problem, scan.q), scan.candidates)  # (the start of the trade-off)
     T, Q, candidates = init[:3]
     held_start = init[3] if len(init) > 3 else None
     held = problem.held()
@@ -150,10 +152,8 @@ def _from_target(problem: BodyPoseProblem, scan: TargetScan, iterations: int, st
                  options: dict, max_iter: int, reduced: bool) -> BodyPoseResult:
     """The solve restarted at the target, each stance leg at its angle and candidate of ``scan``: the held QP (or
     the SQP with the target held) resolves the redundancy."""
-    st = problem.stance
     held = problem.held()
-    Q = np.array(problem.swing_rest)
-    Q[st.rows] = scan.q
+    Q = _with_stance(problem, scan.q)
     candidates = scan.candidates
     if reduced and held.held_form:
         state = held_state(held, scan.q)
@@ -166,6 +166,13 @@ def _from_target(problem: BodyPoseProblem, scan: TargetScan, iterations: int, st
                            max_iter=max_iter)
     status = Status.OPTIMAL if np.max(np.abs(lin.error)) <= TARGET_TOL else Status.TARGET_UNREACHABLE
     return result_of(problem, status, T, Q, lin.beta, candidates, iterations + it, start)
+
+
+def _with_stance(problem: BodyPoseProblem, Qs) -> np.ndarray:
+    """The swing legs at rest, the stance legs at ``Qs (g, 4)``."""
+    Q = np.array(problem.swing_rest)
+    Q[problem.stance.rows] = Qs
+    return Q
 
 
 def solve_body_pose(
