@@ -14,6 +14,7 @@ from spidersym import Plane, SpiderModel, ValidationError
 from spidersym.cli import main
 from spidersym.gait import GAITS, Phase, Trajectory, default_gait, schedule, simulate, walkable
 from spidersym.gait.outputs import write_outputs
+from spidersym.statics import StaticsOptions
 
 FOUR = SpiderModel(n_legs=4)
 
@@ -136,12 +137,15 @@ def test_loading_a_folder_that_holds_no_run_says_so(tmp_path, run):
 
 
 def test_a_run_on_a_floor_reads_back_too(tmp_path):
-    """Nothing binds on a level floor (unlimited load factor): no binding foot, read back as such."""
-    traj = simulate(SpiderModel.default(), cycles=1, dt=0.1)
+    """With the pads alone nothing binds on a level floor (unlimited load factor): no binding foot, read back as
+    such, with the run's statics settings."""
+    traj = simulate(SpiderModel.default(), cycles=1, dt=0.1, statics=StaticsOptions(limits=("pads",)))
     assert all(b is None for b in traj.binding)
     back = spidersym.load(write_outputs(traj, tmp_path / "floor", figures=False))
     assert back.binding == traj.binding and isinstance(back.surface, Plane)
     np.testing.assert_array_equal(back.load_factor, traj.load_factor)
+    assert back.statics == traj.statics and back.other_load_factor is not None
+    np.testing.assert_array_equal(back.other_load_factor, traj.other_load_factor)
 
 
 def simulate_options(capsys) -> set[str]:
