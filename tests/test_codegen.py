@@ -66,9 +66,61 @@ def test_one_signature_table_makes_header_binding_and_manifest(files):
     assert manifest["build"] == "parametric" and json.loads((GENERATED / "manifest.json").read_text())["build"] == "specialised"
     assert manifest["casadi"] == ca.__version__ and manifest["model"] == SpiderModel.default().to_dict()
     kernels = {k["name"]: k for k in manifest["kernels"]}
-    assert [x["name"] for x in kernels["spidersym_k_leg_fk"]["inputs"]] == ["theta0", "q", "lengths"]  # model constants last
+    assert [x["name"] for x in kernels["spidersym_k_leg_fk"]["inputs"]] == ["mount", "q", "lengths"]  # model constants last
     spec = {k["name"]: k for k in json.loads((GENERATED / "manifest.json").read_text())["kernels"]}
-    assert [x["name"] for x in spec["spidersym_k_leg_fk"]["inputs"]] == ["theta0", "q"]  # folded in
+    assert [x["name"] for x in spec["spidersym_k_leg_fk"]["inputs"]] == ["mount", "q"]  # folded in
+    # the C API's row-major matrices pass straight through: the kernels store them so
+    assert spec["spidersym_k_leg_fk"]["outputs"] == [{"name": "T", "shape": [4, 4], "layout": "row-major"}]
+    assert spec["spidersym_k_contact_ik_0"]["inputs"][0] == {"name": "T_world_body", "shape": [4, 4], "layout": "row-major"}
+    assert spec["spidersym_k_leg_ik"]["outputs"][0] == {"name": "q", "shape": [4, 4], "layout": "column-major"}
+
+
+def test_kernels_take_the_mount_direction_and_no_null_pointers(files):
+    """The C kernels read the mount angle's direction (cos, sin) in place of the angle, the same function of it;
+    the specialised build folds each leg's direction in; CasADi's null checks are gone from the kernels."""
+    import math
+
+    import numpy as np
+    import sympy as sp
+
+    from spidersym.codegen import mount_direction_program
+    from spidersym.codegen.kernels import C_KERNELS
+    from spidersym.symbolic.program import Program
+
+    def evaluate(program, values):  # step by step, in numbers
+        values = dict(values)
+        for sym, expr in program.steps:
+            values[sym] = expr.xreplace(values).evalf()
+        return [float(e.xreplace(values).evalf()) for _, m in program.outputs for e in m]
+
+    program = next(k for k in C_KERNELS if k.name == "leg_approach").program()  # theta0 in its steps and outputs
+    rewritten = mount_direction_program(program)
+    groups, new_groups = dict(program.inputs), dict(rewritten.inputs)
+    assert new_groups.keys() == groups.keys() - {"theta0"} | {"mount"}
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        values = {s: sp.Float(v) for _, g in program.inputs for s, v in zip(g, rng.uniform(-1.5, 1.5, len(g)))}
+        (theta0,) = groups["theta0"]
+        moved = {k: v for k, v in values.items() if k != theta0}
+        moved.update(zip(new_groups["mount"], (sp.Float(math.cos(values[theta0])), sp.Float(math.sin(values[theta0])))))
+        np.testing.assert_allclose(evaluate(rewritten, moved), evaluate(program, values), rtol=1e-12, atol=1e-14)
+    t0, x = sp.symbols("t0 x")
+    bad = Program.from_matrices("bad", [("theta0", (t0,)), ("x", (x,))], {"y": sp.Matrix([sp.cos(2 * t0 + x)])})
+    with pytest.raises(CodegenError, match="not a function of theta0"):
+        mount_direction_program(bad)
+    bare = Program.from_matrices("bare", [("theta0", (t0,)), ("x", (x,))], {"y": sp.Matrix([t0 * x])})
+    with pytest.raises(CodegenError, match="theta0 outside a sine or cosine"):
+        mount_direction_program(bare)
+    internal = (GENERATED / "spidersym_internal.h").read_text()
+    rows = re.search(r"#define SPIDERSYM_MOUNT_DIRECTIONS \{(.*)\}", internal).group(1)
+    directions = [tuple(map(float, r.split(","))) for r in re.findall(r"\{([^{}]*)\}", rows)]
+    angles = SpiderModel.default().mount_angles
+    assert len(directions) == len(angles)
+    for (c, s), a in zip(directions, angles):
+        assert math.isclose(c, math.cos(a), rel_tol=2**-52) and math.isclose(s, math.sin(a), rel_tol=2**-52)
+    for folder in (SOURCES, GENERATED):
+        kernels = (folder / "spidersym_kinematics.c").read_text()
+        assert "arg[0][0]" in kernels and not re.search(r"arg\[\d+\]\?|res\[\d+\]!=0", kernels)
 
 
 def test_the_c_statics_tie_is_the_python_one():

@@ -1,7 +1,7 @@
 """Code generation: the NumPy kernels and the C bundles from the symbolic programs (a tool: it imports SymPy and
 CasADi; nothing at run time imports it)."""
 
-from .c_sources import c_sources, kernel_functions, model_digest
+from .c_sources import c_sources, kernel_functions, model_digest, mount_direction_program
 from .generate import check_sources, package_files, write_sources
 from .kernels import C_KERNELS, KERNELS
 from .numpy_kernels import numpy_kernels_source
@@ -13,6 +13,7 @@ __all__ = [
     "check_sources",
     "kernel_functions",
     "model_digest",
+    "mount_direction_program",
     "numpy_kernels_source",
     "package_files",
     "write_sources",

@@ -24,13 +24,14 @@ import sympy
 from .._version import __version__
 from ..backends.c.signatures import C_API, C_UNITS, ERRORS, MAX_LEGS, PARAMS_FIELDS
 from ..errors import CodegenError
+from ..symbolic.program import Program
 from .casadi_bridge import InputSpec, OutputSpec, program_to_function
-from .kernels import C_KERNELS, MODEL_INPUTS
+from .kernels import C_KERNELS, MODEL_INPUTS, Input
 
 if TYPE_CHECKING:
     from ..model import SpiderModel
 
-__all__ = ["c_sources", "kernel_functions", "model_digest", "TEMPLATES"]
+__all__ = ["c_sources", "kernel_functions", "mount_direction_program", "model_digest", "TEMPLATES"]
 
 #: The template files.
 TEMPLATES = Path(__file__).parent / "templates"
@@ -46,20 +47,64 @@ def _constants(model: SpiderModel) -> dict[str, tuple[float, ...]]:
     return {"lengths": model.lengths, "masses": model.link_masses}
 
 
+def mount_direction_program(program: Program) -> Program:
+    """``program`` with its mount angle ``theta0`` given as the direction ``mount = (cos theta0, sin theta0)``.
+
+    Every ``cos(theta0 + x)`` and ``sin(theta0 + x)`` is expanded by the angle sum, so the C kernels take no
+    trigonometric function of the mount angle, a model constant: a specialised build folds its direction in
+    (one ``sincos`` less per leg FK), a parametric one computes it once per call.
+
+    Raises:
+        CodegenError: ``theta0`` appears other than as ``theta0 + x`` inside a sine or cosine.
+    """
+    groups = dict(program.inputs)
+    if "theta0" not in groups:
+        return program
+    (theta0,) = groups["theta0"]
+    c0, s0 = sympy.symbols("mount_c mount_s", real=True)
+
+    def expand(f: sympy.Expr) -> sympy.Expr:
+        x = f.args[0] - theta0
+        if theta0 in x.free_symbols:
+            raise CodegenError(f"program {program.name}: {f} is not a function of theta0 + x")
+        cos_x, sin_x = sympy.cos(x), sympy.sin(x)
+        return c0 * cos_x - s0 * sin_x if isinstance(f, sympy.cos) else s0 * cos_x + c0 * sin_x
+
+    def rewrite(e: sympy.Expr) -> sympy.Expr:
+        e = e.replace(lambda f: isinstance(f, (sympy.cos, sympy.sin)) and theta0 in f.free_symbols, expand)
+        if theta0 in e.free_symbols:
+            raise CodegenError(f"program {program.name}: theta0 outside a sine or cosine in {e}")
+        return e
+
+    return Program(
+        program.name,
+        tuple(("mount", (c0, s0)) if name == "theta0" else (name, group) for name, group in program.inputs),
+        tuple((sym, rewrite(expr)) for sym, expr in program.steps),
+        tuple((name, sympy.ImmutableMatrix(matrix.applyfunc(rewrite))) for name, matrix in program.outputs),
+    )
+
+
+def _c_input(i: Input, row_major: bool) -> InputSpec:
+    if i.group == "theta0":
+        return InputSpec("mount", 2, 1, "mount")
+    return InputSpec(i.group, i.rows, i.cols, i.group, row_major)
+
+
 def kernel_functions(model: SpiderModel | None = None) -> dict[str, ca.Function]:
     """The CasADi function of every C kernel, named ``spidersym_k_<name>``: parametric (the model's constants
-    are inputs) without ``model``, specialised (folded in) with it."""
+    are inputs) without ``model``, specialised (folded in) with it. The mount angle is an input as its
+    direction (:func:`mount_direction_program`); the kernel's ``row_major`` matrices are stored transposed."""
     out = {}
     constants = _constants(model) if model is not None else {}
     for kernel in C_KERNELS:
-        program = kernel.program()
+        program = mount_direction_program(kernel.program())
         inputs = [
-            InputSpec(i.group, i.rows, i.cols, i.group)
+            _c_input(i, i.group in kernel.row_major)
             for i in kernel.inputs
             if model is None or i.group not in MODEL_INPUTS
         ]
         used = {k: v for k, v in constants.items() if k in dict(program.inputs)}
-        outputs = [OutputSpec(name, name) for name in kernel.outputs]
+        outputs = [OutputSpec(name, name, name in kernel.row_major) for name in kernel.outputs]
         out[kernel.name] = program_to_function(program, f"spidersym_k_{kernel.name}", inputs, outputs, used)
     return out
 
@@ -154,6 +199,24 @@ def _header(model: SpiderModel, specialise: bool, banner: str) -> str:
     return text
 
 
+def _internal_header(model: SpiderModel, specialise: bool, banner: str) -> str:
+    """spidersym_internal.h; a specialised build's has the direction of each leg's mount angle, (cos, sin)
+    correctly rounded (the kernels' ``mount`` input, folded in)."""
+    text = (TEMPLATES / "spidersym_internal.h").read_text(encoding="utf-8")
+    marker = "/* @MOUNT_DIRECTIONS@ */"
+    if marker not in text:  # pragma: no cover - a template edited without its marker
+        raise CodegenError(f"template spidersym_internal.h lost its marker {marker}")
+    if specialise:
+        rows = ", ".join(
+            "{" + ", ".join(_f(float(f(sympy.Float(a, 53)).evalf(40))) for f in (sympy.cos, sympy.sin)) + "}"
+            for a in model.mount_angles
+        )
+        value = f"/* (cos, sin) of mount_angle[k], k = 0 .. {model.n_legs - 1} */\n#define SPIDERSYM_MOUNT_DIRECTIONS {{{rows}}}"
+    else:
+        value = "/* (a parametric build computes each leg's mount direction from its parameter block) */"
+    return f"/* {banner} */\n" + text.replace(marker, value)
+
+
 def _kernels_c(functions: dict[str, ca.Function], banner: str) -> tuple[str, str]:
     with tempfile.TemporaryDirectory(prefix="spidersym-codegen-") as tmp:
         cg = ca.CodeGenerator("spidersym_kinematics", {"with_header": True, "static_aux": True})
@@ -178,18 +241,40 @@ def _kernels_c(functions: dict[str, ca.Function], banner: str) -> tuple[str, str
         '#pragma GCC diagnostic ignored "-Wunused-parameter"\n#endif\n'
     )
     header = f"/* {banner} */\n{h_text}\n/* Work-array sizes of the kernels (the largest over all of them). */\n{defines}"
-    return f"/* {banner} */\n{pragma}{c_text}", header
+    return f"/* {banner} */\n{_UNGUARDED}\n{pragma}{_unguarded(c_text)}", header
 
 
-def _kernel_signature(f: ca.Function) -> dict:
+_UNGUARDED = (
+    "/* Every kernel reads every input and writes every output: the C API passes no null argument or result\n"
+    " * (CasADi's null checks, which split the kernels' sines and cosines apart, are taken out). */"
+)
+_ARG_GUARD = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_RES_GUARD = re.compile(r"if \(res\[(\d+)\]!=0\) ")
+
+
+def _unguarded(c_text: str) -> str:
+    """CasADi's kernels without their null checks of inputs (``arg[i]? arg[i][j] : 0``) and outputs
+    (``if (res[i]!=0)``)."""
+    text = _RES_GUARD.sub("", _ARG_GUARD.sub(r"arg[\1][\2]", c_text))
+    left = re.search(r"arg\[\d+\] ?\?|res\[\d+\] ?!= ?0", text)
+    if left:  # pragma: no cover - a CasADi whose checks read otherwise
+        raise CodegenError(f"a null check of CasADi's generated C is left: {left.group(0)!r}")
+    return text
+
+
+def _kernel_signature(f: ca.Function, row_major: tuple[str, ...]) -> dict:
     def io(names, sparsity):
-        return [{"name": n, "shape": [s.size1(), s.size2()]} for n, s in zip(names, sparsity)]
+        return [
+            {"name": n, "shape": [s.size2(), s.size1()], "layout": "row-major"}
+            if n in row_major
+            else {"name": n, "shape": [s.size1(), s.size2()], "layout": "column-major"}
+            for n, s in zip(names, sparsity)
+        ]
 
     return {
         "name": f.name(),
         "inputs": io(f.name_in(), [f.sparsity_in(i) for i in range(f.n_in())]),
         "outputs": io(f.name_out(), [f.sparsity_out(i) for i in range(f.n_out())]),
-        "layout": "column-major",
     }
 
 
@@ -209,7 +294,7 @@ def c_sources(model: SpiderModel, *, specialise: bool = False, prefix: str = "")
     banner = _banner(model, specialise)
     functions = kernel_functions(model if specialise else None)
     kin_c, kin_h = _kernels_c(functions, banner)
-    internal_h = f"/* {banner} */\n" + (TEMPLATES / "spidersym_internal.h").read_text(encoding="utf-8")
+    internal_h = _internal_header(model, specialise, banner)
     makefile = (TEMPLATES / "Makefile").read_text(encoding="utf-8").replace("# @BANNER@", f"# {banner}")
     files = {
         "spidersym_kinematics.c": kin_c,
@@ -230,7 +315,7 @@ def c_sources(model: SpiderModel, *, specialise: bool = False, prefix: str = "")
         "prefix": prefix,
         "model": model.to_dict(),
         "model_digest": model_digest(model),
-        "kernels": [_kernel_signature(functions[k.name]) for k in C_KERNELS],
+        "kernels": [_kernel_signature(functions[k.name], k.row_major) for k in C_KERNELS],
         "c_api": {
             "header": f"{prefix}spidersym.h",
             "layout": "row-major",

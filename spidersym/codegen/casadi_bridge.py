@@ -132,21 +132,24 @@ def _convert(e: sp.Basic, conv, symbols: Mapping[sp.Symbol, ca.SX]):
 
 @dataclass(frozen=True)
 class InputSpec:
-    """A CasADi input: ``name`` of shape ``(rows, cols)`` filling program input group ``group``
-    column-major (CasADi's order)."""
+    """A CasADi input: ``name``, a ``rows x cols`` matrix filling program input group ``group`` column-major
+    (CasADi's order); ``row_major``: stored row-major instead (a ``cols x rows`` CasADi matrix, transposed)."""
 
     name: str
     rows: int
     cols: int
     group: str
+    row_major: bool = False
 
 
 @dataclass(frozen=True)
 class OutputSpec:
-    """A CasADi output: ``name`` taken from program output ``source`` (a matrix of that shape)."""
+    """A CasADi output: ``name`` taken from program output ``source`` (a matrix of that shape), stored
+    column-major, or row-major with ``row_major`` (transposed)."""
 
     name: str
     source: str
+    row_major: bool = False
 
 
 def program_to_function(
@@ -173,9 +176,15 @@ def program_to_function(
         group = groups.get(spec.group)
         if group is None or len(group) != spec.rows * spec.cols:
             raise CodegenError(f"input {spec.name} does not fit program group {spec.group} of {program.name}")
-        sym = ca.SX.sym(spec.name, spec.rows, spec.cols)
-        for k, s in enumerate(group):
-            mapping[s] = sym[k % spec.rows, k // spec.rows]
+        # element k of the group is the matrix's (k % rows, k // rows), as CasADi stores it, or transposed
+        if spec.row_major:
+            sym = ca.SX.sym(spec.name, spec.cols, spec.rows)
+            for k, s in enumerate(group):
+                mapping[s] = sym[k // spec.rows, k % spec.rows]
+        else:
+            sym = ca.SX.sym(spec.name, spec.rows, spec.cols)
+            for k, s in enumerate(group):
+                mapping[s] = sym[k % spec.rows, k // spec.rows]
         sx_inputs.append(sym)
     for group_name, values in constants.items():
         group = groups[group_name]
@@ -196,5 +205,5 @@ def program_to_function(
         for i in range(matrix.rows):
             for j in range(matrix.cols):
                 out[i, j] = sympy_to_casadi(matrix[i, j], mapping, memo)
-        sx_outputs.append(out)
+        sx_outputs.append(out.T if spec.row_major else out)
     return ca.Function(name, sx_inputs, sx_outputs, [s.name for s in inputs], [s.name for s in outputs])

@@ -3,8 +3,8 @@
  *
  * This file is a template of `spidersym codegen`, copied into every generated bundle as it stands (a
  * prefix renames the spidersym_ / SPIDERSYM_ identifiers). Every function uses fixed-size stack arrays:
- * no allocation, no mutable state, reentrant. Matrices of this API are row-major; the kernels are
- * column-major (CasADi's order).
+ * no allocation, no mutable state, reentrant. Matrices of this API are row-major; the kernels take and
+ * give them so (their other matrices are column-major, CasADi's order), so they pass straight through.
  *
  * A parametric build takes the model as `const spidersym_params *P`; a specialised build
  * (SPIDERSYM_SPECIALISED, `spidersym codegen --specialise`) has the model's lengths folded into the
@@ -25,7 +25,8 @@
   const casadi_real *arg[SPIDERSYM_K_SZ_ARG]; \
   casadi_real *res[SPIDERSYM_K_SZ_RES];       \
   casadi_int iw[SPIDERSYM_K_SZ_IW];           \
-  casadi_real w[SPIDERSYM_K_SZ_W]
+  casadi_real w[SPIDERSYM_K_SZ_W];            \
+  double mount[2]
 
 typedef int (*kernel_fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
 
@@ -33,17 +34,18 @@ static kernel_fn const contact_kernels[SPIDERSYM_N_CANDIDATES] = {
     spidersym_k_contact_ik_0, spidersym_k_contact_ik_1, spidersym_k_contact_ik_2, spidersym_k_contact_ik_3,
     spidersym_k_contact_ik_4, spidersym_k_contact_ik_5, spidersym_k_contact_ik_6, spidersym_k_contact_ik_7};
 
-/* column-major (CasADi) <-> row-major (this API) */
-static void col_to_row(const double *c, double *r, int rows, int cols) {
-  int i, j;
-  for (i = 0; i < rows; ++i)
-    for (j = 0; j < cols; ++j) r[cols * i + j] = c[rows * j + i];
-}
-
-static void row_to_col(const double *r, double *c, int rows, int cols) {
-  int i, j;
-  for (i = 0; i < rows; ++i)
-    for (j = 0; j < cols; ++j) c[rows * j + i] = r[cols * i + j];
+/* The kernels' input `mount`: the direction (cos, sin) of leg's mount angle, folded in by a specialised build
+ * (spidersym_internal.h), computed into u by a parametric one. */
+static const double *mount_direction(PARAMS_ARG int leg, double u[2]) {
+#ifdef SPIDERSYM_SPECIALISED
+  static const double directions[][2] = SPIDERSYM_MOUNT_DIRECTIONS;
+  (void)u;
+  return directions[leg];
+#else
+  u[0] = cos(P->mount_angle[leg]);
+  u[1] = sin(P->mount_angle[leg]);
+  return u;
+#endif
 }
 
 /* Input checks of the single-item functions (EINPUT): finite values, a rigid transform, a unit normal, each
@@ -111,48 +113,41 @@ void spidersym_default_params(spidersym_params *out) {
 }
 
 int spidersym_leg_fk(PARAMS_ARG int leg, const double q[4], double T[16]) {
-  double Tc[16];
   WORK;
   CHECK_LEG(leg);
   if (!q || !T) return SPIDERSYM_EBADARG;
   if (!finite_n(q, 4)) return SPIDERSYM_EINPUT;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = q;
   arg[2] = P->lengths;
-  res[0] = Tc;
+  res[0] = T;
   if (spidersym_k_leg_fk(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
-  col_to_row(Tc, T, 4, 4);
   return SPIDERSYM_OK;
 }
 
 int spidersym_leg_jacobian(PARAMS_ARG int leg, const double q[4], double J[12], double Ja[12]) {
-  double Jc[12], Jac[12];
   WORK;
   CHECK_LEG(leg);
   if (!q || !J || !Ja) return SPIDERSYM_EBADARG;
   if (!finite_n(q, 4)) return SPIDERSYM_EINPUT;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = q;
   arg[2] = P->lengths;
-  res[0] = Jc;
-  res[1] = Jac;
+  res[0] = J;
+  res[1] = Ja;
   if (spidersym_k_leg_jacobian(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
-  col_to_row(Jc, J, 3, 4);
-  col_to_row(Jac, Ja, 3, 4);
   return SPIDERSYM_OK;
 }
 
 int spidersym_leg_points(PARAMS_ARG int leg, const double q[4], double points[12]) {
-  double pc[12];
   WORK;
   CHECK_LEG(leg);
   if (!q || !points) return SPIDERSYM_EBADARG;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = q;
   arg[2] = P->lengths;
-  res[0] = pc;
+  res[0] = points;
   if (spidersym_k_leg_points(arg, res, iw, w, 0)) return SPIDERSYM_EINTERNAL;
-  col_to_row(pc, points, 4, 3);
   return SPIDERSYM_OK;
 }
 
@@ -161,7 +156,7 @@ int spidersym_leg_approach(PARAMS_ARG int leg, const double q[4], const double n
   WORK;
   CHECK_LEG(leg);
   if (!q || !normal_body || !beta || !grad_q || !grad_w) return SPIDERSYM_EBADARG;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = q;
   arg[2] = normal_body;
   arg[3] = P->lengths;
@@ -177,7 +172,7 @@ int spidersym_leg_gravity(PARAMS_ARG int leg, const double q[4], const double gr
   WORK;
   CHECK_LEG(leg);
   if (!q || !gravity_body || !tau || !moment) return SPIDERSYM_EBADARG;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = q;
   arg[2] = gravity_body;
   arg[3] = P->lengths;
@@ -195,7 +190,7 @@ int spidersym_leg_ik(PARAMS_ARG int leg, const double p[3], double phi, double q
   CHECK_LEG(leg);
   if (!p || !q || !valid) return SPIDERSYM_EBADARG;
   if (!finite_n(p, 3) || !isfinite(phi)) return SPIDERSYM_EINPUT;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = p;
   arg[2] = &phi;
   arg[3] = P->lengths;
@@ -215,7 +210,7 @@ int spidersym_pitch(PARAMS_ARG int leg, const double p[3], double beta, const do
   CHECK_LEG(leg);
   if (!p || !normal_body || !phi) return SPIDERSYM_EBADARG;
   if (!finite_n(p, 3) || !isfinite(beta) || !unit_normal(normal_body, n)) return SPIDERSYM_EINPUT;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = p;
   arg[2] = &beta;
   arg[3] = n;
@@ -226,10 +221,10 @@ int spidersym_pitch(PARAMS_ARG int leg, const double p[3], double beta, const do
   return v > 0.5 ? SPIDERSYM_OK : SPIDERSYM_EUNREACHABLE;
 }
 
-static void contact_args(PARAMS_ARG const casadi_real **arg, int leg, const double *Tc, const double *p_world,
-                         const double *beta, const double *normal) {
-  arg[0] = Tc;
-  arg[1] = &P->mount_angle[leg];
+static void contact_args(PARAMS_ARG const casadi_real **arg, double mount[2], int leg, const double *T_world_body,
+                         const double *p_world, const double *beta, const double *normal) {
+  arg[0] = T_world_body;
+  arg[1] = mount_direction(PARAMS_PASS leg, mount);
   arg[2] = p_world;
   arg[3] = beta;
   arg[4] = normal;
@@ -239,14 +234,13 @@ static void contact_args(PARAMS_ARG const casadi_real **arg, int leg, const doub
 int spidersym_contact_ik_candidate(PARAMS_ARG int leg, int candidate, const double T_world_body[16],
                                    const double p_world[3], double beta, const double normal[3], double q[4],
                                    double spherical[3]) {
-  double Tc[16], n[3], v;
+  double n[3], v;
   WORK;
   CHECK_LEG(leg);
   if (candidate < 0 || candidate >= SPIDERSYM_N_CANDIDATES) return SPIDERSYM_EBADARG;
   if (!T_world_body || !p_world || !normal || !q || !spherical) return SPIDERSYM_EBADARG;
   if (!rigid(T_world_body) || !finite_n(p_world, 3) || !isfinite(beta) || !unit_normal(normal, n)) return SPIDERSYM_EINPUT;
-  row_to_col(T_world_body, Tc, 4, 4);
-  contact_args(PARAMS_PASS arg, leg, Tc, p_world, &beta, n);
+  contact_args(PARAMS_PASS arg, mount, leg, T_world_body, p_world, &beta, n);
   res[0] = q;
   res[1] = spherical;
   res[2] = &v;
@@ -258,14 +252,13 @@ int spidersym_contact_ik_candidate(PARAMS_ARG int leg, int candidate, const doub
 int spidersym_contact_ik_candidates(PARAMS_ARG int leg, const double T_world_body[16], const double p_world[3],
                                     double beta, const double normal[3], double q[32], double spherical[24],
                                     int valid[8], int inside[8]) {
-  double Tc[16], n[3], v[SPIDERSYM_N_CANDIDATES];
+  double n[3], v[SPIDERSYM_N_CANDIDATES];
   int c, count = 0;
   WORK;
   CHECK_LEG(leg);
   if (!T_world_body || !p_world || !normal || !q || !spherical || !valid || !inside) return SPIDERSYM_EBADARG;
   if (!rigid(T_world_body) || !finite_n(p_world, 3) || !isfinite(beta) || !unit_normal(normal, n)) return SPIDERSYM_EINPUT;
-  row_to_col(T_world_body, Tc, 4, 4);
-  contact_args(PARAMS_PASS arg, leg, Tc, p_world, &beta, n);
+  contact_args(PARAMS_PASS arg, mount, leg, T_world_body, p_world, &beta, n);
   res[0] = q; /* column c of the 4x8 kernel output = candidate c */
   res[1] = spherical;
   res[2] = v;
@@ -314,7 +307,7 @@ int spidersym_stance_tangent(PARAMS_ARG int leg, const double q[4], const double
   WORK;
   CHECK_LEG(leg);
   if (!q || !normal_body || !tangent || !beta || !conditioning) return SPIDERSYM_EBADARG;
-  arg[0] = &P->mount_angle[leg];
+  arg[0] = mount_direction(PARAMS_PASS leg, mount);
   arg[1] = q;
   arg[2] = normal_body;
   arg[3] = P->lengths;

@@ -25,6 +25,8 @@ static const spidersym_params spidersym_model_params = SPIDERSYM_MODEL_PARAMS;
   if (!P) return SPIDERSYM_EBADARG
 #endif
 
+/* @MOUNT_DIRECTIONS@ */
+
 #define TWO_PI 6.28318530717958647692
 
 #endif

@@ -26,6 +26,8 @@ static const spidersym_params spidersym_model_params = SPIDERSYM_MODEL_PARAMS;
   if (!P) return SPIDERSYM_EBADARG
 #endif
 
+/* (a parametric build computes each leg's mount direction from its parameter block) */
+
 #define TWO_PI 6.28318530717958647692
 
 #endif
