@@ -5,10 +5,13 @@ Prints the machine's load (``os.getloadavg``) before and after, then for the spe
 firmware bundle) and the package's parametric one: both times side by side and their ratio, from one run; where
 ``valgrind`` is installed, also the instructions per call of each (callgrind: a count the load does not move).
 Target: the specialised ``leg_fk`` within 1.0x of the hand-written FK. Exits 1 if the two FKs disagree.
+``--root DIR`` measures the C of another checkout (e.g. ``git archive COMMIT generated spidersym/backends/c/src``
+unpacked into DIR) with this harness.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import re
@@ -23,7 +26,7 @@ from spidersym.backends.c import build as c_build
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-BUILDS = (("specialised", REPO / "generated", []), ("parametric", REPO / "spidersym" / "backends" / "c" / "src", ["-DPARAMETRIC"]))
+BUILDS = (("specialised", Path("generated"), []), ("parametric", Path("spidersym", "backends", "c", "src"), ["-DPARAMETRIC"]))
 UNITS = ("spidersym.c", "spidersym_kinematics.c")
 FLAGS = [f for f in c_build.CFLAGS if f != "-fPIC"]  # the library's flags
 
@@ -60,19 +63,22 @@ def instructions(src: Path, flags: list[str], exe: Path, cc: str) -> tuple[float
     return counts["hand_fk"] / calls, counts["spidersym_leg_fk"] / calls
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--root", type=Path, default=REPO, help="the checkout whose C is measured (default: this one)")
+    root = p.parse_args(argv).root.resolve()
     cc = c_build.find_compiler()
     if cc is None:
         print("no C compiler: nothing to measure")
         return 0
-    print(f"{time.strftime('%Y-%m-%d %H:%M:%S %Z')}; load before: {load()}; flags: {' '.join(FLAGS)}")
+    print(f"{time.strftime('%Y-%m-%d %H:%M:%S %Z')}; {root}; load before: {load()}; flags: {' '.join(FLAGS)}")
     rows, counts = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, src, flags in BUILDS:
-            rows.append((name, *run(src, flags, Path(tmp) / name, cc)))
+            rows.append((name, *run(root / src, flags, Path(tmp) / name, cc)))
         print(f"load after: {load()}")
         for name, src, flags in BUILDS:
-            counts[name] = instructions(src, flags, Path(tmp) / f"{name}-count", cc)
+            counts[name] = instructions(root / src, flags, Path(tmp) / f"{name}-count", cc)
     print(f"\n{'build':<12} {'hand-written [ns]':>18} {'generated leg_fk [ns]':>22} {'ratio':>6} {'max |dT|':>9}"
           f" {'instructions hand / generated':>30}")
     for name, err, hand, api in rows:
