@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections import defaultdict
 
-from .generate import check_sources, package_files, write_sources
+from .generate import check_package, update_package
 
 
 def main(argv=None) -> int:
@@ -16,16 +15,12 @@ def main(argv=None) -> int:
     g.add_argument("--update", action="store_true", help="rewrite every generated file")
     g.add_argument("--check", action="store_true", help="exit 1 with a diff where one is stale")
     args = p.parse_args(argv)
-    by_folder = defaultdict(dict)
-    for path, text in package_files().items():
-        by_folder[path.parent][path.name] = text
     if args.check:
-        diff = "".join(check_sources(folder, files) for folder, files in by_folder.items())
+        diff = check_package()
         sys.stdout.write(diff)
         return 1 if diff else 0
-    for folder, files in by_folder.items():
-        write_sources(folder, files)
-        print(f"wrote {len(files)} files to {folder}")
+    for folder, n in update_package().items():
+        print(f"wrote {n} files to {folder}")
     return 0
 
 

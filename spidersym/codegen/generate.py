@@ -1,9 +1,11 @@
 """``spidersym codegen``: the generated files, written without half-written files, and checked for staleness.
 
-:func:`package_files` gives every generated file the project checks in (the NumPy kernels, the C backend's
-parametric sources, the firmware bundle of ``generated/``); ``python -m spidersym.codegen --update`` rewrites
-them and ``--check`` fails with a diff where one is stale (as ``tests/test_codegen.py`` does).
-:func:`write_sources` puts files into a folder, each replaced atomically; :func:`check_sources` diffs a folder.
+:func:`package_files` is the one emission of every generated file the project checks in: the NumPy kernels, the
+C backend's parametric sources and the firmware bundle of ``generated/`` (the same templates and signature
+table, one run). :func:`update_package` writes them all (``python -m spidersym.codegen --update``) and
+:func:`check_package` diffs them all (``--check``, and ``tests/test_codegen.py``), so neither folder is ever
+written or checked without the other. :func:`write_sources` puts files into a folder, each replaced
+atomically; :func:`check_sources` diffs a folder.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from ..model import SpiderModel
 from .c_sources import c_sources
 from .numpy_kernels import numpy_kernels_source
 
-__all__ = ["package_files", "write_sources", "check_sources", "PACKAGE", "REPO"]
+__all__ = ["package_files", "update_package", "check_package", "write_sources", "check_sources", "PACKAGE", "REPO"]
 
 #: The package's folder, and the repository's (where ``generated/`` lives).
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -34,6 +36,27 @@ def package_files() -> dict[Path, str]:
     out.update({PACKAGE / "backends" / "c" / "src" / name: text for name, text in c_sources(model).items()})
     out.update({REPO / "generated" / name: text for name, text in c_sources(model, specialise=True).items()})
     return out
+
+
+def _by_folder(files: dict[Path, str]) -> dict[Path, dict[str, str]]:
+    out: dict[Path, dict[str, str]] = {}
+    for path, text in files.items():
+        out.setdefault(path.parent, {})[path.name] = text
+    return out
+
+
+def update_package() -> dict[Path, int]:
+    """Rewrite every checked-in generated file from one :func:`package_files`; the files written, by folder."""
+    folders = _by_folder(package_files())
+    for folder, files in folders.items():
+        write_sources(folder, files)
+    return {folder: len(files) for folder, files in folders.items()}
+
+
+def check_package() -> str:
+    """Unified diff of every checked-in generated file against one :func:`package_files` (empty when none is
+    stale)."""
+    return "".join(check_sources(folder, files) for folder, files in _by_folder(package_files()).items())
 
 
 def write_sources(out_dir: str | os.PathLike[str], files: dict[str, str]) -> Path:
