@@ -9,7 +9,7 @@
  *
  * A parametric build takes the model as `const spidersym_params *P`; a specialised build
  * (SPIDERSYM_SPECIALISED, `spidersym codegen --specialise`) has the model's lengths folded into the
- * kernels and its parameters in a constant (spidersym_internal.h).
+ * kernels, its parameters and its legs' mount directions in constants (spidersym_internal.h).
  */
 #include <math.h>
 #include <stddef.h>

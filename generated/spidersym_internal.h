@@ -4,7 +4,8 @@
  *
  * This file is a template of `spidersym codegen`, copied into every generated bundle as it stands (a prefix
  * renames the spidersym_ / SPIDERSYM_ identifiers). A parametric build takes the model as
- * `const spidersym_params *P`; a specialised build (SPIDERSYM_SPECIALISED) has its parameters in a constant.
+ * `const spidersym_params *P`; a specialised build (SPIDERSYM_SPECIALISED) has its parameters in a constant,
+ * and its legs' mount directions (the kernels' input `mount`) in SPIDERSYM_MOUNT_DIRECTIONS.
  */
 #ifndef SPIDERSYM_INTERNAL_H
 #define SPIDERSYM_INTERNAL_H

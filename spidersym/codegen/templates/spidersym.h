@@ -10,8 +10,9 @@
  * Units: metres, radians, kilograms, newtons. Legs: index 0..n_legs-1, mounted at theta0 = mount_angle[k]
  * (by default 180/n + 360 k/n deg). Joints q = (theta1, theta2, theta3, theta4).
  *
- * Array layout: every matrix argument of this API is ROW-MAJOR, T[4 * i + j] = T(i, j).
- * (The kernels in spidersym_kinematics.h are column-major.)
+ * Array layout: every matrix argument of this API is ROW-MAJOR, T[4 * i + j] = T(i, j), and an output does not
+ * overlap an input. (The kernels in spidersym_kinematics.h take and give these matrices so; their others are
+ * column-major, as manifest.json says.)
  *
  * Return codes: SPIDERSYM_OK (0) on success, positive for an IK outcome, negative for bad arguments (the
  * list below). An unreachable target leaves the nearest stretched/folded configuration, never NaN. Every
