@@ -239,33 +239,21 @@ int spidersym_qp_identity(int nv, int nc, int meq, const double *C, const double
 int spidersym_qp_identity_warm(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *work, long n_work, double *x, int *active);
 
 /*
- * Work memory [doubles] of spidersym_statics for g stance feet and a pyramid of facets facets.
+ * Work memory [doubles] of spidersym_qp_cone_batch for nv variables, nc constraints and max_cuts cuts.
  */
-long spidersym_statics_work(int g, int facets);
+long spidersym_qp_cone_work(int nv, int nc, int max_cuts);
 
 /*
- * One tick of spidersym.statics, fused: body pose T_world_body, joints Q[4 * k + i], g stance legs
- * legs[i] (distinct) at points[3 * i ..] (world) [m] with contact frames frames[9 * i ..]
- * (R_world_contact, row-major) and pads caps[3 * i ..] (pull-off, shear [N], friction), gravity
- * (world) [m/s^2], mass [kg], the pyramid's facets, the regulariser eps: the contact-force QP built
- * and solved (qp_identity_warm with active, or cold where active is NULL), each foot's gauge, the
- * torques. out (6 + 14 n doubles, n = P->n_legs): load factor, binding stance index (the first foot,
- * in the order of legs, within 1e-9 (spidersym.defaults.TIE), relative, of the largest utilisation;
- * -1: none), the rounding tolerance [N], com (3, world) [m], then forces (n x 3, world) [N], normal,
- * shear, utilisation (n each), contact torques J^T f and motor torques -(J^T f + tau_gravity) (n x 4
- * each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error (EBADARG
- * also for a mass that is not > 0 or a gravity that is zero or not finite).
+ * n QPs of qp_identity's form (C[nc * nv * j ..], b[nc * j ..], one d) with ncones two-dimensional
+ * second-order cones each (cones[3 * nv * (ncones * j + k) ..]: rows a1, a2, c of |(a1 x, a2 x)| <= c
+ * x), each refined by cuts c - u1 a1 - u2 a2 >= 0 along the exceeded cones' directions until none is
+ * exceeded by more than tol (relative to max(|(a1 x, a2 x)|, 1)), at most max_rounds solves and
+ * max_cuts cuts a QP; each warm-started from the one before (active: nv + 2 ints as
+ * qp_identity_warm's; dirs: 2 ncones doubles, each cone's last cut direction in and out, (0, 0):
+ * none). x[nv * j ..], status[j] (OK or EINFEASIBLE), rounds[j] (solves). Returns how many are OK, or
+ * a negative error (EINTERNAL: no convergence). The twin of spidersym.backends.cone.cone_refined.
  */
-int spidersym_statics(const double T_world_body[16], const double *Q, int g, const int *legs, const double *points, const double *frames, const double *caps, const double gravity[3], double mass, int facets, double eps, double *work, long n_work, int *active, double *out);
-
-/*
- * statics of n ticks of one set of stance legs, each warm-started from the one before (active: the
- * first tick's guess in, the last tick's active set out; NULL: every tick cold): T_world_body[16 * t
- * ..], Q[4 * P->n_legs * t ..], points[3 * g * t ..], frames[9 * g * t ..], caps[3 * g * t ..] ->
- * out[(6 + 14 * P->n_legs) * t ..], status[t]. Returns how many balanced (status OK), or a negative
- * error.
- */
-long spidersym_statics_batch(long n, const double *T_world_body, const double *Q, int g, const int *legs, const double *points, const double *frames, const double *caps, const double gravity[3], double mass, int facets, double eps, double *work, long n_work, int *active, double *out, int *status);
+long spidersym_qp_cone_batch(long n, int nv, int nc, int meq, const double *C, const double *b, const double *d, int ncones, const double *cones, double tol, int max_rounds, int max_cuts, double *work, long n_work, int *active, double *dirs, double *x, int *status, int *rounds);
 
 /*
  * leg_fk of n items: q[4 * k ..], T[16 * k ..].

@@ -156,14 +156,14 @@ def test_kernels_take_the_mount_direction_and_no_null_pointers(files):
         assert "arg[0][0]" in kernels and not re.search(r"arg\[\d+\]\?|res\[\d+\]!=0", kernels)
 
 
-def test_the_c_statics_tie_is_the_python_one():
-    """The C template's tie of utilisations (its one constant copied from Python) equals spidersym.defaults.TIE."""
-    from spidersym.defaults import TIE
-
-    text = (REPO / "spidersym" / "codegen" / "templates" / "spidersym_statics.c").read_text()
-    assert float(re.search(r"#define STATICS_TIE (\S+)", text).group(1)) == TIE
-    doc = next(fn.doc for fn in C_API if fn.name == "statics")
-    assert float(re.search(r"within (\S+) \(spidersym\.defaults\.TIE\)", doc).group(1)) == TIE
+def test_no_statics_formula_is_written_in_c():
+    """The statics' rows, gauges and tie rule are written once, in Python: no C template names the pads, the tie or the
+    load factor (the C solves the program it is given: spidersym_qp.c, spidersym_cone.c)."""
+    templates = REPO / "spidersym" / "codegen" / "templates"
+    for path in templates.glob("*.c"):
+        text = path.read_text()
+        for word in ("pull_off", "friction", "TIE", "load factor", "pyramid"):
+            assert word not in text, (path.name, word)
 
 
 def test_the_c_templates_are_files_not_strings():

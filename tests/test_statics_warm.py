@@ -197,3 +197,38 @@ def test_feet_tied_to_rounding_name_the_first_stance_foot(model, cbackend, backe
     stance = Stance.on(Plane.incline(math.radians(30)), {model.leg_names[k]: traj.foot[20, k] for k in np.flatnonzero(traj.contact[20])})
     one = pads_only.solver(model, None, backend).solve(traj.T_world_body[20], traj.q[20], stance)
     assert one.binding == series.binding[20] == ("L2", "shear")
+
+
+def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
+    """``spidersym_qp_cone_batch`` against :func:`spidersym.backends.cone.cone_refined` over the same QP solver, on the
+    programs of random stances with their exact cones: the same solutions (1e-10), feasibility, solves, carried active
+    set and cut directions; a shape mismatch is one clear error."""
+    from spidersym.backends.cone import cone_refined
+    from spidersym.statics.pad_rows import CUT_TOL
+
+    done = 0
+    for _, (T, Q, stance, legs, normals), (pad_arg, pads) in random_cases(model, rng):
+        order = np.argsort(legs)
+        g = len(legs)
+        frames = stance.frames[order]
+        rows = PadRows.of([pads[k] for k in sorted(legs)], np.stack([frames, frames]), None, None, "exact")
+        com = T[:3, 3]
+        prog = build_programs(np.stack([stance.points[order]] * 2) + np.array([[[0.0, 0.0, 0.0]], [[1e-4, 0.0, 0.0]]]),
+                              np.stack([com, com]), model.mass * G, rows)
+        cones = rows.cones(prog.W)
+        d = prog.d(EPS)
+        ref_warm, ref_dirs = [], np.zeros((cones.shape[1], 2))
+        ref = cone_refined(lambda C, b, d_, meq, guess: cbackend.qp_identity_warm(C, b, d_, meq, guess)[:2],
+                           prog.C, prog.b, d, 6, cones, CUT_TOL, ref_warm, ref_dirs)
+        c_warm, c_dirs = [], np.zeros((cones.shape[1], 2))
+        out = cbackend.qp_cone_batch(prog.C, prog.b, d, 6, cones, CUT_TOL, c_warm, c_dirs)
+        assert np.array_equal(out.ok, ref.ok) and np.array_equal(out.rounds, ref.rounds)
+        np.testing.assert_allclose(out.x[out.ok], ref.x[ref.ok], atol=1e-10)
+        np.testing.assert_allclose(c_dirs, ref_dirs, atol=1e-12)
+        assert sorted(c_warm) == sorted(ref_warm)
+        done += 1
+        if done == 20:
+            break
+    assert done == 20
+    with pytest.raises(ValidationError, match="cones must have shape"):
+        cbackend.qp_cone_batch(prog.C, prog.b, d, 6, cones[:, :, :2], CUT_TOL, [], np.zeros((cones.shape[1], 2)))

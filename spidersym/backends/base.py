@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ValidationError
+from .cone import ConeBatch, cone_refined
 
 __all__ = ["ModelLike", "Backend", "HeldSolve", "StanceLegs", "ContactIK", "ContactCandidates", "Status"]
 
@@ -250,6 +251,16 @@ class Backend(ABC):
         """
         active_guess(guess, np.shape(C)[1])
         return self.qp_identity(C, b, d, meq), [], False
+
+    def qp_cone_batch(self, C: Array, b: Array, d: Array, meq: int, cones: Array, tol: float, warm: list,
+                      dirs: Array) -> ConeBatch:
+        """QPs of :meth:`qp_identity`'s form ``C (m, nc, nv)``, ``b (m, nc)`` with two-dimensional second-order cones
+        ``(m, k, 3, nv)``, each refined by cuts and warm-started from the one before (``warm``: the last active set,
+        ``dirs (k, 2)``: each cone's last cut, both carried in and out): :func:`~spidersym.backends.cone.cone_refined`
+        over :meth:`qp_identity_warm` (the C backend runs the same steps in C)."""
+        return cone_refined(lambda C_, b_, d_, meq_, g: self.qp_identity_warm(C_, b_, d_, meq_, g)[:2],
+                            np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64),
+                            np.asarray(d, dtype=np.float64), meq, np.asarray(cones, dtype=np.float64), tol, warm, dirs)
 
     def held_kernel(self, legs: NDArray[np.intc], points: Array, normals: Array, Q_rest: Array, held, *,
                     max_jump: float, singular: float, halvings: int, converged_step: float) -> HeldSolve | None:

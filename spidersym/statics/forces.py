@@ -31,7 +31,7 @@ from ..stance import Stance, as_stance
 from ..surfaces import Surface
 from .pad import AnyPad, pads_for
 from .pad_rows import CONES
-from .pipeline import QpSeam
+from .pipeline import QpSeam, WarmState
 from .program import EPS, FACETS
 from .series import StaticsSeries, solve_series
 
@@ -194,18 +194,18 @@ class ContactForceSolver:
         self.torque_limits = model.torque_limits_per_leg
         self.stiffness = model.joint_stiffness_per_leg
         self.seam = QpSeam(self.backend, solver, e)
-        self._warm: dict[bytes, list] = {}  # the warm start of each set of stance legs: its last active set
+        self._warm: dict[bytes, WarmState] = {}  # the warm start of each set of stance legs
         self._last: tuple[Stance, Any, Array] | None = None
 
-    def warm_start(self, legs: tuple[int, ...]) -> list:
-        """The warm-start state of the stance legs ``legs`` (indices, sorted): the exact solver's last active set,
-        created cold; a state per set of legs (at most 256 kept)."""
+    def warm_start(self, legs: tuple[int, ...]) -> WarmState:
+        """The warm-start state of the stance legs ``legs`` (indices, sorted): the exact solver's last active set and
+        each exact cone's last cut, created cold; a state per set of legs (at most 256 kept)."""
         key = np.asarray(legs, dtype=np.intc).tobytes()
         state = self._warm.get(key)
         if state is None:
             if len(self._warm) >= 256:
                 self._warm.clear()
-            state = self._warm[key] = []
+            state = self._warm[key] = WarmState([], np.zeros((0, 2)))
         return state
 
     def solve(self, T_world_body: ArrayLike, q: ArrayLike, stance: Stance, *, checked: bool = True) -> ContactForces:

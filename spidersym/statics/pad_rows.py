@@ -2,8 +2,8 @@
 
 One place writes each pad kind's set (:mod:`.pad`) three ways: its rows in the program (:mod:`.program`, ``x = (phi,
 s)``, forces in units of the weight ``W``), the exact gauge of a force (the utilisation reported), and, for an
-isotropic pad's cone ``|T| <= S + mu N``, the facet tangent to the cone along a force's tangential part (a cut,
-:mod:`.cone`). Frames are contact frames ``R_world_contact`` (columns ``t1, t2, n``, world).
+isotropic pad's cone ``|T| <= S + mu N``, the cone as the rows a cone-refined QP takes
+(:mod:`spidersym.backends.cone`). Frames are contact frames ``R_world_contact`` (columns ``t1, t2, n``, world).
 """
 
 from __future__ import annotations
@@ -72,10 +72,6 @@ class PadRows:
             d = np.where(norm[:, None] > 1e-12, d / np.maximum(norm, 1e-300)[:, None], frames[:, i, :, 0])
             dist[:, i] = d
         return cls(iso, frames, caps, dist, cone, int(facets))
-
-    @property
-    def _iso_any(self) -> bool:
-        return bool(self.iso.any())
 
     @property
     def n_feet(self) -> int:
@@ -159,28 +155,15 @@ class PadRows:
             return "pull_off"
         return "shear" if s * S >= mu * max(N, 0.0) else "friction"
 
-    def cuts(self, j: int, x: Array, W: float) -> list[tuple[int, Array]]:
-        """Pose ``j``'s isotropic feet whose force in the solution ``x = (phi, s)`` exceeds the exact cone, each with
-        the unit direction (world) of its tangential part, along which the cut is tangent to the cone
-        (:meth:`cut_row`). Empty for ``cone="pyramid"``."""
-        if self.cone != "exact" or not self._iso_any:
-            return []
-        g = self.n_feet
-        phi, s = x[:-1].reshape(g, 3), x[-1]
-        n = self.frames[j, :, :, 2]
-        N = np.einsum("ij,ij->i", phi, n)
-        T = phi - N[:, None] * n
-        t = np.sqrt(np.einsum("ij,ij->i", T, T))
-        over = self.iso & (t - (self.caps[j, :, 2] * N + s * self.caps[j, :, 1] / W) > CUT_TOL * np.maximum(t, 1.0))
-        return [(i, T[i] / t[i]) for i in np.flatnonzero(over).tolist()]
-
-    def cut_row(self, j: int, i: int, direction: Array, W: float) -> Array:
-        """Pose ``j``'s facet of foot ``i`` tangent to its cone along a tangential ``direction`` (world; projected on
-        the surface): ``mu N + s S - t . T >= 0``, a unit row of the program."""
-        n = self.frames[j, i, :, 2]
-        t = direction - (direction @ n) * n
-        t = t / max(float(np.linalg.norm(t)), 1e-300)
-        _, S, mu, _ = self.caps[j, i]
-        row = np.zeros(3 * self.n_feet + 1)
-        row[3 * i:3 * i + 3], row[-1] = mu * n - t, S / W
-        return row / np.linalg.norm(row)
+    def cones(self, W: float) -> Array:
+        """Each isotropic foot's exact cone ``|T| <= S s + mu N`` as rows ``(a1, a2, c)`` of the program (``x = (phi,
+        s)``: ``|(a1 . x, a2 . x)| <= c . x``), ``(m, g_iso, 3, 3 g + 1)``; none for ``cone="pyramid"``."""
+        m, g = self.frames.shape[:2]
+        feet = np.flatnonzero(self.iso) if self.cone == "exact" else np.zeros(0, dtype=np.intp)
+        out = np.zeros((m, len(feet), 3, 3 * g + 1))
+        for c, i in enumerate(feet.tolist()):
+            out[:, c, 0, 3 * i:3 * i + 3] = self.frames[:, i, :, 0]
+            out[:, c, 1, 3 * i:3 * i + 3] = self.frames[:, i, :, 1]
+            out[:, c, 2, 3 * i:3 * i + 3] = self.caps[:, i, 2, None] * self.frames[:, i, :, 2]
+            out[:, c, 2, -1] = self.caps[:, i, 1] / W
+        return out

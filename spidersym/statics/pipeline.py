@@ -22,14 +22,13 @@ from numpy.typing import NDArray
 
 from ..defaults import TIE
 from ..errors import SolverError
-from .pad_rows import PadRows
+from ..backends.cone import ConeBatch, cone_refined
+from .pad_rows import CUT_TOL, PadRows
 from .passive import passive_forces
 from .program import build_programs, problem_of
 
-__all__ = ["QpSeam", "SetResult", "solve_set", "rounding", "MAX_CUT_ROUNDS", "JOINTS"]
+__all__ = ["QpSeam", "SetResult", "WarmState", "solve_set", "rounding", "JOINTS"]
 
-#: The most rounds of cuts refining an exact cone in one pose (each adds at most one facet per foot).
-MAX_CUT_ROUNDS = 60
 #: The joints' names, as a binding motor names them.
 JOINTS = ("theta1", "theta2", "theta3", "theta4")
 
@@ -49,14 +48,15 @@ class QpSeam:
     def __init__(self, backend, solver: str, eps: float):
         self.backend, self.solver, self.eps = backend, solver, eps
 
-    def __call__(self, C: Array, b: Array, guess: list[int]) -> tuple[Array | None, list[int]]:
-        """The solution of rows ``C x >= b`` (six equalities first) or ``None``; and its active set (exact only)."""
-        d = np.zeros(C.shape[1])
-        d[-1] = -1.0 / self.eps
+    def batch(self, C: Array, b: Array, d: Array, cones: Array, warm: list, dirs: Array) -> ConeBatch:
+        """The cone-refined QPs ``C (m, nc, nv) x >= b`` (six equalities first), cones ``(m, k, 3, nv)``: by the backend
+        (its compiled batch where it has one) or, for a qpsolvers backend, the reference loop over it."""
         if self.solver == "exact":
-            guess = [i for i in guess if i < len(C)][: C.shape[1]]
-            x, active, _ = self.backend.qp_identity_warm(C, b, d, 6, guess)
-            return x, active
+            return self.backend.qp_cone_batch(C, b, d, 6, cones, CUT_TOL, warm, dirs)
+        return cone_refined(lambda C_, b_, d_, meq, g: self(C_, b_, g), C, b, d, 6, cones, CUT_TOL, warm, dirs)
+
+    def __call__(self, C: Array, b: Array, guess: list[int]) -> tuple[Array | None, list[int]]:
+        """The solution of rows ``C x >= b`` (six equalities first) by the qpsolvers backend, or ``None``."""
         import qpsolvers
 
         problem = problem_of(C, b, self.eps)
@@ -69,6 +69,21 @@ class QpSeam:
             return None, []
         A = C[:6]
         return sol.x + A.T @ np.linalg.lstsq(A @ A.T, b[:6] - A @ sol.x, rcond=None)[0], []  # equalities to rounding
+
+
+@dataclass
+class WarmState:
+    """The warm start of one set of stance legs, carried pose after pose: the exact solver's last active set and each
+    exact cone's last cut direction ``(k, 2)``."""
+
+    active: list
+    dirs: Array
+
+    def for_cones(self, k: int) -> Array:
+        """The cut directions of ``k`` cones (anew where their number changed)."""
+        if self.dirs.shape != (k, 2):
+            self.dirs = np.zeros((k, 2))
+        return self.dirs
 
 
 @dataclass(frozen=True)
@@ -90,7 +105,7 @@ class SetResult:
 
 
 def solve_set(settings: Any, seam: QpSeam | None, legs: NDArray[np.intc], pads: PadRows, J: Array, tau_g: Array,
-              com: Array, points: Array, weight: Array, tau_max: Array, stiffness: Array, warm: list) -> SetResult:
+              com: Array, points: Array, weight: Array, tau_max: Array, stiffness: Array, warm: WarmState) -> SetResult:
     """The statics of ``m`` poses of stance legs ``legs (g,)``: every leg's world foot Jacobian ``J (m, n, 3, 4)`` and
     gravity torques ``tau_g (m, n, 4)`` [N m], centres of mass ``com (m, 3)`` and contact points ``(m, g, 3)`` [m],
     the weight ``(3,)`` [N], torque limits ``(n, 4)`` [N m], joint stiffnesses ``(n, 4)`` [N m/rad] (passive only).
@@ -104,7 +119,8 @@ def solve_set(settings: Any, seam: QpSeam | None, legs: NDArray[np.intc], pads: 
     else:
         prog = build_programs(points, com, weight, pads if pads_count else None, J if motors_count else None,
                               tau_g, tau_max, legs)
-        x, ok, rounds = _solve_all(prog, pads if pads_count else None, seam, warm, W)
+        k = int(pads.iso.sum()) if pads_count and pads.cone == "exact" else 0
+        x, ok, rounds = _solve_all(prog, pads if pads_count else None, seam, warm.active, warm.for_cones(k), W)
         f = np.where(ok[:, None, None], W * np.nan_to_num(x[:, :-1]).reshape(m, g, 3), 0.0)
     torques = -tau_g.copy()
     torques[:, legs] -= np.einsum("mkij,mki->mkj", J[:, legs], f)
@@ -115,58 +131,14 @@ def solve_set(settings: Any, seam: QpSeam | None, legs: NDArray[np.intc], pads: 
     return SetResult(f, ok, util, torques, motor, load, binding, rounds, pads)
 
 
-def _solve_all(prog, pads: PadRows | None, seam: QpSeam, warm: list, W: float) -> tuple[Array, NDArray[np.bool_], NDArray[np.intp]]:
-    """Each pose's solution ``(m, nv)`` (NaN where none), whether it has one, and its solves; warm-started pose after
-    pose (the last active set and the last pose's cuts)."""
-    m, nv = prog.C.shape[0], prog.n_vars
-    x = np.full((m, nv), np.nan)
-    ok = np.zeros(m, dtype=bool)
-    rounds = np.zeros(m, dtype=np.intp)
-    carried: dict[int, Array] = {}  # foot -> the last pose's final cut direction (world tangent)
-    base_facets = {} if pads is None else {int(i): list(prog.cone_rows[c]) for c, i in enumerate(np.flatnonzero(pads.iso))}
-    for j in range(m):
-        C, b = prog.C[j], prog.b[j]
-        owners = list(carried)  # the foot of each cut row
-        cuts = [pads.cut_row(j, i, carried[i], W) for i in owners] if pads is not None else []
-        for r in range(MAX_CUT_ROUNDS):
-            Cj, bj = (np.vstack([C] + cuts), np.concatenate([b, np.zeros(len(cuts))])) if cuts else (C, b)
-            xj, active = seam(Cj, bj, list(warm))
-            warm[:] = active
-            rounds[j] = r + 1
-            if xj is None:
-                break
-            new = pads.cuts(j, xj, W) if pads is not None else []
-            if not new:
-                x[j], ok[j] = xj, True
-                break
-            facets = {i: rows + [len(C) + c for c, o in enumerate(owners) if o == i] for i, rows in base_facets.items()}
-            for i, own in new:  # the cut along the force's own direction (progress assured) and, where the foot
-                # sits at a vertex of its facets, along the multipliers' estimate of the optimum's (fast convergence)
-                estimate = _aggregate(Cj, xj, active, facets[i], i, seam.eps) if active else None
-                for direction in (own,) if estimate is None else (own, estimate):
-                    owners.append(i)
-                    cuts.append(pads.cut_row(j, i, direction, W))
-                carried[i] = own if estimate is None else estimate
-        else:
-            raise SolverError(f"the exact cone did not converge in {MAX_CUT_ROUNDS} rounds of cuts (pose {j})")
-    return x, ok, rounds
-
-
-def _aggregate(C: Array, x: Array, active: list[int], facets: list[int], i: int, eps: float) -> Array | None:
-    """The direction of foot ``i``'s cone normal at the optimum, estimated from the multipliers of its active facets:
-    ``sum_r lambda_r u_r`` over the facets ``mu n - u_r`` (at a vertex of the polygon, the cone's normal there; a
-    Newton-like step where cutting at the force's own direction would only halve the angle). ``None`` where fewer
-    than two of its facets are active."""
-    mine = [r for r in active if r in set(facets)]
-    if len(mine) < 2:
-        return None
-    d = np.zeros(C.shape[1])
-    d[-1] = -1.0 / eps
-    lam = np.linalg.lstsq(C[active].T, x - d, rcond=None)[0]
-    w = dict(zip(active, lam))
-    agg = -sum(w[r] * C[r, 3 * i:3 * i + 3] for r in mine)
-    norm = float(np.linalg.norm(agg))
-    return agg / norm if norm > 0 and all(w[r] > 0 for r in mine) else None
+def _solve_all(prog, pads: PadRows | None, seam: QpSeam, warm: list, dirs: Array, W: float
+               ) -> tuple[Array, NDArray[np.bool_], NDArray[np.intp]]:
+    """Each pose's solution ``(m, nv)`` (NaN where none), whether it has one, and its solves: the cone-refined QPs
+    (:mod:`spidersym.backends.cone`) of the program and its exact cones, warm-started pose after pose (``warm``: the
+    last active set; ``dirs``: each cone's last cut)."""
+    cones = pads.cones(W) if pads is not None else np.zeros((prog.C.shape[0], 0, 3, prog.n_vars))
+    r = seam.batch(prog.C, prog.b, prog.d(seam.eps), cones, warm, dirs)
+    return r.x, r.ok, r.rounds
 
 
 def _load_factors(util: Array | None, motor: Array | None, ok: NDArray[np.bool_], legs: NDArray[np.intc]

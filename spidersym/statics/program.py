@@ -125,58 +125,50 @@ def build_programs(points: Array, com: Array, weight: Array, pads: PadRows | Non
     L = np.maximum(np.sqrt(np.einsum("mij,mij->mi", r, r).max(axis=1)), 1e-12)
     r = r / L[:, None, None]
     nv = 3 * g + 1
-    blocks = [_balance(r, weight / W)]
-    cone_rows = np.zeros((g, 0), dtype=np.intp)
-    if pads is not None:
-        C_pad, b_pad, cone_rows = pads.rows(W)
-        cone_rows = cone_rows + 6
-        blocks.append((C_pad, b_pad))
+    C_pad, b_pad, cone_rows = pads.rows(W) if pads is not None else (np.zeros((m, 0, nv)), np.zeros((m, 0)),
+                                                                        np.zeros((g, 0), dtype=np.intp))
+    n_motor = 8 * g if J is not None else 0
+    C = np.zeros((m, 6 + C_pad.shape[1] + n_motor + 1, nv))
+    b = np.zeros(C.shape[:2])
+    _balance(r, weight / W, C[:, :6], b[:, :6])
+    at = 6 + C_pad.shape[1]
+    C[:, 6:at], b[:, 6:at] = C_pad, b_pad
+    C[:, -1, -1] = 1.0  # s >= 0, and >= every swing leg's motors' share of its own links' weight
     if J is not None:
-        blocks.append(_motors(J, tau_g, tau_max, legs, W, nv))
-    last = np.zeros((m, 1, nv))
-    last[:, 0, -1] = 1.0  # s >= 0
-    blocks.append((last, np.zeros((m, 1))))
-    C = np.concatenate([np.broadcast_to(c, (m,) + c.shape[-2:]) for c, _ in blocks], axis=1)
-    b = np.concatenate([np.broadcast_to(v, (m, v.shape[-1])) for _, v in blocks], axis=1)
+        b[:, -1] = _motors(J, tau_g, tau_max, legs, W, C[:, at:at + n_motor], b[:, at:at + n_motor])
     norms = np.sqrt(np.einsum("mij,mij->mi", C, C))
     norms[norms == 0] = 1.0
-    return StaticsProgram(C / norms[..., None], b / norms, W, L, g, cone_rows)
+    C /= norms[..., None]
+    b /= norms
+    return StaticsProgram(C, b, W, L, g, cone_rows + 6)
 
 
-def _balance(r: Array, unit_weight: Array) -> tuple[Array, Array]:
-    """The six equalities: the forces balance the weight (in units of W) and its moment about the centre of mass."""
-    m, g = r.shape[:2]
-    C = np.zeros((m, 6, 3 * g + 1))
+def _balance(r: Array, unit_weight: Array, C: Array, b: Array) -> None:
+    """The six equalities into ``C (m, 6, nv)``, ``b (m, 6)``: the forces balance the weight (in units of W) and its
+    moment about the centre of mass."""
+    g = r.shape[1]
     cols = 3 * np.arange(g)
     for a in range(3):
         C[:, a, cols + a] = 1.0
     C[:, 3, cols + 1], C[:, 3, cols + 2] = -r[..., 2], r[..., 1]  # (r x phi)_x = r_y phi_z - r_z phi_y
     C[:, 4, cols], C[:, 4, cols + 2] = r[..., 2], -r[..., 0]
     C[:, 5, cols], C[:, 5, cols + 1] = -r[..., 1], r[..., 0]
-    b = np.zeros((m, 6))
     b[:, :3] = -unit_weight
-    return C, b
 
 
-def _motors(J: Array, tau_g: Array, tau_max: Array, legs: NDArray[np.intc], W: float, nv: int) -> tuple[Array, Array]:
-    """Each joint's two rows ``s tau_max / W -+ (tau_g / W + J^T phi) >= 0``; a swing leg's joint the one row
-    ``s tau_max >= |tau_g|`` (its motors hold its links' weight alone)."""
+def _motors(J: Array, tau_g: Array, tau_max: Array, legs: NDArray[np.intc], W: float, C: Array, b: Array) -> Array:
+    """Each stance leg's joints' two rows ``s tau_max / W -+ (tau_g / W + J^T phi) >= 0`` into ``C (m, 8 g, nv)``,
+    ``b``; returns the least ``s (m,)`` the swing legs' motors ask, ``max |tau_g| / tau_max`` over their joints (they
+    hold their links' weight alone)."""
     m, n = tau_g.shape[:2]
-    stance = np.zeros(n, dtype=bool)
-    stance[legs] = True
-    swing = np.flatnonzero(~stance)
-    g = len(legs)
-    C = np.zeros((m, 8 * g + 4 * len(swing), nv))
-    b = np.zeros((m, C.shape[1]))
+    swing = np.ones(n, dtype=bool)
+    swing[legs] = False
     for i, k in enumerate(legs.tolist()):
-        rows = slice(8 * i, 8 * i + 4), slice(8 * i + 4, 8 * i + 8)
         JT = J[:, k].transpose(0, 2, 1)  # (m, 4, 3): J^T phi, in units of W [N m]
-        for sign, rw in zip((1.0, -1.0), rows):
+        for sign, rw in ((1.0, slice(8 * i, 8 * i + 4)), (-1.0, slice(8 * i + 4, 8 * i + 8))):
             C[:, rw, 3 * i:3 * i + 3] = -sign * JT
             C[:, rw, -1] = tau_max[k] / W
             b[:, rw] = sign * tau_g[:, k] / W
-    for j, k in enumerate(swing.tolist()):
-        rw = slice(8 * g + 4 * j, 8 * g + 4 * j + 4)
-        C[:, rw, -1] = tau_max[k] / W
-        b[:, rw] = np.abs(tau_g[:, k]) / W
-    return C, b
+    if not swing.any():
+        return np.zeros(m)
+    return (np.abs(tau_g[:, swing]) / tau_max[swing]).max(axis=(1, 2))

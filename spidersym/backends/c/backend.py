@@ -9,12 +9,12 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
-from ...errors import CodegenError
+from ...errors import CodegenError, SolverError, ValidationError
 from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
+from ..cone import MAX_CUTS, MAX_ROUNDS, ConeBatch
 from .binding import Binding, check, contiguous, item, load_binding, make_params
 from .held import HeldKernel
 from .signatures import CODES
-from .statics import StaticsKernel, statics_batch
 
 __all__ = ["CBackend", "PARALLEL_MIN"]
 
@@ -24,6 +24,7 @@ PARALLEL_MIN = 20_000
 _DOUBLES = "double[]"
 _ND, _F64, _INTC, _tuple = np.ndarray, np.dtype(np.float64), np.dtype(np.intc), tuple.__new__
 _EINFEASIBLE = CODES["EINFEASIBLE"]
+_EINTERNAL = CODES["EINTERNAL"]
 
 
 def _c(a, lead: tuple[int, ...], tail: tuple[int, ...]) -> NDArray[np.float64]:
@@ -294,23 +295,37 @@ class CBackend(Backend):
         dd = self._d
         return nv, nc, (dd(_DOUBLES, C), dd(_DOUBLES, b), dd(_DOUBLES, d), dd(_DOUBLES, work), size, dd(_DOUBLES, x)), x
 
-    def statics_kernel(self, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
-                       active) -> StaticsKernel:
-        """One stance's fused statics, one C call a tick (:class:`~spidersym.backends.c.statics.StaticsKernel`)."""
-        return StaticsKernel(self.binding, self.P, self.model.n_legs, legs, points, frames, caps, gravity, mass, facets,
-                             eps, active)
-
-    def held_kernel(self, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float, halvings: int,
-                    converged_step: float) -> HeldKernel:
-        """See :meth:`Backend.held_kernel` (:class:`~spidersym.backends.c.held.HeldKernel`)."""
-        return HeldKernel(self.binding, self.P, self.model.n_legs, legs, points, normals, Q_rest, held, max_jump=max_jump,
-                          singular=singular, halvings=halvings, converged_step=converged_step)
-
-    def statics_batch(self, T, Q, legs, points, frames, caps, gravity, mass: float, facets: int, eps: float,
-                      active) -> tuple[Array, NDArray[np.bool_]]:
-        """The fused statics of many ticks of one set of stance legs (:func:`~spidersym.backends.c.statics.statics_batch`)."""
-        return statics_batch(self.binding, self.P, self.model.n_legs, T, Q, legs, points, frames, caps, gravity, mass,
-                             facets, eps, active)
+    def qp_cone_batch(self, C: Array, b: Array, d: Array, meq: int, cones: Array, tol: float, warm: list,
+                      dirs: Array) -> ConeBatch:
+        """See :meth:`Backend.qp_cone_batch` (``spidersym_qp_cone_batch``)."""
+        C = np.ascontiguousarray(C, dtype=np.float64)
+        m, nc, nv = C.shape
+        cones = np.ascontiguousarray(cones, dtype=np.float64)
+        k = cones.shape[1]
+        if cones.shape != (m, k, 3, nv) or dirs.shape != (k, 2):
+            raise ValidationError(f"cones must have shape ({m}, k, 3, {nv}) and dirs (k, 2), got {cones.shape}, {dirs.shape}")
+        b = np.ascontiguousarray(b, dtype=np.float64)
+        d = np.ascontiguousarray(d, dtype=np.float64)
+        size = self.lib.spidersym_qp_cone_work(nv, nc, MAX_CUTS)
+        work, x = np.empty(size), np.full((m, nv), np.nan)
+        guess = active_guess([i for i in warm if i < nc], nv)
+        active = np.zeros(nv + 2, dtype=np.intc)
+        active[0], active[2:2 + len(guess)] = len(guess), guess
+        carried = np.ascontiguousarray(dirs, dtype=np.float64)
+        status, rounds = np.zeros(m, dtype=np.intc), np.zeros(m, dtype=np.intc)
+        dd = self._d
+        rc = self.lib.spidersym_qp_cone_batch(m, nv, nc, meq, dd(_DOUBLES, C), dd(_DOUBLES, b), dd(_DOUBLES, d), k,
+                                              dd(_DOUBLES, cones), float(tol), MAX_ROUNDS, MAX_CUTS, dd(_DOUBLES, work),
+                                              size, dd("int[]", active), dd(_DOUBLES, carried), dd(_DOUBLES, x),
+                                              dd("int[]", status), dd("int[]", rounds))
+        if rc == _EINTERNAL:
+            raise SolverError(f"the cones did not converge in {MAX_ROUNDS} solves or {MAX_CUTS} cuts")
+        self.check(rc, "qp_cone_batch")
+        ok = status == 0
+        x[~ok] = np.nan
+        warm[:] = active[2:2 + active[0]].tolist()
+        dirs[:] = carried
+        return ConeBatch(x, ok, rounds.astype(np.intp))
 
     def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
         """See :meth:`Backend.qp_identity_warm` (``spidersym_qp_identity_warm``)."""

@@ -21,7 +21,7 @@ from ...errors import CodegenError, SpiderSymWarning, ValidationError
 from .build import MODULE, build
 from .signatures import CODES, ERRORS, MAX_LEGS, cdef
 
-__all__ = ["Binding", "load_binding", "make_params", "check", "item", "contiguous", "warm_buffer"]
+__all__ = ["Binding", "load_binding", "make_params", "check", "item", "contiguous"]
 
 _MEANING = {value: doc for _, value, doc in ERRORS}
 _EINPUT = CODES["EINPUT"]
@@ -145,17 +145,3 @@ def contiguous(a, dtype: np.dtype, shape: tuple[int, ...], name: str = "array") 
         return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=dtype), shape))
     except (ValueError, TypeError) as exc:
         raise ValidationError(f"{name} must have shape {shape} (or broadcast to it), got shape {np.shape(a)}") from exc
-
-
-def warm_buffer(active, size: int) -> np.ndarray:
-    """A warm-start state the C writes back into: an int array, C-contiguous, of at least ``size`` items (never
-    copied: its caller keeps it).
-
-    Raises:
-        ValidationError: anything else.
-    """
-    if not (type(active) is np.ndarray and active.dtype == np.intc and active.flags.c_contiguous
-            and active.flags.writeable and active.size >= size):
-        raise ValidationError(f"the warm-start state must be a writeable C-contiguous int array of at least {size} items "
-                              "(spidersym.backends.c.statics.warm_state)")
-    return active

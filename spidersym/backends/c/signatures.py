@@ -21,7 +21,7 @@ MAX_LEGS = 32
 
 #: The C files of a bundle that are compiled (before a prefix renames them).
 C_UNITS = ("spidersym_kinematics.c", "spidersym.c", "spidersym_robot.c", "spidersym_held.c", "spidersym_qp.c",
-           "spidersym_statics.c")
+           "spidersym_cone.c")
 
 #: The fields of ``spidersym_params``, in order: (name, C declaration, documentation).
 PARAMS_FIELDS: tuple[tuple[str, str, str], ...] = (
@@ -220,32 +220,22 @@ C_API: tuple[CFunction, ...] = (
               "(every constraint met and every held row active, every multiplier of a held inequality >= 0) that is the answer, else the dual method "
               "runs from the start; the optimum's active set is written back, active[1] = 1 where the guess was it. The "
               "same x as qp_identity to rounding (the QP is strictly convex).", params=False),
-    CFunction("statics_work", "long", (_a("int", "g"), _a("int", "facets")),
-              "Work memory [doubles] of spidersym_statics for g stance feet and a pyramid of facets facets.", params=False),
-    CFunction("statics", "int",
-              (_a(_CD, "T_world_body", 16), _a(_CD, "Q"), _a("int", "g"), _a(_CI, "legs"), _a(_CD, "points"),
-               _a(_CD, "frames"), _a(_CD, "caps"), _a(_CD, "gravity", 3), _a("double", "mass"), _a("int", "facets"),
-               _a("double", "eps"), _a(_D, "work"), _a("long", "n_work"), _a(_I, "active"), _a(_D, "out")),
-              "One tick of spidersym.statics, fused: body pose T_world_body, joints Q[4 * k + i], g stance legs legs[i] "
-              "(distinct) at points[3 * i ..] (world) [m] with contact frames frames[9 * i ..] (R_world_contact, row-major) "
-              "and pads caps[3 * i ..] (pull-off, shear [N], friction), gravity (world) [m/s^2], mass [kg], the pyramid's "
-              "facets, the regulariser eps: the contact-force QP built and solved (qp_identity_warm with active, or cold "
-              "where active is NULL), each foot's gauge, the torques. out (6 + 14 n doubles, n = P->n_legs): load factor, "
-              "binding stance index (the first foot, in the order of legs, within 1e-9 (spidersym.defaults.TIE), "
-              "relative, of the largest utilisation; -1: none), "
-              "the rounding tolerance [N], com (3, world) [m], then forces (n x 3, world) "
-              "[N], normal, shear, utilisation (n each), contact torques J^T f and motor torques -(J^T f + tau_gravity) "
-              "(n x 4 each) [N m]. Returns OK, EINFEASIBLE (no balance: zero forces, load factor 0), or an error (EBADARG "
-              "also for a mass that is not > 0 or a gravity that is zero or not finite)."),
-    CFunction("statics_batch", "long",
-              (_N, _a(_CD, "T_world_body"), _a(_CD, "Q"), _a("int", "g"), _a(_CI, "legs"), _a(_CD, "points"),
-               _a(_CD, "frames"), _a(_CD, "caps"), _a(_CD, "gravity", 3), _a("double", "mass"), _a("int", "facets"),
-               _a("double", "eps"), _a(_D, "work"), _a("long", "n_work"), _a(_I, "active"), _a(_D, "out"),
-               _a(_I, "status")),
-              "statics of n ticks of one set of stance legs, each warm-started from the one before (active: the first "
-              "tick's guess in, the last tick's active set out; NULL: every tick cold): T_world_body[16 * t ..], "
-              "Q[4 * P->n_legs * t ..], points[3 * g * t ..], frames[9 * g * t ..], caps[3 * g * t ..] -> "
-              "out[(6 + 14 * P->n_legs) * t ..], status[t]. Returns how many balanced (status OK), or a negative error."),
+    CFunction("qp_cone_work", "long", (_a("int", "nv"), _a("int", "nc"), _a("int", "max_cuts")),
+              "Work memory [doubles] of spidersym_qp_cone_batch for nv variables, nc constraints and max_cuts cuts.",
+              params=False),
+    CFunction("qp_cone_batch", "long",
+              (_N, _a("int", "nv"), _a("int", "nc"), _a("int", "meq"), _a(_CD, "C"), _a(_CD, "b"), _a(_CD, "d"),
+               _a("int", "ncones"), _a(_CD, "cones"), _a("double", "tol"), _a("int", "max_rounds"), _a("int", "max_cuts"),
+               _a(_D, "work"), _a("long", "n_work"), _a(_I, "active"), _a(_D, "dirs"), _a(_D, "x"), _a(_I, "status"),
+               _a(_I, "rounds")),
+              "n QPs of qp_identity's form (C[nc * nv * j ..], b[nc * j ..], one d) with ncones two-dimensional "
+              "second-order cones each (cones[3 * nv * (ncones * j + k) ..]: rows a1, a2, c of |(a1 x, a2 x)| <= c x), "
+              "each refined by cuts c - u1 a1 - u2 a2 >= 0 along the exceeded cones' directions until none is exceeded "
+              "by more than tol (relative to max(|(a1 x, a2 x)|, 1)), at most max_rounds solves and max_cuts cuts a QP; "
+              "each warm-started from the one before (active: nv + 2 ints as qp_identity_warm's; dirs: 2 ncones doubles, "
+              "each cone's last cut direction in and out, (0, 0): none). x[nv * j ..], status[j] (OK or EINFEASIBLE), "
+              "rounds[j] (solves). Returns how many are OK, or a negative error (EINTERNAL: no convergence). The twin "
+              "of spidersym.backends.cone.cone_refined.", params=False),
     CFunction("leg_fk_batch", "int", (_LEG, _N, _a(_CD, "q"), _a(_D, "T")), "leg_fk of n items: q[4 * k ..], T[16 * k ..]."),
     CFunction("leg_jacobian_batch", "int", (_LEG, _N, _a(_CD, "q"), _a(_D, "J"), _a(_D, "Ja")),
               "leg_jacobian of n items: q[4 * k ..], J[12 * k ..], Ja[12 * k ..]."),

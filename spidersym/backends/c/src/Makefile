@@ -2,7 +2,7 @@
 # make            -> libspidersym.a (static) and libspidersym.so (shared); only libm is needed.
 CC ?= cc
 CFLAGS ?= -O2 -std=c99 -ffp-contract=off -Wall -Wextra -pedantic
-SRC = spidersym_kinematics.c spidersym.c spidersym_robot.c spidersym_held.c spidersym_qp.c spidersym_statics.c
+SRC = spidersym_kinematics.c spidersym.c spidersym_robot.c spidersym_held.c spidersym_qp.c spidersym_cone.c
 OBJ = $(SRC:.c=.o)
 
 all: libspidersym.a libspidersym.so
