@@ -2,7 +2,9 @@
 
 The robot stands in its nominal posture, body parallel to an incline at the nominal height. Headless,
 MuJoCo renders offscreen (``MUJOCO_GL=egl`` is chosen when no display is set); where no OpenGL is to be
-had, the same scene is drawn with Matplotlib instead, and the PNG says so in its title.
+had, the same scene is drawn with Matplotlib instead, and the PNG says so in its title. MuJoCo runs in a child
+process in a temporary folder: a display or driver that fails ends the child (MuJoCo exits the process on such
+errors), not the caller, and its ``MUJOCO_LOG.TXT`` is read there and deleted with the folder.
 """
 
 from __future__ import annotations
@@ -13,8 +15,10 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import warnings
 from os import PathLike
+from pathlib import Path
 
 import numpy as np
 
@@ -23,29 +27,24 @@ from .kinematics import nominal_stance
 from .model import SpiderModel
 from .surfaces import Plane
 
-__all__ = ["view", "render_png"]
+__all__ = ["view", "render_png", "check_png_path"]
+
+
+def check_png_path(path: str | PathLike[str], what: str = "the PNG") -> Path:
+    """``path`` as a PNG to write: named ``*.png`` (the picture is PNG whatever the name says) and writable
+    (:func:`spidersym.output_folder.check_output_file`)."""
+    from .output_folder import check_output_file
+
+    if Path(path).suffix.lower() != ".png":
+        raise ValidationError(f"{what} {os.fspath(path)!r} does not end in .png: the picture is written as PNG; "
+                              f"name it {str(Path(path).with_suffix('.png'))!r}")
+    return check_output_file(path, what)
 
 
 def _stance(model: SpiderModel, slope: float) -> tuple[np.ndarray, Plane]:
     """``T_world_body`` of the nominal stance on the incline of slope ``slope`` [rad], and the plane."""
     plane = Plane.incline(slope)
     return nominal_stance(model, plane)[0], plane
-
-
-def _mujoco_scene(model: SpiderModel, slope: float):
-    import mujoco
-
-    from .export import to_mjcf
-
-    T, plane = _stance(model, slope)
-    mj = mujoco.MjModel.from_xml_string(to_mjcf(model, substrate=plane, body_pose=T))
-    data = mujoco.MjData(mj)
-    for leg in model.leg_names:
-        for j in range(4):
-            jid = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_theta{j + 1}")
-            data.qpos[mj.jnt_qposadr[jid]] = model.nominal[j]
-    mujoco.mj_forward(mj, data)
-    return mj, data, T
 
 
 #: The child process that renders with MuJoCo: a broken OpenGL driver aborts the process that tries (no
@@ -72,27 +71,56 @@ sys.stdout.buffer.write(buf.getvalue())
 """
 
 
+#: The child process that opens MuJoCo's viewer on the scene (:data:`_RENDER`'s job, without the picture's size).
+_VIEW = """
+import json, sys
+import mujoco, mujoco.viewer
+job = json.load(sys.stdin)
+mj = mujoco.MjModel.from_xml_string(job["xml"])
+data = mujoco.MjData(mj)
+for name, value in job["qpos"].items():
+    data.qpos[mj.jnt_qposadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
+mujoco.mj_forward(mj, data)
+mujoco.viewer.launch(mj, data)
+"""
+
+
+def _job(model: SpiderModel, slope: float) -> dict:
+    from .export import to_mjcf
+
+    T, plane = _stance(model, slope)
+    return {"xml": to_mjcf(model, substrate=plane, body_pose=T), "lookat": T[:3, 3].tolist(),
+            "qpos": {f"{leg}_theta{j + 1}": float(model.nominal[j]) for leg in model.leg_names for j in range(4)}}
+
+
+def _child(script: str, job: dict, env: dict, timeout: float | None) -> tuple[int, bytes, str]:
+    """Run ``script`` on ``job`` (JSON on stdin) in a temporary folder: ``(exit code, stdout, the last error
+    line of its stderr or of MuJoCo's log there)``; the folder goes, the log with it."""
+    with tempfile.TemporaryDirectory(prefix="spidersym-mujoco-") as folder:
+        done = subprocess.run([sys.executable, "-c", script], input=json.dumps(job).encode(), capture_output=True,
+                              timeout=timeout, env=env, cwd=folder)
+        log = Path(folder, "MUJOCO_LOG.TXT")
+        text = log.read_text(errors="replace") if log.exists() else ""
+    lines = [line.strip() for line in (text + "\n" + done.stderr.decode(errors="replace")).splitlines() if line.strip()]
+    errors = [line for line in lines if "error" in line.lower()]
+    return done.returncode, done.stdout, (errors or lines or [f"exit code {done.returncode}"])[-1]
+
+
 def _mujoco_png(model: SpiderModel, slope: float, width: int, height: int) -> bytes:
     """The PNG of the MuJoCo scene, rendered in a child process (:data:`_RENDER`).
 
     Raises:
         RuntimeError: MuJoCo cannot render here (the child's last error line).
     """
-    from .export import to_mjcf
-
-    T, plane = _stance(model, slope)
-    job = {"xml": to_mjcf(model, substrate=plane, body_pose=T), "lookat": T[:3, 3].tolist(), "width": width, "height": height,
-           "qpos": {f"{leg}_theta{j + 1}": float(model.nominal[j]) for leg in model.leg_names for j in range(4)}}
+    job = {**_job(model, slope), "width": width, "height": height}
+    env = dict(os.environ) if "DISPLAY" in os.environ else {"MUJOCO_GL": "egl", **os.environ}  # (the child's only)
     try:
-        env = dict(os.environ) if "DISPLAY" in os.environ else {"MUJOCO_GL": "egl", **os.environ}  # (the child's only)
-        done = subprocess.run([sys.executable, "-c", _RENDER], input=json.dumps(job).encode(), capture_output=True,
-                              timeout=120, env=env)
+        code, png, why = _child(_RENDER, job, env, 120)
     except subprocess.TimeoutExpired as exc:
         raise RuntimeError(f"MuJoCo's renderer did not finish in {exc.timeout:g} s") from None
-    if done.returncode != 0 or not done.stdout.startswith(b"\x89PNG"):
-        lines = [line for line in done.stderr.decode(errors="replace").strip().splitlines() if line.strip()]
-        raise RuntimeError(lines[-1] if lines else f"the renderer exited with code {done.returncode}")
-    return done.stdout
+    if code != 0 or not png.startswith(b"\x89PNG"):
+        raise RuntimeError(why)
+    return png
 
 
 def _matplotlib_png(model: SpiderModel, slope: float, width: int, height: int, why: str) -> bytes:
@@ -120,9 +148,7 @@ def render_png(model: SpiderModel, path: str | PathLike[str], *, slope: float = 
     The picture is rendered in memory, then written whole or not at all (:func:`spidersym.output_folder.write_file`):
     a file that cannot be written is a :class:`~spidersym.errors.ValidationError`, never a reason to change renderer.
     """
-    from .output_folder import check_output_file
-
-    check_output_file(path, "the PNG")  # (before rendering: a bad name fails at once)
+    check_png_path(path)  # (before rendering: a bad name fails at once)
     if isinstance(width, bool) or not isinstance(width, int) or isinstance(height, bool) or not isinstance(height, int) \
             or not (1 <= width <= 8192 and 1 <= height <= 8192):
         raise ValidationError(f"width and height must be integers in 1..8192 pixels, got {width!r} x {height!r}")
@@ -146,14 +172,20 @@ def _write(path, png: bytes, used: str) -> str:
 
 def view(model: SpiderModel, *, slope: float = math.radians(30), png: str | PathLike[str] | None = None) -> str:
     """Open MuJoCo's viewer where a display exists (blocks until it is closed); headless, or with
-    ``png``, write a PNG instead. Returns what was done (``"viewer"``, or the PNG's renderer)."""
+    ``png``, write a PNG instead. Returns what was done (``"viewer"``, or the PNG's renderer).
+
+    Raises:
+        ValidationError: MuJoCo is not installed, or its viewer cannot open on the display (one line: why, and
+            ``--png`` instead); a ``png`` not named ``*.png`` or not writable.
+    """
     if png is None and "DISPLAY" in os.environ:
         try:
-            import mujoco.viewer
+            import mujoco.viewer  # noqa: F401  (here: a missing MuJoCo is said at once)
         except ImportError as exc:
             raise ValidationError(f"the viewer needs MuJoCo (pip install mujoco; {exc}), or give --png to write a PNG") from exc
-
-        mj, data, _ = _mujoco_scene(model, slope)
-        mujoco.viewer.launch(mj, data)
+        code, _, why = _child(_VIEW, _job(model, slope), dict(os.environ), None)
+        if code != 0:
+            raise ValidationError(f"MuJoCo's viewer cannot open on DISPLAY={os.environ['DISPLAY']!r} ({why}); give --png "
+                                  "FILE to write a picture instead, or unset DISPLAY")
         return "viewer"
     return render_png(model, png or "spider_view.png", slope=slope)

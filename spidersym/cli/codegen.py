@@ -74,7 +74,8 @@ def _recorded(path: str) -> dict:
 
 def _check_out(path: str, check: bool) -> None:
     """``--out``: a name, not the filesystem's root, not the current folder or one holding it (the bundle's files
-    would mix with others there), not under a file."""
+    would mix with others there), not under a file; with ``check`` an existing folder."""
+    import difflib
     from pathlib import Path
 
     from ..errors import ValidationError
@@ -82,6 +83,14 @@ def _check_out(path: str, check: bool) -> None:
     if not path.strip():
         raise ValidationError("--out must name a folder, got an empty string")
     if check:
+        folder = Path(path).expanduser()
+        if folder.exists() and not folder.is_dir():
+            raise ValidationError(f"--out {path!r} is a file; --check compares a folder codegen wrote (e.g. generated)")
+        if not folder.exists():
+            near = difflib.get_close_matches(folder.name, [p.name for p in _siblings(folder)], n=1)
+            hint = f" (did you mean {str(folder.with_name(near[0]))!r}?)" if near else ""
+            raise ValidationError(f"--out {path!r}: no such folder{hint}; --check compares a folder codegen wrote, "
+                                  f"and `spidersym codegen --out {path}` without --check writes one")
         return
     resolved = Path(path).expanduser().resolve()
     if resolved == Path(resolved.anchor):
@@ -92,3 +101,11 @@ def _check_out(path: str, check: bool) -> None:
     base = next((p for p in resolved.parents if p.exists()), None)
     if base is not None and not base.is_dir():
         raise ValidationError(f"--out {path!r}: {str(base)!r} is a file, not a folder")
+
+
+def _siblings(path):
+    """The folders beside ``path`` (none where its parent cannot be listed)."""
+    try:
+        return [p for p in path.parent.iterdir() if p.is_dir()]
+    except OSError:
+        return []

@@ -9,10 +9,10 @@ Dask, pyarrow and pandas are imported only when a sweep runs (``pip install "spi
 """
 
 from .columns import KEYS, METRICS, STATUS
-from .engine import batch_size, default_workers, run, worker_compiler_runs
+from .engine import batch_size, check_main_guard, default_workers, local_workers, run, worker_compiler_runs
 from .errors import MissingDependencyError, SpecError, SweepError
 from .parquet import read_metadata, read_results
-from .sampling import Task, condition_grid, designs, row_id, tasks
+from .sampling import Task, condition_grid, designs, iter_designs, iter_tasks, row_id, tasks
 from .spec import CONDITIONS, METHODS, MODEL_FIELDS, Range, Spec, load_spec
 
 __all__ = [
@@ -29,10 +29,14 @@ __all__ = [
     "SweepError",
     "Task",
     "batch_size",
+    "check_main_guard",
     "condition_grid",
     "default_workers",
     "designs",
+    "iter_designs",
+    "iter_tasks",
     "load_spec",
+    "local_workers",
     "read_metadata",
     "read_results",
     "row_id",

@@ -148,9 +148,13 @@ class Range:
     def grid(self) -> list[float]:
         """The grid's points, ``min`` to ``max`` (one point: ``min``), to 12 significant digits (0.06, not
         0.060000000000000005: the values a reader types to select rows)."""
+        return [self.point(i) for i in range(self.n)]
+
+    def point(self, i: int) -> float:
+        """The grid's point ``i`` (0-based) of ``n``, as :meth:`grid` gives it."""
         if self.n == 1:
-            return [self.min]
-        return [float(f"{self.min + (self.max - self.min) * i / (self.n - 1):.12g}") for i in range(self.n)]
+            return self.min
+        return float(f"{self.min + (self.max - self.min) * i / (self.n - 1):.12g}")
 
     def to_dict(self) -> dict[str, Any]:
         """The TOML form."""
@@ -187,7 +191,7 @@ class Spec:
         """How many designs the sampling draws."""
         if self.method != "grid":
             return int(self.n)
-        return math.prod(len(a.grid()) if isinstance(a, Range) else len(a) for a in self.model.values())
+        return math.prod(a.n if isinstance(a, Range) else len(a) for a in self.model.values())
 
     @property
     def n_conditions(self) -> int:
@@ -247,6 +251,8 @@ def load_spec(spec: str | os.PathLike[str] | Mapping[str, Any] | Spec) -> Spec:
     conditions = {}
     for k, (domain, default) in CONDITIONS.items():
         axis = _axis(f"spec [conditions] {k}", cond_raw[k], domain, "grid") if k in cond_raw else (default,)
+        if isinstance(axis, Range) and axis.n > MAX_ROWS:  # (before its points are listed)
+            raise SpecError(f"spec [conditions] {k}: n = {axis.n:,} points, over the limit of {MAX_ROWS:,} rows")
         conditions[k] = tuple(axis.grid()) if isinstance(axis, Range) else axis
     _check_gait_params(conditions)
     out = Spec(model, conditions, method, n, seed, source)
@@ -354,6 +360,9 @@ def _range(where: str, raw: Mapping, domain: Domain, method: str) -> Range:
         raise SpecError(f"{where}: min {lo:g} is above max {hi:g}; valid: min <= max")
     if lo == hi and n not in (None, 1):
         raise SpecError(f"{where}: min = max = {lo:g} with n = {n} gives the same value {n} times; give n = 1 or min < max")
+    if n is not None and n > 1 and (hi - lo) / (n - 1) <= 1e-11 * max(abs(lo), abs(hi)):
+        raise SpecError(f"{where}: {n:,} points from {lo:g} to {hi:g} are closer than the grid's 12 significant digits "
+                        "(some would be the same value); give fewer points or a wider range")
     return Range(lo, hi, n)
 
 
