@@ -114,7 +114,8 @@ def _cluster(client, workers: int, scheduler: str | None, stop: StopFlag) -> Ite
     SpiderModel.default().backend  # noqa: B018  (compiles the library once, if no cache has it, before the workers start)
     with sigint_ignored():  # Ctrl-C reaches the sweep, not each worker
         cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=logging.ERROR)
+                                  silence_logs=logging.ERROR,  # (no dashboard; its health page on a free port, not 8787)
+                                  scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
     with cluster, dd.Client(cluster) as local:
         yield local, workers
 
