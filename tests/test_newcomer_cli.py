@@ -274,3 +274,55 @@ def test_the_guides_recipe_resimulates_a_row(tmp_path, monkeypatch, capsys):
     assert row["status"] == "ok" and summary["gait"] == "wave"
     assert row["speed_mps"] == pytest.approx(summary["mean_speed_m_s"], rel=1e-12)
     assert row["min_approach_deg"] == pytest.approx(summary["support_approach_deg"][0], rel=1e-12)
+
+
+# ------------------------------------------------------------------------------------- docs/terrain.md's files
+TERRAIN_GUIDE = (REPO / "docs" / "terrain.md").read_text()
+
+
+@pytest.mark.parametrize("line", re.search(r"```json\n(.*?)```", TERRAIN_GUIDE, re.S).group(1).splitlines())
+def test_the_terrain_guides_files_walk_with_the_default_model(line, capsys, monkeypatch, tmp_path):
+    (tmp_path / "terrain.json").write_text(line)
+    code, out, err = cli(capsys, monkeypatch, tmp_path, "simulate", "--terrain", "terrain.json", "--out", "walk", "--quiet",
+                         "--no-figures")
+    assert code == 0 and out.startswith("wrote walk: "), err
+    summary = json.loads((tmp_path / "walk" / "summary.json").read_text())
+    assert summary["distance_travelled_m"] > 0.08  # (it walked: at least three strides)
+
+
+@pytest.mark.parametrize("name", ["a wall", "a ledge"])
+def test_what_the_terrain_guide_says_the_default_model_cannot_climb_is_one_line(name, capsys, monkeypatch, tmp_path):
+    line = re.search(name + r", `(\{.*?\})`", TERRAIN_GUIDE.replace("\n", " ")).group(1)
+    (tmp_path / "terrain.json").write_text(line)
+    code, _, err = cli(capsys, monkeypatch, tmp_path, "simulate", "--terrain", "terrain.json", "--out", "walk", "--quiet",
+                       "--no-figures")
+    one_error(code, err, "foothold", "cannot be reached")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["terrain.json"]
+
+
+# ------------------------------------------------------------------------------------- the contact-IK candidates
+def test_the_readme_says_how_many_contact_ik_candidates_come_back():
+    from spidersym import Plane, UnreachableError
+    from spidersym.kinematics import Branch, Pitch
+    from spidersym.pose import make_transform, rot_y
+
+    model = spidersym.SpiderModel.default()  # the README's example, as written there
+    plane = Plane.incline(np.radians(45))
+    T_world_body = make_transform(rot_y(-np.radians(45)), plane.n * model.nominal_height)
+    foot = (T_world_body @ model.leg_fk("R3", model.nominal))[:3, 3]
+    got = model.contact_ik_candidates("R3", T_world_body, foot, beta=np.radians(30), normal=plane.n)
+    reaching = []  # each of the eight asked for alone: it reaches (its foot on the point) or it does not
+    for pitch, branch in itertools.product(Pitch, Branch):
+        try:
+            sol = model.contact_ik("R3", T_world_body, foot, beta=np.radians(30), normal=plane.n, pitch=pitch, branch=branch)
+        except UnreachableError:
+            continue
+        assert np.allclose((T_world_body @ model.leg_fk("R3", sol.q))[:3, 3], foot, atol=1e-9)
+        reaching.append((pitch, branch))
+    assert [(s.pitch, s.branch) for s in got] == reaching
+    line = next(x for x in (REPO / "README.md").read_text().splitlines() if "model.contact_ik_candidates(" in x)
+    claim = line.split("#", 1)[1]
+    numbers = {"four": 4, "eight": 8}
+    said = [numbers[w] for w in re.findall(r"\b(four|eight)\b", claim)]
+    assert said[-1] == len(got) == 4, claim  # ("all eight" it said: four come back, the four of pitch OUT)
+    assert {s.pitch for s in got} == {Pitch.OUT} and "pitch OUT" in claim

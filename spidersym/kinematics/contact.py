@@ -259,9 +259,14 @@ def contact_ik(
 def contact_ik_candidates(
     model: ModelLike, leg, T_world_body: ArrayLike, p_world: ArrayLike, beta: float, normal: ArrayLike = (0.0, 0.0, 1.0)
 ) -> list[ContactSolution]:
-    """Every contact-IK candidate that reaches ``p_world`` with approach angle ``beta``, in candidate order
-    (pitch out then in, branches 0…3), each flagged inside or outside the joint limits; empty where none
-    reaches (see :func:`contact_ik`)."""
+    """The contact-IK candidates that reach ``p_world`` with approach angle ``beta``, in candidate order
+    (pitch out then in, branches 0…3), each flagged inside or outside the joint limits (see :func:`contact_ik`).
+
+    Of the eight candidates (two pitches × four branches) only those that reach are returned: eight where
+    both pitches put the ankle P4 within the leg's reach, four where only one does (a nominal foot on an
+    incline: the four of ``Pitch.OUT``; ``Pitch.IN`` would put the ankle beyond the femur and tibia's
+    reach), none where neither does (the list is then empty; :func:`contact_ik` says why).
+    """
     k, T, p, b, n = _inputs(model, leg, T_world_body, p_world, beta, normal)
     return _solutions(model, k, T, p, b, n)
 
