@@ -35,10 +35,11 @@ def check_png_path(path: str | PathLike[str], what: str = "the PNG") -> Path:
     (:func:`spidersym.output_folder.check_output_file`)."""
     from .output_folder import check_output_file
 
-    if Path(path).suffix.lower() != ".png":
+    out = check_output_file(path, what)  # (a folder, a missing folder: said first)
+    if out.suffix.lower() != ".png":
         raise ValidationError(f"{what} {os.fspath(path)!r} does not end in .png: the picture is written as PNG; "
                               f"name it {str(Path(path).with_suffix('.png'))!r}")
-    return check_output_file(path, what)
+    return out
 
 
 def _stance(model: SpiderModel, slope: float) -> tuple[np.ndarray, Plane]:

@@ -326,3 +326,45 @@ def test_the_readme_says_how_many_contact_ik_candidates_come_back():
     said = [numbers[w] for w in re.findall(r"\b(four|eight)\b", claim)]
     assert said[-1] == len(got) == 4, claim  # ("all eight" it said: four come back, the four of pitch OUT)
     assert {s.pitch for s in got} == {Pitch.OUT} and "pitch OUT" in claim
+
+
+# ------------------------------------------------------------------------------------- progress
+def stderr_on_a_terminal(argv: list[str], cwd: Path) -> tuple[int, str]:
+    """Run ``argv`` with its stderr on a pseudo-terminal: (exit code, what the terminal got)."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # (a new one is 0 columns wide)
+    proc = subprocess.Popen(argv, cwd=cwd, env=env(), stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:  # (the terminal's other end closed: the process ended)
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    return proc.wait(timeout=300), b"".join(chunks).decode(errors="replace")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a pseudo-terminal")
+@pytest.mark.parametrize("what", ["codegen", "sweep"])
+def test_progress_on_a_terminal_and_none_in_a_log(what, tmp_path):
+    (tmp_path / "spec.toml").write_text(TWO_ROWS)
+    args = {"codegen": ["codegen", "--out", "bundle"], "sweep": ["sweep", "spec.toml", "--out", "r.parquet", "--workers", "1"]}
+    code, terminal = stderr_on_a_terminal([sys.executable, "-m", "spidersym", *args[what]], tmp_path)
+    assert code == 0, terminal
+    done = {"codegen": "2/2", "sweep": "2/2"}[what]
+    assert re.search(rf"{what}: 100%.*{done}", terminal), terminal  # tqdm's bar, to the end
+    for name in ("bundle", "r.parquet"):
+        if (tmp_path / name).exists():
+            subprocess.run(["rm", "-r", str(tmp_path / name)], check=True)
+    logged = subprocess.run([sys.executable, "-m", "spidersym", *args[what]], cwd=tmp_path, env=env(), capture_output=True,
+                            text=True, timeout=300)
+    assert logged.returncode == 0 and logged.stderr == "", logged.stderr  # a log gets no bar

@@ -26,6 +26,8 @@ def run(args) -> int:
     import sys
     import time
 
+    from tqdm import tqdm
+
     from ..codegen import c_sources, check_sources, write_sources
     from .common import load_model
 
@@ -35,9 +37,15 @@ def run(args) -> int:
     prefix = args.prefix if args.prefix is not None else recorded.get("prefix", "")
     model = load_model(args.model) if args.model is not None or "model" not in recorded else recorded["model"]
     start = time.perf_counter()
-    files = c_sources(model, specialise=specialise, prefix=prefix)
+    with tqdm(total=2, desc="codegen", unit="step", delay=1.0, disable=None, file=sys.stderr) as bar:
+        bar.set_postfix_str("generating the C")
+        files = c_sources(model, specialise=specialise, prefix=prefix)
+        bar.update()
+        bar.set_postfix_str("comparing" if args.check else "writing")
+        diff = check_sources(args.out, files) if args.check else None
+        out = None if args.check else write_sources(args.out, files)
+        bar.update()
     if args.check:
-        diff = check_sources(args.out, files)
         if diff:
             sys.stdout.write(diff)
             options = (" --specialise" if specialise else "") + (f" --prefix {prefix}" if prefix else "")
@@ -46,7 +54,6 @@ def run(args) -> int:
             return 1
         print(f"{args.out}: up to date ({len(files)} files)")
         return 0
-    out = write_sources(args.out, files)
     print(f"wrote {len(files)} files to {out} in {time.perf_counter() - start:.2f} s: {', '.join(files)}")
     return 0
 

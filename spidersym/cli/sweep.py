@@ -3,11 +3,8 @@ draw a results file's Pareto front and table its best designs (``--plot``)."""
 
 from __future__ import annotations
 
-import contextlib
 import sys
 import time
-
-from .common import progress_or_none
 
 HELP = "design-space sweep on Dask: every design x condition of a TOML spec walked, one row each into Parquet"
 
@@ -93,11 +90,10 @@ def _sweep(args) -> int:
 
     spec = load_spec(args.spec)
     start = time.perf_counter()
-    progress = progress_or_none(args.quiet, "sweep")
     try:
-        with progress if progress is not None else contextlib.nullcontext():
+        with _bar(args.quiet) as bar:
             df = run_sweep(spec, out=args.out, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
-                           batch=args.batch, progress=progress)
+                           batch=args.batch, progress=bar)
     except (KeyboardInterrupt, Terminated) as exc:
         print(f"spidersym: error: interrupted ({exc if isinstance(exc, Terminated) else 'Ctrl-C'}); {_held(args.out, spec)}",
               file=sys.stderr)
@@ -110,6 +106,28 @@ def _sweep(args) -> int:
           f"{new:,} computed in {wall:.1f} s ({new / max(wall, 1e-9):.2f} rows/s)"
           + (f", {len(df) - new:,} kept from the previous run" if len(df) > new else ""))
     return 0
+
+
+class _bar:
+    """The rows done as a tqdm bar on a terminal, after the first second (nothing in a log or with --quiet);
+    called as ``bar(rows_done, rows_to_do)``."""
+
+    def __init__(self, quiet: bool):
+        from tqdm import tqdm
+
+        self.tqdm = tqdm(desc="sweep", unit="row", delay=1.0, disable=True if quiet else None, file=sys.stderr,
+                         dynamic_ncols=True)
+
+    def __call__(self, done: int, todo: int) -> None:
+        if self.tqdm.total != todo:
+            self.tqdm.reset(total=todo)
+        self.tqdm.update(done - self.tqdm.n)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.tqdm.close()
 
 
 def _held(out: str, spec) -> str:

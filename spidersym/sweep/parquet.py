@@ -95,10 +95,10 @@ class ResultWriter:
     def __init__(self, path: str | os.PathLike[str] | None, spec: Spec, *, resume: bool = False,
                  flush_s: float = 2.0, flush_rows: int = 2000):
         self.pa, self.pq = require("pyarrow"), require("pyarrow.parquet")
-        if path is not None and Path(path).suffix.lower() != ".parquet":
+        self.path = None if path is None else check_output_file(path)
+        if self.path is not None and self.path.suffix.lower() != ".parquet":
             raise SweepError(f"the results file {os.fspath(path)!r} does not end in .parquet: the rows are written as "
                              f"Parquet; name it {str(Path(path).with_suffix('.parquet'))!r}")
-        self.path = None if path is None else check_output_file(path)
         self.spec, self.resume = spec, resume
         self.schema = schema(spec)
         self.flush_s, self.flush_rows = flush_s, flush_rows
