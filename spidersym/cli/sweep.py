@@ -23,9 +23,10 @@ def add(sub, formatter) -> None:
     """The subcommand's arguments."""
     p = sub.add_parser("sweep", help=HELP, description=DESCRIPTION, formatter_class=formatter)
     p.add_argument("spec", nargs="?", metavar="SPEC.toml", help="the sweep's spec (TOML); not with --plot")
-    p.add_argument("--out", metavar="FILE|DIR", help="the results file to write (Parquet; an existing one only with --resume); "
+    p.add_argument("--out", metavar="FILE|DIR", help="the results file to write (FILE.parquet; an existing one only with --resume); "
                    "with --plot the folder for pareto.png and best_designs.md (default RESULTS_plots beside the results)")
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local Dask cluster; default one per core")
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local Dask cluster; default one per core "
+                   "(never more than the cores, the free memory or the sweep's tasks allow: a larger N is cut, with a warning)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask cluster: its scheduler's tcp://HOST:PORT "
                    "(start one with `dask scheduler`, workers with `dask worker tcp://HOST:PORT`)")
     p.add_argument("--resume", action="store_true", help="continue --out: compute only the rows it lacks (same spec and version)")

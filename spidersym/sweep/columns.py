@@ -6,7 +6,7 @@ __all__ = ["KEYS", "METRICS", "STATUS"]
 
 #: The row's identity: a stable id, the design's and the condition's numbers (0-based, spec order).
 KEYS: dict[str, str] = {
-    "id": "a stable id of the design's values and the condition (16 hex digits)",
+    "id": "a stable id of the design's values and the condition, and of a random design's draw (16 hex digits)",
     "design": "the design's number, 0-based in the spec's order",
     "condition": "the condition's number, 0-based in the spec's order",
 }

@@ -18,6 +18,7 @@ import itertools
 import logging
 import math
 import os
+import signal
 import sys
 import time
 import traceback
@@ -117,7 +118,19 @@ def _cluster(client, workers: int, scheduler: str | None, stop: StopFlag) -> Ite
                                   silence_logs=logging.ERROR,  # (no dashboard; its health page on a free port, not 8787)
                                   scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
     with cluster, dd.Client(cluster) as local:
-        yield local, workers
+        pids = local.run(os.getpid)
+        try:
+            yield local, workers
+        except BaseException:  # a stop or an error: the rows in flight are dropped, not waited for (a row can take minutes)
+            _kill(pids.values())
+            raise
+
+
+def _kill(pids: Iterable[int]) -> None:
+    """End the local cluster's worker processes at once (their nannies then close without waiting for a row)."""
+    for pid in pids:
+        with contextlib.suppress(OSError):  # (gone already)
+            os.kill(pid, getattr(signal, "SIGKILL", signal.SIGTERM))
 
 
 def check_main_guard() -> None:
