@@ -114,14 +114,18 @@ def _mujoco_png(model: SpiderModel, slope: float, width: int, height: int) -> by
         RuntimeError: MuJoCo cannot render here (the child's last error line).
     """
     job = {**_job(model, slope), "width": width, "height": height}
-    env = dict(os.environ) if "DISPLAY" in os.environ else {"MUJOCO_GL": "egl", **os.environ}  # (the child's only)
-    try:
-        code, png, why = _child(_RENDER, job, env, 120)
-    except subprocess.TimeoutExpired as exc:
-        raise RuntimeError(f"MuJoCo's renderer did not finish in {exc.timeout:g} s") from None
-    if code != 0 or not png.startswith(b"\x89PNG"):
-        raise RuntimeError(why)
-    return png
+    # the display's OpenGL where there is one, else (or where it fails: a dead DISPLAY) EGL's; the child's only
+    envs = [dict(os.environ)] if "DISPLAY" in os.environ else [{"MUJOCO_GL": "egl", **os.environ}]
+    if "DISPLAY" in os.environ:
+        envs.append({**os.environ, "MUJOCO_GL": "egl"})
+    for env in envs:
+        try:
+            code, png, why = _child(_RENDER, job, env, 120)
+        except subprocess.TimeoutExpired as exc:
+            raise RuntimeError(f"MuJoCo's renderer did not finish in {exc.timeout:g} s") from None
+        if code == 0 and png.startswith(b"\x89PNG"):
+            return png
+    raise RuntimeError(why)
 
 
 def _matplotlib_png(model: SpiderModel, slope: float, width: int, height: int, why: str) -> bytes:

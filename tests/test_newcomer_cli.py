@@ -239,6 +239,10 @@ def test_view_on_a_dead_display_is_one_line_and_leaves_nothing(tmp_path):
     assert done.returncode == 2 and len(err) == 1, done.stderr
     assert err[0].startswith(f"spidersym: error: MuJoCo's viewer cannot open on DISPLAY={display!r}") and "--png" in err[0]
     assert list(tmp_path.iterdir()) == []  # no MUJOCO_LOG.TXT, no picture
+    done = subprocess.run([sys.executable, "-m", "spidersym", "view", "--png", "v.png"], cwd=tmp_path,
+                          env={**env(), "DISPLAY": display}, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stdout.startswith("rendered v.png with "), done.stderr  # (offscreen instead)
+    assert [p.name for p in tmp_path.iterdir()] == ["v.png"]
 
 
 # ------------------------------------------------------------------------------------- codegen
