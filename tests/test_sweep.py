@@ -58,6 +58,12 @@ CLI = ("import importlib, sys; m = importlib.import_module('spidersym.cli.main')
        "m.COMMANDS = m.COMMANDS if 'sweep' in m.COMMANDS else m.COMMANDS + ('sweep',); sys.exit(m.main(sys.argv[1:]))")
 
 
+def this_package() -> dict[str, str]:
+    """The environment of a child Python run outside the repository that imports this checkout's spidersym (not
+    another one installed)."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+
+
 @pytest.fixture(scope="module")
 def client():
     spidersym.SpiderModel.default().backend  # noqa: B018  (the one compiler run, if the cache has no build yet)
@@ -161,7 +167,7 @@ def test_a_row_resimulated_with_the_cli_gives_the_same_figures(results, tmp_path
             "--slope-deg", str(row["slope_deg"]), "--direction-deg", str(row["direction_deg"]),
             "--cycles", str(row["cycles"]), "--dt", str(row["dt"]), "--stride", str(row["stride"]),
             "--slot-time", str(row["slot_time"])]
-    subprocess.run(argv, check=True, capture_output=True, text=True, cwd=tmp_path)
+    subprocess.run(argv, check=True, capture_output=True, text=True, cwd=tmp_path, env=this_package())
     s = json.loads((folder / "summary.json").read_text())
     st = s["statics"]
     assert row["speed_mps"] == pytest.approx(s["mean_speed_m_s"], rel=1e-12)
@@ -180,7 +186,7 @@ def test_a_failed_row_fails_the_same_way_in_the_cli(results, tmp_path):
     model.write_text(model_of(row).to_json())
     argv = [sys.executable, "-m", "spidersym", "simulate", "--model", str(model), "--out", str(tmp_path / "walk"), "--quiet",
             "--slope-deg", str(row["slope_deg"]), "--cycles", str(row["cycles"]), "--dt", str(row["dt"]), "--stride", str(row["stride"])]
-    done = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path)
+    done = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path, env=this_package())
     assert done.returncode == 2
     assert done.stderr.strip().endswith(row["error"])
 
@@ -190,7 +196,7 @@ def test_a_failed_row_fails_the_same_way_in_the_cli(results, tmp_path):
 def test_resume_after_a_killed_run(client, spec_file, serial, tmp_path, ctrl_c):
     out = tmp_path / "killed.parquet"
     argv = [sys.executable, "-c", CLI, "sweep", str(spec_file), "--out", str(out), "--workers", "1", "--batch", "1"]
-    proc = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=this_package(),
                             start_new_session=True)
     deadline = time.monotonic() + 90
     try:
