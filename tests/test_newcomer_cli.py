@@ -372,3 +372,22 @@ def test_progress_on_a_terminal_and_none_in_a_log(what, tmp_path):
     logged = subprocess.run([sys.executable, "-m", "spidersym", *args[what]], cwd=tmp_path, env=env(), capture_output=True,
                             text=True, timeout=300)
     assert logged.returncode == 0 and logged.stderr == "", logged.stderr  # a log gets no bar
+
+
+# ------------------------------------------------------------------------------------- a bounded feed
+def test_the_cluster_holds_a_bounded_number_of_tasks_at_a_time():
+    from dask.distributed import Client, LocalCluster
+
+    from spidersym.sweep.engine import IN_FLIGHT
+
+    spec = {"model": {"len_t": {"min": 0.06, "max": 0.08}}, "conditions": {"dt": [0.05]},
+            "sampling": {"method": "random", "n": 40}}
+    held = []
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40) as cluster, \
+            Client(cluster) as client:
+        def progress(done, todo):  # (between the feed's steps: what the scheduler holds then)
+            held.append(client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)))
+
+        df = spidersym.sweep.run(spec, client, batch=1, progress=progress)
+    assert len(df) == 40 and (df["status"] == "ok").all()
+    assert len(held) == 41 and 0 < max(held) <= IN_FLIGHT * 2, held  # the old code submitted all 40 at once

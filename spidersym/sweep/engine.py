@@ -47,6 +47,8 @@ WORKER_TIMEOUT = 60.0
 POLL_S = 0.1
 #: Tasks submitted per worker and not yet collected (one running, the next ones queued on it).
 IN_FLIGHT = 3
+#: How often the workers of a cluster not started here are counted (they may come and go) [s].
+COUNT_S = 2.0
 #: The memory a local worker takes, its nanny included, with room for a walk [bytes] (about 150 MB measured).
 WORKER_BYTES = 256 * 2**20
 
@@ -285,23 +287,26 @@ def _compute(todo: Iterable[Task], n_todo: int, client, workers, scheduler, batc
                 pending[fut.key] = (fut, chunk)
                 done.add(fut)
 
-        finished = 0
+        finished, window, counted = 0, IN_FLIGHT * max(1, n_workers), time.monotonic()
         try:
-            submit(IN_FLIGHT * max(1, n_workers))
-            while pending:
+            while True:
+                submit(window - len(pending))
+                if not pending:
+                    break
                 stop.check()
+                if (client is not None or scheduler is not None) and time.monotonic() - counted > COUNT_S:
+                    window, counted = IN_FLIGHT * max(1, len(cl.nthreads())), time.monotonic()  # (workers come and go)
                 if not done.has_ready():
                     time.sleep(POLL_S / 2)
                     continue
                 for fut in done.next_batch(block=False):
                     _, chunk = pending.pop(fut.key)
                     _collect(fut, chunk, writer, lost)
-                    submit(1)
                     finished += len(chunk)
                     if progress is not None:
                         progress(finished, n_todo)
         except BaseException:
-            writer.abort()  # the file in place first; the cluster may take a few seconds to close
+            writer.abort()  # the file in place first, then the cluster closes
             raise
         finally:
             if pending:
