@@ -48,18 +48,22 @@ def _stance(model: SpiderModel, slope: float) -> tuple[np.ndarray, Plane]:
     return nominal_stance(model, plane)[0], plane
 
 
-#: The child process that renders with MuJoCo: a broken OpenGL driver aborts the process that tries (no
-#: exception to catch), so the rendering never runs in the caller's. Reads JSON on stdin, writes PNG bytes.
-_RENDER = """
+#: What both MuJoCo children start with: the scene of the job (JSON on stdin: the MJCF, the joints) posed.
+_SCENE = """
 import io, json, sys
 import mujoco
-from PIL import Image
 job = json.load(sys.stdin)
 mj = mujoco.MjModel.from_xml_string(job["xml"])
 data = mujoco.MjData(mj)
 for name, value in job["qpos"].items():
     data.qpos[mj.jnt_qposadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
 mujoco.mj_forward(mj, data)
+"""
+
+#: The child process that renders with MuJoCo: a broken OpenGL driver aborts the process that tries (no
+#: exception to catch), so the rendering never runs in the caller's. Writes PNG bytes on stdout.
+_RENDER = _SCENE + """
+from PIL import Image
 cam = mujoco.MjvCamera()
 cam.lookat[:] = job["lookat"]
 cam.distance, cam.azimuth, cam.elevation = 0.55, 135.0, -25.0
@@ -71,17 +75,9 @@ Image.fromarray(pixels).save(buf, format="PNG")
 sys.stdout.buffer.write(buf.getvalue())
 """
 
-
-#: The child process that opens MuJoCo's viewer on the scene (:data:`_RENDER`'s job, without the picture's size).
-_VIEW = """
-import json, sys
-import mujoco, mujoco.viewer
-job = json.load(sys.stdin)
-mj = mujoco.MjModel.from_xml_string(job["xml"])
-data = mujoco.MjData(mj)
-for name, value in job["qpos"].items():
-    data.qpos[mj.jnt_qposadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)]] = value
-mujoco.mj_forward(mj, data)
+#: The child process that opens MuJoCo's viewer on the scene (a dead display ends it, not the caller).
+_VIEW = _SCENE + """
+import mujoco.viewer
 mujoco.viewer.launch(mj, data)
 """
 
