@@ -385,8 +385,11 @@ def test_the_cluster_holds_a_bounded_number_of_tasks_at_a_time():
     held = []
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40) as cluster, \
             Client(cluster) as client:
-        def progress(done, todo):  # (between the feed's steps: what the scheduler holds then)
-            held.append(client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)))
+        def unfinished(dask_scheduler):
+            return sum(ts.state != "memory" for ts in dask_scheduler.tasks.values())
+
+        def progress(done, todo):  # (between the feed's steps: the tasks the scheduler has not finished then)
+            held.append(client.run_on_scheduler(unfinished))
 
         df = spidersym.sweep.run(spec, client, batch=1, progress=progress)
     assert len(df) == 40 and (df["status"] == "ok").all()
