@@ -26,6 +26,8 @@ def run(args) -> int:
     import sys
     import time
 
+    from tqdm import tqdm
+
     from ..codegen import c_sources, check_sources, write_sources
     from .common import load_model
 
@@ -35,9 +37,15 @@ def run(args) -> int:
     prefix = args.prefix if args.prefix is not None else recorded.get("prefix", "")
     model = load_model(args.model) if args.model is not None or "model" not in recorded else recorded["model"]
     start = time.perf_counter()
-    files = c_sources(model, specialise=specialise, prefix=prefix)
+    with tqdm(total=2, desc="codegen", unit="step", delay=1.0, disable=None, file=sys.stderr) as bar:
+        bar.set_postfix_str("generating the C")
+        files = c_sources(model, specialise=specialise, prefix=prefix)
+        bar.update()
+        bar.set_postfix_str("comparing" if args.check else "writing")
+        diff = check_sources(args.out, files) if args.check else None
+        out = None if args.check else write_sources(args.out, files)
+        bar.update()
     if args.check:
-        diff = check_sources(args.out, files)
         if diff:
             sys.stdout.write(diff)
             options = (" --specialise" if specialise else "") + (f" --prefix {prefix}" if prefix else "")
@@ -46,7 +54,6 @@ def run(args) -> int:
             return 1
         print(f"{args.out}: up to date ({len(files)} files)")
         return 0
-    out = write_sources(args.out, files)
     print(f"wrote {len(files)} files to {out} in {time.perf_counter() - start:.2f} s: {', '.join(files)}")
     return 0
 
@@ -74,7 +81,8 @@ def _recorded(path: str) -> dict:
 
 def _check_out(path: str, check: bool) -> None:
     """``--out``: a name, not the filesystem's root, not the current folder or one holding it (the bundle's files
-    would mix with others there), not under a file."""
+    would mix with others there), not under a file; with ``check`` an existing folder."""
+    import difflib
     from pathlib import Path
 
     from ..errors import ValidationError
@@ -82,6 +90,14 @@ def _check_out(path: str, check: bool) -> None:
     if not path.strip():
         raise ValidationError("--out must name a folder, got an empty string")
     if check:
+        folder = Path(path).expanduser()
+        if folder.exists() and not folder.is_dir():
+            raise ValidationError(f"--out {path!r} is a file; --check compares a folder codegen wrote (e.g. generated)")
+        if not folder.exists():
+            near = difflib.get_close_matches(folder.name, [p.name for p in _siblings(folder)], n=1)
+            hint = f" (did you mean {str(folder.with_name(near[0]))!r}?)" if near else ""
+            raise ValidationError(f"--out {path!r}: no such folder{hint}; --check compares a folder codegen wrote, "
+                                  f"and `spidersym codegen --out {path}` without --check writes one")
         return
     resolved = Path(path).expanduser().resolve()
     if resolved == Path(resolved.anchor):
@@ -92,3 +108,11 @@ def _check_out(path: str, check: bool) -> None:
     base = next((p for p in resolved.parents if p.exists()), None)
     if base is not None and not base.is_dir():
         raise ValidationError(f"--out {path!r}: {str(base)!r} is a file, not a folder")
+
+
+def _siblings(path):
+    """The folders beside ``path`` (none where its parent cannot be listed)."""
+    try:
+        return [p for p in path.parent.iterdir() if p.is_dir()]
+    except OSError:
+        return []
