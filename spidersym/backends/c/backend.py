@@ -295,6 +295,12 @@ class CBackend(Backend):
         dd = self._d
         return nv, nc, (dd(_DOUBLES, C), dd(_DOUBLES, b), dd(_DOUBLES, d), dd(_DOUBLES, work), size, dd(_DOUBLES, x)), x
 
+    def held_kernel(self, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float, halvings: int,
+                    converged_step: float) -> HeldKernel:
+        """See :meth:`Backend.held_kernel` (:class:`~spidersym.backends.c.held.HeldKernel`)."""
+        return HeldKernel(self.binding, self.P, self.model.n_legs, legs, points, normals, Q_rest, held, max_jump=max_jump,
+                          singular=singular, halvings=halvings, converged_step=converged_step)
+
     def qp_cone_batch(self, C: Array, b: Array, d: Array, meq: int, cones: Array, tol: float, warm: list,
                       dirs: Array) -> ConeBatch:
         """See :meth:`Backend.qp_cone_batch` (``spidersym_qp_cone_batch``)."""
