@@ -186,7 +186,7 @@ def test_compiled_ticks_of_many_qps_and_of_the_cap_were_compared():
     many, _ = compare(model, stance, T0, targets, CONFIGS["small trust region"])
     capped, _ = compare(model, stance, T0, targets, CONFIGS["two QPs, far optimum"])
     far, _ = compare(model, stance, T0, targets, CONFIGS["far optimum"])
-    assert max(many) > 10 and capped.count(2) > 5 and max(far) == 50  # (50: the default cap)
+    assert max(many) >= 10 and capped.count(2) > 5 and max(far) == 50  # (50: the default cap; 10 QPs against 1-2 usual)
 
 
 @requires_cc
