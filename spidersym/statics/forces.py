@@ -33,7 +33,7 @@ from .pad import AnyPad, pads_for
 from .pad_rows import CONES
 from .pipeline import QpSeam, WarmState
 from .program import EPS, FACETS
-from .series import StaticsSeries, solve_series
+from .series import StaticsSeries, pose_free_rows, solve_one, solve_series
 
 __all__ = ["ContactForces", "ContactForceSolver", "solve_contact_forces", "GRAVITY", "FOOT_TOL", "LIMITS", "DISTRIBUTIONS"]
 
@@ -222,7 +222,7 @@ class ContactForceSolver:
         model = self.model
         T = as_transform(T_world_body, "T_world_body") if checked else np.asarray(T_world_body, dtype=np.float64)
         Q = model.robot_joints(q, "q") if checked else np.asarray(q, dtype=np.float64)
-        st, frames = self._prepare(stance)
+        st, frames, rows = self._prepare(stance)
         if checked:
             off = np.linalg.norm(self.backend.robot_fk(Q)[st.legs] @ T[:3, :3].T + T[:3, 3] - st.points, axis=1)
             if off.max() > FOOT_TOL:
@@ -230,20 +230,24 @@ class ContactForceSolver:
                 raise ContactError(f"stance foot {model.leg_names[st.legs[i]]} is {off[i]:.3g} m from its contact point "
                                    f"(tolerance {FOOT_TOL:g} m): q does not put it there")
         n = model.n_legs
-        contact = np.zeros((1, n), dtype=bool)
-        contact[0, st.legs] = True
-        points, normals, fr = np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n, 3, 3))
-        points[0, st.legs], normals[0, st.legs], fr[0, st.legs] = st.points, st.normals, frames
-        r = solve_series(self, T[None], Q[None], contact, points, normals, fr)
+        if rows is not None:  # (the stance's pads prepared once: two kinematics calls, the program, its solve)
+            r = solve_one(self, T, Q, st.legs, st.points, st.normals, rows)
+        else:
+            contact = np.zeros((1, n), dtype=bool)
+            contact[0, st.legs] = True
+            points, normals, fr = np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n, 3, 3))
+            points[0, st.legs], normals[0, st.legs], fr[0, st.legs] = st.points, st.normals, frames
+            r = solve_series(self, T[None], Q[None], contact, points, normals, fr)
         return ContactForces(r.forces[0], r.normal[0], r.shear[0], r.utilisation[0], float(r.load_factor[0]),
                              bool(r.load_factor[0] >= 1.0), r.binding[0], bool(r.balanced[0]), r.com[0], self.mass,
                              r.contact_torques[0], r.torques[0], r.torque_utilisation[0],
                              tuple(model.leg_names[k] for k in st.index), self.limits, self.distribution)
 
-    def _prepare(self, stance: Stance) -> tuple[Any, Array]:
-        """The stance bound once (its legs in index order) with its contact frames."""
+    def _prepare(self, stance: Stance) -> tuple[Any, Array, Any]:
+        """The stance bound once (its legs in index order) with its contact frames and, where they do not depend on the
+        pose, its pads' rows."""
         if self._last is not None and self._last[0] is stance:
-            return self._last[1], self._last[2]
+            return self._last[1:]
         if not isinstance(stance, Stance):
             raise ValidationError(f"stance must be a spidersym Stance, got {type(stance).__name__}")
         model = self.model
@@ -251,8 +255,9 @@ class ContactForceSolver:
         if len(st) < 3:
             raise ValidationError(f"{len(st)} stance feet: at least 3 are needed for the statics")
         frames = np.ascontiguousarray(stance.frames[np.argsort([model.leg_index(leg) for leg in stance.legs], kind="stable")])
-        self._last = (stance, st, frames)
-        return st, frames
+        rows = pose_free_rows(self, st.legs.astype(np.intc), frames)
+        self._last = (stance, st, frames, rows)
+        return st, frames, rows
 
     def solve_series(self, T: ArrayLike, Q: ArrayLike, contact: ArrayLike, points: ArrayLike, normals: ArrayLike) -> StaticsSeries:
         """The statics of many poses at once (:func:`~spidersym.statics.series.solve_series`): body poses

@@ -80,7 +80,14 @@ class PadRows:
 
     def rows(self, W: float) -> tuple[Array, Array, NDArray[np.intp]]:
         """The pads' rows ``C (m, r, 3 g + 1)`` and ``b (m, r)`` (unnormalised) and each isotropic foot's facet rows
-        ``(g_iso, K)`` (indices into the r rows; for ``cone="exact"`` the outer facets that cuts refine)."""
+        ``(g_iso, K)`` (indices into the r rows; for ``cone="exact"`` the outer facets that cuts refine); computed once
+        per weight (a stance prepared once is solved pose after pose)."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if ("rows", W) not in cache:
+            cache["rows", W] = self._rows(W)
+        return cache["rows", W]
+
+    def _rows(self, W: float) -> tuple[Array, Array, NDArray[np.intp]]:
         m, g = self.frames.shape[:2]
         nv = 3 * g + 1
         K = self.facets if self.cone == "pyramid" else OUTER_FACETS
@@ -133,6 +140,8 @@ class PadRows:
             else:
                 excess, S = np.hypot(T1, T2) - c[..., 2] * N, c[..., 1]
             iso = np.maximum(a, np.where(excess > 0, np.where(S > 0, excess / S, np.where(excess > tol, np.inf, 0.0)), 0.0))
+            if self.iso.all():
+                return iso
             d = self.distal
             Td = np.einsum("mij,mij->mi", f, d)
             Te = np.einsum("mij,mij->mi", f, np.cross(n, d))
@@ -157,7 +166,11 @@ class PadRows:
 
     def cones(self, W: float) -> Array:
         """Each isotropic foot's exact cone ``|T| <= S s + mu N`` as rows ``(a1, a2, c)`` of the program (``x = (phi,
-        s)``: ``|(a1 . x, a2 . x)| <= c . x``), ``(m, g_iso, 3, 3 g + 1)``; none for ``cone="pyramid"``."""
+        s)``: ``|(a1 . x, a2 . x)| <= c . x``), ``(m, g_iso, 3, 3 g + 1)``; none for ``cone="pyramid"`` (once per
+        weight)."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if ("cones", W) in cache:
+            return cache["cones", W]
         m, g = self.frames.shape[:2]
         feet = np.flatnonzero(self.iso) if self.cone == "exact" else np.zeros(0, dtype=np.intp)
         out = np.zeros((m, len(feet), 3, 3 * g + 1))
@@ -166,4 +179,5 @@ class PadRows:
             out[:, c, 1, 3 * i:3 * i + 3] = self.frames[:, i, :, 1]
             out[:, c, 2, 3 * i:3 * i + 3] = self.caps[:, i, 2, None] * self.frames[:, i, :, 2]
             out[:, c, 2, -1] = self.caps[:, i, 1] / W
+        cache["cones", W] = out
         return out

@@ -161,14 +161,16 @@ def _motors(J: Array, tau_g: Array, tau_max: Array, legs: NDArray[np.intc], W: f
     ``b``; returns the least ``s (m,)`` the swing legs' motors ask, ``max |tau_g| / tau_max`` over their joints (they
     hold their links' weight alone)."""
     m, n = tau_g.shape[:2]
+    g = len(legs)
     swing = np.ones(n, dtype=bool)
     swing[legs] = False
-    for i, k in enumerate(legs.tolist()):
-        JT = J[:, k].transpose(0, 2, 1)  # (m, 4, 3): J^T phi, in units of W [N m]
-        for sign, rw in ((1.0, slice(8 * i, 8 * i + 4)), (-1.0, slice(8 * i + 4, 8 * i + 8))):
-            C[:, rw, 3 * i:3 * i + 3] = -sign * JT
-            C[:, rw, -1] = tau_max[k] / W
-            b[:, rw] = sign * tau_g[:, k] / W
+    JT = J[:, legs].transpose(0, 1, 3, 2)  # (m, g, 4, 3): J^T phi, in units of W [N m]
+    for i in range(g):
+        C[:, 8 * i:8 * i + 4, 3 * i:3 * i + 3] = -JT[:, i]
+        C[:, 8 * i + 4:8 * i + 8, 3 * i:3 * i + 3] = JT[:, i]
+    C[:, :, -1] = np.repeat(tau_max[legs] / W, 2, axis=0).reshape(-1)
+    rhs = b.reshape(m, g, 2, 4)
+    rhs[:, :, 0], rhs[:, :, 1] = tau_g[:, legs] / W, -tau_g[:, legs] / W
     if not swing.any():
         return np.zeros(m)
     return (np.abs(tau_g[:, swing]) / tau_max[swing]).max(axis=(1, 2))

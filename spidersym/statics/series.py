@@ -16,14 +16,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..surfaces import contact_rotation
-from .pad import pads_for
+from .pad import Pad, pads_for
 from .pad_rows import PadRows
 from .pipeline import JOINTS, rounding, solve_set
 
 if TYPE_CHECKING:
     from .forces import ContactForceSolver
 
-__all__ = ["StaticsSeries", "solve_series", "rounding"]
+__all__ = ["StaticsSeries", "solve_series", "solve_one", "pose_free_rows", "rounding"]
 
 Array = NDArray[np.float64]
 
@@ -103,6 +103,39 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
     contact_tau = -(torques + tau_g)
     return StaticsSeries(forces, normal, shear, util, load, binding, balanced, com, contact_tau, torques, motor,
                          solver.limits, solver.distribution)
+
+
+def solve_one(solver: ContactForceSolver, T: Array, Q: Array, legs: NDArray[np.intc], points: Array, normals: Array,
+              rows: PadRows) -> StaticsSeries:
+    """One pose's statics (a :class:`StaticsSeries` of one row) on a stance prepared once: stance legs ``legs (g,)``
+    at ``points (g, 3)`` with outward ``normals (g, 3)`` (world) and their pad rows, pose-independent (no approach
+    factor, no leg-directed pad); the kinematics in two backend calls. The same figures as :func:`solve_series`."""
+    backend, n = solver.backend, solver.model.n_legs
+    R = T[:3, :3]
+    _, Jb, _ = backend.robot_kinematics(Q)
+    tau_g, com_body = backend.robot_gravity(Q, R.T @ solver.gravity)
+    J = np.matmul(R, Jb)[None]  # world-frame foot Jacobians (1, n, 3, 4)
+    com = R @ com_body + T[:3, 3]
+    weight = solver.mass * solver.gravity
+    res = solve_set(solver, solver.seam, legs, rows, J, tau_g[None], com[None], points[None], weight,
+                    solver.torque_limits, solver.stiffness, solver.warm_start(tuple(legs.tolist())))
+    forces, util = np.zeros((1, n, 3)), np.zeros((1, n))
+    forces[0, legs], util[0, legs] = res.forces[0], res.utilisation[0]
+    normal, shear = np.zeros((1, n)), np.zeros((1, n))
+    normal[0, legs] = np.einsum("kj,kj->k", res.forces[0], normals)
+    shear[0, legs] = np.linalg.norm(res.forces[0] - normal[0, legs, None] * normals, axis=-1)
+    binding = [_binding_name(solver.model, res, legs, 0, float(rounding(float(np.linalg.norm(weight)), res.forces)[0]))]
+    return StaticsSeries(forces, normal, shear, util, res.load_factor, binding, res.ok, com[None], -(res.torques + tau_g[None]),
+                         res.torques, res.torque_utilisation, solver.limits, solver.distribution)
+
+
+def pose_free_rows(solver: ContactForceSolver, legs: NDArray[np.intc], frames: Array) -> PadRows | None:
+    """The pad rows of stance legs ``legs`` in contact ``frames (g, 3, 3)`` where they do not depend on the pose (no
+    approach factor, no pad directed by its leg), else ``None``."""
+    pads = pads_for(solver.model, legs, solver.pad)
+    if any(getattr(p, "approach_factor", False) or (not isinstance(p, Pad) and p.direction is None) for p in pads):
+        return None
+    return PadRows.of(pads, frames[None], None, None, solver.cone, solver.facets)
 
 
 def _binding_name(model, res, legs: NDArray[np.intc], j: int, tol: float) -> tuple[str, str] | None:
