@@ -7,10 +7,10 @@ own x and y) and, on a plane, its pitch and roll relative to the path (the footh
 maximise the smallest load factor of the walk, with the limits that count (the pads and the motors by default).
 
 The search is a bounded Nelder–Mead simplex (:func:`scipy.optimize.minimize`), a continuous method, over probe walks
-of the same gait on the same surface (one cycle at a tick of at least 20 ms, the minimax split alone). Every probe
+of the same gait on the same surface (up to two cycles at a tick of at least 20 ms, the minimax split alone). Every probe
 is a full walk (:func:`~spidersym.gait.walk`), so the posture is within reach, inside the approach window and the
 joint limits at every tick; a posture the gait cannot walk, or whose body plate would come within its half-thickness
-of the surface, scores minus infinity. The search's final posture, its two next best probes and the nominal posture
+of the surface, scores minus infinity. The search's final posture, its three next best probes and the nominal posture
 are then walked as the run itself (its ticks, its model): the best of them is the answer, so the figure it predicts is
 the figure the run reports, and it is never worse than the nominal posture's.
 """
@@ -43,7 +43,7 @@ MAX_PROBES = 60
 #: The probe walks' shortest tick [s].
 PROBE_DT = 0.02
 #: How many of the search's best postures the run's own walk verifies.
-VERIFIED = 3
+VERIFIED = 4
 #: The largest body offset searched in either direction [m].
 MAX_OFFSET = 0.03
 
@@ -84,7 +84,7 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
     Args:
         model, slope, terrain, gait, pad, statics: as for :func:`~spidersym.gait.simulate`.
         params: the gait's other parameters (its ``height``, ``body_offset`` and ``body_tilt`` are the search's start).
-        cycles, dt: the walk's cycles and tick [s] (the probes': one cycle, a tick of at least :data:`PROBE_DT`).
+        cycles, dt: the walk's cycles and tick [s] (the probes': up to two cycles, a tick of at least :data:`PROBE_DT`).
         min_height: the least body height searched [m] (default half the nominal height).
         progress: called as ``progress(probe, MAX_PROBES)``.
 
@@ -101,7 +101,7 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
     quick = replace(statics or StaticsOptions(), other=False)
 
     def probe(p: GaitParams) -> Trajectory:
-        return walk(model, cycles=1, dt=max(dt, PROBE_DT), params=p, **{**kw, "statics": quick})
+        return walk(model, cycles=min(2, cycles), dt=max(dt, PROBE_DT), params=p, **{**kw, "statics": quick})
 
     return search_posture(model, run, probe, params, isinstance(surface, Plane), min_height, progress)[0]
 

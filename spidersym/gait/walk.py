@@ -79,7 +79,7 @@ def simulate(
     if posture == "nominal":
         return walk(model, params=params, progress=progress, **run)
     probe = dict(slope=slope, terrain=terrain, gait=gait, pad=pad, statics=replace(statics or StaticsOptions(), other=False),
-                 backend=backend, cycles=1, dt=max(dt, PROBE_DT))
+                 backend=backend, cycles=2 if cycles is None else min(2, cycles), dt=max(dt, PROBE_DT))
     surface = terrain if terrain is not None else Plane.incline(slope)
     chosen, traj = search_posture(model, lambda p: walk(model, params=p, **run), lambda p: walk(model, params=p, **probe),
                                   params, isinstance(surface, Plane))
