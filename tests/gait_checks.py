@@ -17,9 +17,16 @@ def contact_runs(contact):
     return runs + ([(start, len(contact) - 1)] if start is not None else [])
 
 
-def check_kinematics(traj):
-    """Every tick: stance feet fixed, feet = FK, limits, feet on the surface, window, lift-off past 70 deg."""
+def check_kinematics(traj, window_deg=None, liftoff_deg=None):
+    """Every tick: stance feet fixed, feet = FK, limits, feet on the surface, every support approach angle inside the
+    window, every lift-off past the lift-off angle (default: the run's gait's, the paper's 25-35 deg and 70 deg where
+    the trajectory has no plan)."""
     model = traj.model
+    params = traj.plan.params if traj.plan is not None else None
+    if window_deg is None:
+        window_deg = (25.0, 35.0) if params is None else tuple(np.degrees(params.window))
+    if liftoff_deg is None:
+        liftoff_deg = 70.0 if params is None else float(np.degrees(params.liftoff_beta))
     for k in range(model.n_legs):
         for i, j in contact_runs(traj.contact[:, k]):
             seg = traj.foot[i : j + 1, k]
@@ -39,11 +46,11 @@ def check_kinematics(traj):
     np.testing.assert_allclose(traj.normal[traj.contact], feet_n, atol=1e-9)
     support = traj.phase == Phase.SUPPORT.code
     beta = np.degrees(traj.approach[support])
-    assert beta.min() >= 25 - 1e-9 and beta.max() <= 35 + 1e-9
+    assert beta.min() >= window_deg[0] - 1e-9 and beta.max() <= window_deg[1] + 1e-9, (beta.min(), beta.max(), window_deg)
     for k in range(model.n_legs):
         det = traj.phase[:, k] == Phase.DETACH.code
         for i in np.flatnonzero(det[:-1] & ~det[1:]):  # the last tick before lift-off
-            assert np.degrees(traj.approach[i, k]) > 70
+            assert np.degrees(traj.approach[i, k]) > liftoff_deg
 
 
 def check_contact_sets(traj):

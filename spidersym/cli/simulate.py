@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..defaults import CORNER_DISTANCE
+from ..defaults import CORNER_DISTANCE, LIFTOFF_BETA_DEG, SUPPORT_BETA_DEG, WINDOW_DEG
 from .common import add_model, add_pad, load_model, logged_as_warnings, pad_from, progress_or_none, slope, statics_from
 
 HELP = "walk a gait on an incline, a corner or a pole: trajectory, statics (forces, load factor, torques), summary and figures"
@@ -48,6 +48,11 @@ def add(sub, formatter) -> None:
     p.add_argument("--posture", choices=("nominal", "hold"), default="nominal", help="the body's posture: nominal (its "
                    "height and no offset), or hold: the height and offset that maximise the worst tick's load factor, "
                    "searched by some tens of probe walks first (a few seconds)")
+    p.add_argument("--window-deg", type=float, nargs=2, metavar=("LO", "HI"), help="the support window of the stance "
+                   f"feet's approach angles [deg], 0 < LO < HI < 90; default {WINDOW_DEG[0]:g} {WINDOW_DEG[1]:g} (the paper's); "
+                   f"a foot touches down at {SUPPORT_BETA_DEG:g} deg, or the window's middle where that is outside it")
+    p.add_argument("--liftoff-deg", type=float, metavar="DEG", help="a foot lifts off only past this approach angle [deg], "
+                   f"above the window's HI and below 90; default {LIFTOFF_BETA_DEG:g} (the metatarsus turns 2 deg past it)")
     p.add_argument("--preload-time", type=float, default=0.05, help="attachment (the paper's section V): how long a foot "
                    "presses along the normal at touch-down [s]")
     p.add_argument("--drag", type=float, default=0.005, metavar="M", help="attachment: how far it then slides towards the "
@@ -104,6 +109,25 @@ def _terrain(args):
     return load_surface(kind)
 
 
+def _window(args) -> dict:
+    """The ``--window-deg`` and ``--liftoff-deg`` gait parameters [rad], checked (before the model loads)."""
+    from ..errors import ValidationError
+
+    window = WINDOW_DEG if args.window_deg is None else tuple(args.window_deg)
+    lift = LIFTOFF_BETA_DEG if args.liftoff_deg is None else args.liftoff_deg
+    lo, hi = window
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi < 90.0):
+        raise ValidationError(f"--window-deg LO HI must satisfy 0 < LO < HI < 90, got {lo:g} {hi:g}")
+    if not (math.isfinite(lift) and hi < lift < 90.0):
+        raise ValidationError(f"--liftoff-deg must be above the window's HI ({hi:g}) and below 90, got {lift:g}")
+    out = {}
+    if args.window_deg is not None:
+        out["window"] = (math.radians(lo), math.radians(hi))
+    if args.liftoff_deg is not None:
+        out["liftoff_beta"] = math.radians(lift)
+    return out
+
+
 def _cycles(args, terrain) -> int | None:
     from ..surfaces import Terrain
 
@@ -125,6 +149,7 @@ def run(args) -> int:
     if args.target is not None and args.waypoints is not None:
         raise ValidationError("give --target or --waypoints, not both")
     terrain = _terrain(args)
+    _window(args)  # (before the run: a bad window fails at once)
     sigma = slope(30.0 if args.slope_deg is None else args.slope_deg) if terrain is None else 0.0
     check_output_folder(args.out)  # (before the run: a bad folder fails at once)
     model = load_model(args.model)
@@ -137,7 +162,7 @@ def run(args) -> int:
         from ..gait.outputs import summary, write_outputs
 
         params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height, stance_radius=args.stance_radius,
-                            preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time)
+                            preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time, **_window(args))
         traj = simulate(
             model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
             dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),

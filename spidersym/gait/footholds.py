@@ -96,7 +96,7 @@ def settle(model: SpiderModel, backend: Backend, surface: Surface, leg: int, rul
 
     Held: reached at every body pose of ``support (k, c, 4, 4)`` at some angle of ``betas`` [rad] and at every pose
     of ``detach (k, d, 4, 4)`` (the detach after it; ``None`` rows of NaN: none) at the ramp's angle ``ramp (d,)``
-    (the detach turns the metatarsus past 70° with the foot on its point), and where the foot comes down ``drag``
+    (the detach turns the metatarsus past the lift-off angle with the foot on its point), and where the foot comes down ``drag``
     [m] further out from the body's centre ``centres (k, 3)`` (NaN rows: it does not come down), at the poses
     ``attach (k, 3, 4, 4)`` of its attachment (touch-down, end of the preload, middle of the drag) its touch-down
     point :func:`touchdown` (twice) and the middle of the slide onto the foothold."""

@@ -5,16 +5,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._validate import scalar
-from ..defaults import BODY_CLEARANCE, DETACH_BETA, LIFTOFF_BETA, LIFTOFF_BETA_DEG, SUPPORT_BETA
+from ..defaults import BODY_CLEARANCE, DETACH_BETA, LIFTOFF_BETA, SUPPORT_BETA, WINDOW
 from ..errors import ValidationError
 
-__all__ = ["GaitParams", "STANCE_FRACTION"]
+__all__ = ["GaitParams", "STANCE_FRACTION", "LANDING_STEP", "LANDING_EDGE", "MAX_TILT"]
 
 #: Default footholds: this fraction of the nominal foot's distance from the hip (see :class:`GaitParams`).
 STANCE_FRACTION = 0.923
 
+
+#: The touch-down angles tried, in turn, are ``support_beta`` and its offsets by whole steps of this [rad] (1 deg) ...
+LANDING_STEP = float(np.radians(1.0))
+#: ... inside the support window by at least this [rad] (0.1 deg), and the window's edges brought in by it.
+LANDING_EDGE = float(np.radians(0.1))
 
 #: The largest body pitch or roll relative to its path [rad] (30 deg).
 MAX_TILT = float(np.radians(30.0))
@@ -32,8 +38,14 @@ class GaitParams:
         height: body height above the surface [m] (default: the nominal posture's).
         lift: swing foot clearance above the surface [m].
         retract: how far the swing foot is pulled towards the body mid-swing [m].
-        support_beta: approach angle at touch-down [rad] (30°).
-        detach_beta: approach angle reached before lift-off [rad] (72°, past 70°).
+        window: the support window ``(low, high)`` of the stance legs' approach angles [rad], ``0 < low < high < pi/2``
+            (the paper's 25–35°): the body solver holds every supporting foot inside it, and a foot touches down at
+            the angle of :attr:`landing_betas` nearest ``support_beta`` the leg reaches.
+        liftoff_beta: a foot lifts off only past this approach angle [rad], above the window (the paper's 70°).
+        support_beta: approach angle at touch-down [rad], inside the window (default 30°, the paper's; for another
+            window, its middle).
+        detach_beta: approach angle reached before lift-off [rad], in ``(liftoff_beta, pi/2)`` (default 2° past the
+            lift-off angle, 72°; at most half the way from it to 90°).
         attach_fraction: last part of the swing counted as attaching.
         stance_radius: distance of the footholds from the body centre, in the surface's plane [m]; default
             ``len_hip + 0.923 (r_nominal - len_hip)`` with ``r_nominal`` the nominal posture's foot distance
@@ -56,8 +68,8 @@ class GaitParams:
     height: float | None = None
     lift: float = 0.02
     retract: float = 0.015
-    support_beta: float = SUPPORT_BETA
-    detach_beta: float = DETACH_BETA
+    support_beta: float | None = None
+    detach_beta: float | None = None
     attach_fraction: float = 0.3
     stance_radius: float | None = None
     preload_time: float = 0.05
@@ -66,10 +78,13 @@ class GaitParams:
     corner_radius: float = 0.09
     body_offset: tuple[float, float] = (0.0, 0.0)
     body_tilt: tuple[float, float] = (0.0, 0.0)
+    window: tuple[float, float] = WINDOW
+    liftoff_beta: float = LIFTOFF_BETA
 
     def __post_init__(self) -> None:
-        names = ("stride", "slot_time", "transition", "lift", "retract", "support_beta", "detach_beta", "attach_fraction",
-                 "preload_time", "drag", "drag_time")
+        self._angles()
+        names = ("stride", "slot_time", "transition", "lift", "retract", "attach_fraction", "preload_time", "drag",
+                 "drag_time")
         for name in names:
             value = scalar(getattr(self, name), name)
             if value < 0 or (name == "slot_time" and value == 0):
@@ -112,10 +127,45 @@ class GaitParams:
         object.__setattr__(self, "body_tilt", tilt)
         if not 0 < self.attach_fraction < 1:
             raise ValidationError(f"attach_fraction must be in (0, 1), got {self.attach_fraction}")
-        if not LIFTOFF_BETA < self.detach_beta < np.pi / 2:
-            raise ValidationError(f"detach_beta must be in ({LIFTOFF_BETA_DEG:g}, 90) deg (a foot lifts off only past "
-                                  f"{LIFTOFF_BETA_DEG:g} deg), got "
-                                  f"{np.degrees(self.detach_beta):.4g} deg")
+
+    def _angles(self) -> None:
+        """The window, the lift-off angle and the touch-down and detach angles, checked (and the last two defaulted)."""
+        try:
+            lo, hi = (float(v) for v in self.window)
+        except (TypeError, ValueError):
+            raise ValidationError(f"window must be two angles (low, high) [rad], got {self.window!r}") from None
+        deg = lambda v: f"{np.degrees(v):.4g}"  # noqa: E731
+        if not 0.0 < lo < hi < np.pi / 2:
+            raise ValidationError(f"window must satisfy 0 < low < high < 90 deg, got ({deg(lo)}, {deg(hi)}) deg")
+        lift = scalar(self.liftoff_beta, "liftoff_beta")
+        if not hi < lift < np.pi / 2:
+            raise ValidationError(f"liftoff_beta must be in ({deg(hi)}, 90) deg (above the window's high end), got {deg(lift)} deg")
+        support = (SUPPORT_BETA if lo <= SUPPORT_BETA <= hi else 0.5 * (lo + hi)) if self.support_beta is None else \
+            scalar(self.support_beta, "support_beta")
+        if not lo <= support <= hi:
+            raise ValidationError(f"support_beta must be inside the window [{deg(lo)}, {deg(hi)}] deg, got {deg(support)} deg")
+        past = min(DETACH_BETA - LIFTOFF_BETA, 0.5 * (np.pi / 2 - lift))  # (2 deg, or half the way to 90 deg)
+        detach = lift + past if self.detach_beta is None else scalar(self.detach_beta, "detach_beta")
+        if not lift < detach < np.pi / 2:
+            raise ValidationError(f"detach_beta must be in ({deg(lift)}, 90) deg (a foot lifts off only past {deg(lift)} deg), "
+                                  f"got {deg(detach)} deg")
+        for name, value in (("window", (lo, hi)), ("liftoff_beta", lift), ("support_beta", support), ("detach_beta", detach)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def landing_betas(self) -> NDArray[np.float64]:
+        """The touch-down angles tried, nearest ``support_beta`` first (the lower of two as near) [rad]:
+        ``support_beta`` and its whole :data:`LANDING_STEP` offsets at least :data:`LANDING_EDGE` inside the window,
+        then its edges brought in by that much (the paper's window: 30°, 29°, 31°, ... 26°, 34°, 25.1°, 34.9°)."""
+        # (counted in degrees, rounded to 1e-9 deg: whole steps and the edges' 0.1 deg exactly)
+        step, edge = np.degrees(LANDING_STEP), np.degrees(LANDING_EDGE)
+        b = self.support_beta
+        below = round(float(np.degrees(b - self.window[0])) - edge, 9)  # the room below support_beta [deg]
+        above = round(float(np.degrees(self.window[1] - b)) - edge, 9)
+        whole = np.arange(-np.floor(max(below, 0.0) / step), np.floor(max(above, 0.0) / step) + 1) * step
+        edges = [v for v, beyond in ((-below, -below < whole.min()), (above, above > whole.max())) if beyond]
+        offsets = np.concatenate([whole, edges])
+        return b + np.radians(offsets[np.lexsort((offsets, np.abs(offsets)))])
 
     @property
     def swing_time(self) -> float:

@@ -48,10 +48,6 @@ def stance_radius(model: SpiderModel, params: GaitParams, backend: Backend) -> f
     return model.len_hip + STANCE_FRACTION * (nominal - model.len_hip)
 
 
-#: Approach-angle offsets from ``support_beta`` tried for a touch-down, nearest first [rad].
-_LANDING_OFFSETS = np.radians(np.array([0, -1, 1, -2, 2, -3, 3, -4, 4, -4.9, 4.9]))
-
-
 @dataclass(frozen=True)
 class PlanSamples:
     """The plan at T times (:meth:`GaitPlan.sample`); NaN where an entry does not apply.
@@ -139,7 +135,7 @@ class GaitPlan:
         the rule's point for the body at the middle of the support interval, or the nearest one held through it and
         its detach (:mod:`~spidersym.gait.footholds`)."""
         p = self.params
-        betas = p.support_beta + _LANDING_OFFSETS
+        betas = p.landing_betas
         f = np.array([0.25, 0.5, 0.75, 1.0, 4.0 / 3.0])  # of the ramp (3/4 of the transition), then held to lift-off
         ramp = p.support_beta + (p.detach_beta - p.support_beta) * smooth(f)
         out = {}
@@ -206,8 +202,9 @@ class GaitPlan:
 
     # ---------------------------------------------------------------- approach angles
     def landing_beta(self, leg: int, b: int) -> float:
-        """Approach angle at touch-down on foothold ``b``: the one in the support window (25–35°) closest to
-        ``support_beta`` at which the leg is inside its joint limits there."""
+        """Approach angle at touch-down on foothold ``b``: the first of the gait's
+        :attr:`~spidersym.gait.GaitParams.landing_betas` (inside its support window, nearest ``support_beta`` first)
+        at which the leg is inside its joint limits there."""
         if (leg, b) not in self._landing_beta:
             self._landing_betas([(leg, b)])
         return self._landing_beta[(leg, b)]
@@ -218,12 +215,11 @@ class GaitPlan:
         keys = [k for k in dict.fromkeys(keys) if k not in self._landing_beta]
         if not keys:
             return
-        offsets = _LANDING_OFFSETS
-        ok = np.zeros((len(keys), len(offsets)), dtype=bool)
+        betas = self.params.landing_betas
+        ok = np.zeros((len(keys), len(betas)), dtype=bool)
         bodies = self.bodies(np.array([min(b * self.params.slot_time, self.duration) for _, b in keys]))
         points = np.array([self.touchdown(leg, b) for leg, b in keys])
         legs = np.array([leg for leg, _ in keys])
-        betas = self.params.support_beta + offsets
         for leg in np.unique(legs).tolist():
             rows = np.flatnonzero(legs == leg)
             ok[rows, :1] = reachable(self.model, self.backend, leg, bodies[rows], points[rows], betas[:1], self.surface)
@@ -240,11 +236,11 @@ class GaitPlan:
                 f"reached inside the joint limits at any approach angle of the support window; {tip}"
             )
         for i, (leg, b) in enumerate(keys):
-            self._landing_beta[(leg, b)] = float(self.params.support_beta + offsets[int(np.argmax(ok[i]))])
+            self._landing_beta[(leg, b)] = float(betas[int(np.argmax(ok[i]))])
 
     def detach_ramps(self, t: Array) -> Array:
         """The fraction (0…1) of the detach ramp reached at times ``t``: ``support -> detach_beta`` over the first 3/4
-        of the transition, then held (past 70° before lift-off at any tick)."""
+        of the transition, then held (past the lift-off angle before lift-off at any tick)."""
         p = self.params
         if p.transition <= 0:
             return np.ones(len(t))

@@ -35,7 +35,7 @@ class Phase(Enum):
     """A leg's phase; ``code`` is the integer stored in trajectories."""
 
     SUPPORT = 0  #: on its foothold, supporting
-    DETACH = 1  #: on its foothold, supporting, the metatarsus turning past 70° before lift-off
+    DETACH = 1  #: on its foothold, supporting, the metatarsus turning past the lift-off angle (70°) before lift-off
     RETURN = 2  #: lifted, swinging
     ATTACH = 3  #: the last part of the swing, coming down
     PRELOAD = 4  #: on its next foothold's surface, pressed along the normal, not yet supporting

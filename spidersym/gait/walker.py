@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,10 +22,12 @@ from ..backends import Backend
 from ..errors import SpiderSymWarning
 from ..model import SpiderModel
 from ..optimize import BodyPoseTracker, QPWorkspace
+from ..optimize.terms import ApproachAngle, ApproachWindow, Limit, Term, default_limits, default_terms
 from ..pose import angle_difference
 from ..stance import Stance
 from .footholds import gentler
 from .joint_swing import joint_swing
+from .params import GaitParams
 from .plan import GaitError, GaitPlan, PlanSamples
 from .schedule import Phase
 from .swing import branches, follow_branches, swing_candidates, true_runs
@@ -49,12 +51,22 @@ class Joints:
     status: list[str]
 
 
+def tracker_terms(params: GaitParams) -> tuple[tuple[Term, ...], tuple[Limit, ...]]:
+    """The body solver's objective terms and limits for a gait: the default ones, the approach optimum at the gait's
+    ``support_beta`` and the approach window at its ``window``."""
+    terms = tuple(replace(t, beta_opt=params.support_beta) if isinstance(t, ApproachAngle) else t for t in default_terms())
+    low, high = params.window
+    limits = tuple(ApproachWindow(low, high) if isinstance(lim, ApproachWindow) else lim for lim in default_limits())
+    return terms, limits
+
+
 class _Walker:
     """The per-tick state of :func:`run_plan`."""
 
     def __init__(self, model: SpiderModel, plan: GaitPlan, samples: PlanSamples, backend: Backend):
         self.model, self.plan, self.s, self.backend = model, plan, samples, backend
         self.params = plan.params
+        self.terms, self.limits = tracker_terms(plan.params)
         self.workspace = QPWorkspace()
         self.swing_q, self.swing_ok = swing_candidates(model, backend, samples)
         self.tracker: BodyPoseTracker | None = None
@@ -81,8 +93,8 @@ class _Walker:
         key = tuple((k, landing[k]) for k in support)
         if key != self.key:
             stance = Stance(tuple(support), s.contact[i, support], s.normal[i, support], tuple(self.candidate[support].tolist()))
-            self.tracker = BodyPoseTracker(self.model, stance, q0=self.prev_q, T0=self.prev_T, workspace=self.workspace,
-                                           backend=self.backend)
+            self.tracker = BodyPoseTracker(self.model, stance, q0=self.prev_q, T0=self.prev_T, terms=self.terms,
+                                           limits=self.limits, workspace=self.workspace, backend=self.backend)
             self.key = key
         body = s.body[i]
         res = self.tracker.solve(body, checked=False)  # (planned poses are rigid by construction)

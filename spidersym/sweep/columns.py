@@ -17,7 +17,7 @@ METRICS: dict[str, str] = {
     "speed_mps": "mean body speed, start to end over the duration [m/s]",
     "min_joint_margin_deg": "smallest distance of any joint to its nearest limit over the walk [deg]",
     "min_approach_deg": "smallest approach angle of a supporting foot [deg]",
-    "min_liftoff_approach_deg": "smallest approach angle just before a lift-off [deg] (past 70: the pad detaches)",
+    "min_liftoff_approach_deg": "smallest approach angle just before a lift-off [deg] (past liftoff_deg, 70 by default: the pad detaches)",
     "min_leg_clearance_m": "smallest distance between neighbouring legs' segments [m]",
     "min_load_factor": "smallest load factor of the pads over the walk (inf: nothing limits it, a level floor)",
     "peak_torque_nm": "largest motor torque magnitude over the walk [N m]",

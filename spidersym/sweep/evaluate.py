@@ -63,8 +63,14 @@ def simulate_row(model: SpiderModel, conditions: Mapping[str, Any]):
     return simulate(
         model, slope=slope, direction=math.radians(conditions["direction_deg"]) if terrain is None else 0.0,
         cycles=cycles, dt=float(conditions["dt"]), gait=None if gait == "default" else gait, terrain=terrain,
-        params=GaitParams(stride=float(conditions["stride"]), slot_time=float(conditions["slot_time"])),
+        params=GaitParams(stride=float(conditions["stride"]), slot_time=float(conditions["slot_time"]), **_window(conditions)),
     )
+
+
+def _window(conditions: Mapping[str, Any]) -> dict[str, Any]:
+    """The row's support window and lift-off angle as gait parameters [rad]."""
+    lo, hi = math.radians(conditions["window_lo_deg"]), math.radians(conditions["window_hi_deg"])
+    return {"window": (lo, hi), "liftoff_beta": math.radians(conditions["liftoff_deg"])}
 
 
 def _figures(s: dict) -> dict[str, float]:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from ..backends.c.signatures import MAX_LEGS
-from ..defaults import CORNER_DISTANCE
+from ..defaults import CORNER_DISTANCE, LIFTOFF_BETA_DEG, WINDOW_DEG
 from ..errors import ValidationError
 from .errors import SpecError
 
@@ -126,6 +126,9 @@ CONDITIONS: dict[str, tuple[Domain, Any]] = {
     "dt": (Domain("float", "s", lo=1e-4, hi=0.1), 0.01),
     "stride": (Domain("float", "m", lo=0.0), 0.03),
     "slot_time": (Domain("float", "s", lo=0.0, lo_open=True), 1.0),
+    "window_lo_deg": (Domain("float", "deg", lo=0.0, hi=90.0, lo_open=True), WINDOW_DEG[0]),
+    "window_hi_deg": (Domain("float", "deg", lo=0.0, hi=90.0, lo_open=True), WINDOW_DEG[1]),
+    "liftoff_deg": (Domain("float", "deg", lo=0.0, hi=90.0, lo_open=True), LIFTOFF_BETA_DEG),
     "terrain": (Domain("str", choices=("plane", "corner", "cylinder")), "plane"),
     "corner_distance": (Domain("float", "m", lo=0.0, lo_open=True), CORNER_DISTANCE),
     "corner_angle_deg": (Domain("float", "deg", lo=1.0, hi=179.0), 90.0),
@@ -358,7 +361,8 @@ def _range(where: str, raw: Mapping, domain: Domain, method: str) -> Range:
 
 
 def _check_gait_params(conditions: dict[str, tuple]) -> None:
-    """Every stride and slot time must make valid gait parameters (a slot longer than its transition)."""
+    """Every stride and slot time must make valid gait parameters (a slot longer than its transition), and every
+    support window and lift-off angle (low < high < lift-off < 90 deg)."""
     from ..gait.params import GaitParams
 
     for stride in conditions["stride"]:
@@ -367,3 +371,11 @@ def _check_gait_params(conditions: dict[str, tuple]) -> None:
                 GaitParams(stride=stride, slot_time=slot)
             except ValidationError as exc:
                 raise SpecError(f"spec [conditions] stride = {stride:g} m, slot_time = {slot:g} s: {exc}") from exc
+    for lo in conditions["window_lo_deg"]:
+        for hi in conditions["window_hi_deg"]:
+            for lift in conditions["liftoff_deg"]:
+                try:
+                    GaitParams(window=(math.radians(lo), math.radians(hi)), liftoff_beta=math.radians(lift))
+                except ValidationError as exc:
+                    raise SpecError(f"spec [conditions] window_lo_deg = {lo:g}, window_hi_deg = {hi:g}, liftoff_deg = "
+                                    f"{lift:g}: {exc}") from exc

@@ -9,13 +9,13 @@ stand outside the data, every time axis covers the run.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
 
-from ...defaults import LIFTOFF_BETA_DEG, WINDOW_DEG
 from ...plotting import leg_color
 from ...statics import Pad, StaticsOptions
 from ..schedule import Phase
@@ -240,7 +240,7 @@ def figure_data(traj: Trajectory) -> WalkFigureData:
         t=traj.t, gait=traj.plan.schedule.name, leg_names=tuple(model.leg_names),
         leg_colours=tuple(leg_color(k) for k in range(n)), order=_order(n), phase_runs=runs, contact=traj.contact,
         approach_deg=np.degrees(traj.approach), margin_deg=np.degrees(model.limit_margin(traj.q).min(axis=-1)),
-        window_deg=tuple(WINDOW_DEG), liftoff_deg=float(LIFTOFF_BETA_DEG),
+        window_deg=tuple(math.degrees(v) for v in traj.plan.params.window), liftoff_deg=math.degrees(traj.plan.params.liftoff_beta),
         force_normal=traj.force_normal, force_shear=traj.force_shear,
         pull_off=np.array([p.pull_off if isinstance(p, Pad) else np.nan for p in pads]), utilisation=traj.utilisation,
         load_factor=traj.load_factor, other_load_factor=traj.other_load_factor,
@@ -257,7 +257,8 @@ def plot_gait(traj: Trajectory, path: str | os.PathLike[str]) -> None:
 
 
 def plot_angles(traj: Trajectory, path: str | os.PathLike[str]) -> None:
-    """Approach angles in contact with the support window and the 70° line; each leg's smallest joint-limit margin."""
+    """Approach angles in contact with the gait's support window and its lift-off line; each leg's smallest joint-limit
+    margin."""
     draw_angles(figure_data(traj), path)
 
 

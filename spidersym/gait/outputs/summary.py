@@ -95,6 +95,8 @@ def summary(traj: Trajectory) -> dict:
         "distance_travelled_m": float(np.linalg.norm(end - start)),
         "advance_per_cycle_m": per_cycle,
         "mean_speed_m_s": traj.speed(),
+        "support_window_deg": [math.degrees(v) for v in plan.params.window],
+        "liftoff_deg": math.degrees(plan.params.liftoff_beta),
         "support_approach_deg": [float(beta_support.min()), float(beta_support.max())] if beta_support.size else None,
         "liftoff_approach_deg_min": float(min(lift)) if lift else None,
         "min_joint_limit_margin_rad": float(model.limit_margin(traj.q).min()),

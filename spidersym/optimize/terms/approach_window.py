@@ -1,4 +1,5 @@
-"""The adhesion window of the stance approach angle (25–35° by default), held exactly."""
+"""The adhesion window of the stance approach angle (25–35° by default), held exactly (a gait's body solver holds its
+own: :attr:`spidersym.gait.GaitParams.window`)."""
 
 from __future__ import annotations
 
