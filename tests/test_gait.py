@@ -155,7 +155,7 @@ def test_a_swing_out_of_reach_runs_in_joint_space_clear_of_the_surface():
 
 
 def test_a_swing_out_of_reach_in_joint_space_too_is_a_gait_error(monkeypatch):
-    import spidersym.gait.walker as walker
+    import spidersym.gait.run_plan as walker
 
     monkeypatch.setattr(walker, "joint_swing", lambda *args: None)  # (no joint-space swing found either)
     with pytest.raises(GaitError, match="swing path of"):

@@ -5,10 +5,10 @@ from .params import GaitParams
 from .paths import BodyPath, CylinderPath, PlanePath, ProfilePath
 from .plan import GaitError, GaitPlan, PlanSamples
 from .posture import POSTURES, Posture, best_posture
-from .run import default_gait, estimate_bytes, max_bytes, walk
 from .schedule import GAITS, MIN_SUPPORT, ContactSchedule, Phase, schedule, walkable
+from .simulate import simulate
 from .trajectory import Trajectory, load
-from .walk import simulate
+from .walk import default_gait, estimate_bytes, max_bytes, walk
 
 __all__ = [
     "GAITS",

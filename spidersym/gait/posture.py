@@ -21,7 +21,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -31,8 +31,8 @@ from ..model import SpiderModel
 from ..statics import Pad, StaticsOptions
 from ..surfaces import Plane, Surface
 from .params import MAX_TILT, GaitParams
-from .run import walk
-from .trajectory import Trajectory
+from .trajectory import Posture, Trajectory
+from .walk import walk
 
 __all__ = ["Posture", "best_posture", "search_posture", "POSTURES", "MAX_PROBES", "PROBE_DT"]
 
@@ -46,32 +46,6 @@ PROBE_DT = 0.02
 VERIFIED = 3
 #: The largest body offset searched in either direction [m].
 MAX_OFFSET = 0.03
-
-
-@dataclass(frozen=True)
-class Posture:
-    """A body posture and what it holds.
-
-    Attributes:
-        height: body height over the surface [m].
-        offset: the body centre's offset from its path in its own x and y [m].
-        tilt: the body's pitch and roll relative to its path [rad].
-        min_load_factor: the smallest load factor of the run in this posture (the run's own ticks).
-        nominal_min_load_factor: the same for the nominal posture (the starting height, no offset, no tilt).
-        probes: probe walks simulated by the search; search_s: its wall time [s].
-    """
-
-    height: float
-    offset: tuple[float, float]
-    min_load_factor: float
-    nominal_min_load_factor: float
-    probes: int
-    tilt: tuple[float, float] = (0.0, 0.0)
-    search_s: float = 0.0
-
-    def params(self, params: GaitParams | None = None) -> GaitParams:
-        """``params`` (default :class:`GaitParams`) in this posture."""
-        return replace(params or GaitParams(), height=self.height, body_offset=self.offset, body_tilt=self.tilt)
 
 
 def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | None = None, gait: str | None = None,

@@ -7,7 +7,7 @@ import json
 import math
 import os
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,6 +20,7 @@ from ..model import SpiderModel
 from ..stance import Stance
 from ..statics import DirectionalPad, Pad, StaticsOptions
 from ..surfaces import Cylinder, Plane, Surface, Terrain
+from .params import GaitParams
 from .plan import GaitPlan
 from .schedule import Phase
 from .swing import true_runs
@@ -27,16 +28,41 @@ from .swing import true_runs
 if TYPE_CHECKING:
     import pandas
 
-    from .posture import Posture
-
-__all__ = ["Trajectory", "load"]
+__all__ = ["Posture", "Trajectory", "load"]
 
 Array = NDArray[np.float64]
 
 
-@dataclass
+@dataclass(frozen=True)
+class Posture:
+    """A body posture and what it holds.
+
+    Attributes:
+        height: body height over the surface [m].
+        offset: the body centre's offset from its path in its own x and y [m].
+        tilt: the body's pitch and roll relative to its path [rad].
+        min_load_factor: the smallest load factor of the run in this posture (the run's own ticks).
+        nominal_min_load_factor: the same for the nominal posture (the starting height, no offset, no tilt).
+        probes: probe walks simulated by the search; search_s: its wall time [s].
+    """
+
+    height: float
+    offset: tuple[float, float]
+    min_load_factor: float
+    nominal_min_load_factor: float
+    probes: int
+    tilt: tuple[float, float] = (0.0, 0.0)
+    search_s: float = 0.0
+
+    def params(self, params: GaitParams | None = None) -> GaitParams:
+        """``params`` (default :class:`GaitParams`) in this posture."""
+        return replace(params or GaitParams(), height=self.height, body_offset=self.offset, body_tilt=self.tilt)
+
+
+@dataclass(frozen=True)
 class Trajectory:
-    """A walk sampled at every tick (T ticks, n legs).
+    """A walk sampled at every tick (T ticks, n legs); its fields are not reassigned (a variant is
+    :func:`dataclasses.replace`'s).
 
     Attributes:
         t: (T,) time [s]; T_world_body: (T, 4, 4); pose: (T, 6) ZYZ pose [m, rad]; q: (T, n, 4) [rad].
@@ -285,8 +311,6 @@ def _pads(d: dict) -> Pad | DirectionalPad | dict:
 
 
 def _posture(d: dict | None):
-    from .posture import Posture
-
     if not d or d.get("kind") != "hold":
         return None
     def get(new: str, old: str) -> float:  # (a folder of an earlier version names the figures the probes')

@@ -1,24 +1,79 @@
-"""``simulate``: a walk of any gait over any surface, in the nominal posture or in the one that holds on best."""
+"""A walk of any gait over any surface, with the statics of every tick (:func:`walk`; ``simulate`` adds the
+posture for holding on)."""
 
 from __future__ import annotations
 
+import math
+import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import replace
 
+import numpy as np
+
+from .._validate import scalar
 from ..backends import Backend
 from ..errors import ValidationError
+from ..kernels import kernel
 from ..model import SpiderModel
 from ..statics import Pad, StaticsOptions
-from ..surfaces import Plane, Surface
+from ..surfaces import Plane, Surface, Terrain
 from .params import GaitParams
-from .posture import POSTURES, PROBE_DT, search_posture
-from .run import check_run, walk
+from .paths import ProfilePath
+from .plan import GaitError, GaitPlan, stance_radius
+from .route import MAX_AUTO_CYCLES, route
+from .run_plan import run_plan
+from .schedule import Phase, default_gait, schedule
 from .trajectory import Trajectory
 
-__all__ = ["simulate"]
+__all__ = ["walk", "check_run", "default_gait", "estimate_bytes", "MAX_BYTES", "max_bytes"]
+
+#: Default cap on a run's memory [bytes]; ``$SPIDERSYM_MAX_MEMORY_GB`` raises or lowers it.
+MAX_BYTES = 4 * 1024**3
 
 
-def simulate(
+def max_bytes() -> int:
+    """The cap on a run's memory: ``$SPIDERSYM_MAX_MEMORY_GB`` (GiB) or :data:`MAX_BYTES`."""
+    value = os.environ.get("SPIDERSYM_MAX_MEMORY_GB")
+    if not value:
+        return MAX_BYTES
+    try:
+        gb = float(value)
+    except ValueError:
+        raise ValidationError(f"$SPIDERSYM_MAX_MEMORY_GB must be a number of GiB, got {value!r}") from None
+    if not gb > 0:
+        raise ValidationError(f"$SPIDERSYM_MAX_MEMORY_GB must be > 0, got {value!r}")
+    return int(gb * 1024**3)
+
+
+def estimate_bytes(ticks: int, n_legs: int) -> int:
+    """A run's peak memory [bytes]: about 2.6 KB per tick and leg (the plan's samples, every IK branch of the swing
+    legs, the trajectory and its statics)."""
+    return int(ticks) * (600 + 2600 * int(n_legs))
+
+
+def check_run(slope, dt, cycles, turn) -> tuple[float, float, float]:
+    """The run's slope [rad], tick [s] and turn [rad], checked (and its cycles: ``None`` or an integer >= 1)."""
+    sigma = scalar(slope, "slope")
+    if not 0.0 <= sigma <= math.pi:
+        raise ValidationError(f"slope must be in [0, pi] rad (0..180 deg), got {sigma!r}")
+    step = scalar(dt, "dt")
+    if not 1e-4 <= step <= 0.1:
+        raise ValidationError(f"dt must be in [1e-4, 0.1] s, got {step}")
+    if cycles is not None and (isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1):
+        raise ValidationError(f"cycles must be an integer >= 1, got {cycles!r}")
+    return sigma, step, scalar(turn, "turn")
+
+
+def _surface(terrain: Surface | None, sigma: float) -> Surface:
+    if terrain is None:
+        return Plane.incline(sigma)
+    if not isinstance(terrain, Surface):
+        raise ValidationError(f"terrain must be a spidersym surface (Plane, Cylinder, Terrain), got {type(terrain).__name__}")
+    if sigma != 0.0:
+        raise ValidationError("give a slope or a terrain, not both (a terrain sets its own faces)")
+    return terrain
+
+
+def walk(
     model: SpiderModel,
     *,
     slope: float = 0.0,
@@ -33,11 +88,11 @@ def simulate(
     pad: Pad | Mapping | None = None,
     terrain: Surface | None = None,
     statics: StaticsOptions | None = None,
-    posture: str = "nominal",
     progress: Callable[[int, int], None] | None = None,
     backend: Backend | None = None,
 ) -> Trajectory:
-    """Simulate a gait on an incline, a terrain profile or a pole.
+    """Walk a gait on an incline, a terrain profile or a pole, in the posture ``params`` set (the arguments are
+    :func:`~spidersym.gait.simulate`'s, but for its ``posture``).
 
     Args:
         model: the robot model.
@@ -53,35 +108,96 @@ def simulate(
         waypoints: points ``(m, 2)`` of the plane to walk through in turn (instead of ``target``).
         turn: turn about the surface's normal over the run [rad] (with no stride: in place).
         gait: a schedule of :data:`~spidersym.gait.GAITS` (default the alternating one: tetrapod, tripod, ...).
-        pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`; or a
-            :class:`~spidersym.statics.DirectionalPad`, or a mapping of every leg -> pad).
-        statics: the statics' settings (default :class:`~spidersym.statics.StaticsOptions`: the exact cone, the pads
-            and the motors counting, the minimax distribution, and the passive split's load factor beside it).
+        pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`).
+        statics: the statics' settings (default :class:`~spidersym.statics.StaticsOptions`: the exact cone, pads
+            and motors, the minimax distribution reported first and the passive one's load factor beside it).
         terrain: the surface instead of the incline: any :class:`~spidersym.surfaces.Plane`, a
             :class:`~spidersym.surfaces.Terrain` (walked along its profile) or a
             :class:`~spidersym.surfaces.Cylinder` (climbed along its axis).
-        posture: ``"nominal"`` (the default: ``params``' height, or the nominal posture's, and no offset) or
-            ``"hold"``: the body height, offset and (on a plane) tilt that maximise the worst tick's load factor,
-            searched first by probe walks of up to two cycles (:func:`~spidersym.gait.best_posture`; at most
-            :data:`~spidersym.gait.posture.MAX_PROBES`), the run then the better of that posture and the nominal one.
         progress: called as ``progress(tick, ticks)``.
         backend: the kinematics backend (default the model's).
 
     Raises:
-        ValidationError: bad input; a run above the memory cap (:func:`~spidersym.gait.max_bytes`).
+        ValidationError: bad input; a run above the memory cap (:func:`max_bytes`).
         GaitError: a foothold or swing the legs cannot reach inside their limits.
     """
-    if posture not in POSTURES:
-        raise ValidationError(f"posture must be one of {', '.join(POSTURES)}, got {posture!r}")
-    check_run(slope, dt, cycles, turn)  # (before a posture search: a bad input fails at once)
-    run = dict(slope=slope, direction=direction, cycles=cycles, dt=dt, target=target, waypoints=waypoints, turn=turn,
-               gait=gait, pad=pad, terrain=terrain, statics=statics, backend=backend)
-    if posture == "nominal":
-        return walk(model, params=params, progress=progress, **run)
-    probe = dict(slope=slope, terrain=terrain, gait=gait, pad=pad, statics=replace(statics or StaticsOptions(), other=False),
-                 backend=backend, cycles=1, dt=max(dt, PROBE_DT))
-    surface = terrain if terrain is not None else Plane.incline(slope)
-    chosen, traj = search_posture(model, lambda p: walk(model, params=p, **run), lambda p: walk(model, params=p, **probe),
-                                  params, isinstance(surface, Plane))
-    traj.posture = chosen
-    return traj
+    sigma, step, turn = check_run(slope, dt, cycles, turn)
+    params = params or GaitParams()
+    if not isinstance(params, GaitParams):
+        raise ValidationError(f"params must be a spidersym.gait.GaitParams, got {type(params).__name__}")
+    if target is not None and waypoints is not None:
+        raise ValidationError("give target or waypoints, not both")
+    sched = schedule(gait or default_gait(model.n_legs), model.n_legs)
+    surface = _surface(terrain, sigma)
+    height = params.height if params.height is not None else model.nominal_height
+    backend = backend or model.backend
+    rear = stance_radius(model, params, backend) * max(0.0, float(-np.cos(model.mount_angles_array).min()))
+    path, n_cycles = route(surface, params, sched, height, None if cycles is None else int(cycles),
+                           scalar(direction, "direction"), target, waypoints, turn, rear)
+    plan = _plan(model, path, sched, n_cycles, params, backend, step)
+    to_last = isinstance(surface, Terrain) and cycles is None
+    while to_last and not _on_last_face(plan):
+        n_cycles += 1
+        if n_cycles > MAX_AUTO_CYCLES:
+            raise GaitError(f"the feet do not all reach the terrain's last face within {MAX_AUTO_CYCLES} cycles")
+        path = ProfilePath(surface, path.speed, height, n_cycles * sched.n_slots * params.slot_time, params.corner_radius)
+        plan = _plan(model, path, sched, n_cycles, params, backend, step)
+    times = np.linspace(0.0, plan.duration, int(round(plan.duration / step)) + 1)
+    samples, joints = run_plan(model, plan, times, backend=backend, progress=progress)
+    return _trajectory(model, plan, samples, joints, pad, statics or StaticsOptions(), backend)
+
+
+def _plan(model, path, sched, n_cycles, params, backend, step) -> GaitPlan:
+    """The plan, once the run is known to fit in memory."""
+    n_slots = n_cycles * sched.n_slots
+    duration = n_slots * params.slot_time
+    ticks = int(round(duration / step)) + 1
+    need, cap = estimate_bytes(ticks, model.n_legs), max_bytes()
+    if need > cap:
+        raise ValidationError(
+            f"this run has {ticks:,} ticks ({duration:g} s at dt = {step:g} s) and needs about {need / 1024**3:.3g} GiB, over the "
+            f"cap of {cap / 1024**3:.3g} GiB: fewer cycles or a longer dt, or raise the cap with SPIDERSYM_MAX_MEMORY_GB"
+        )
+    return GaitPlan(model, path, sched, n_slots, params, backend)
+
+
+def _on_last_face(plan: GaitPlan) -> bool:
+    """Whether every leg's last foothold is on the terrain's last face."""
+    last = plan.surface.n_faces - 1
+    feet = np.array([plan.foothold(k, plan.n_slots) for k in range(plan.model.n_legs)])
+    return bool((plan.surface.face_at(feet) == last).all())
+
+
+def _trajectory(model: SpiderModel, plan: GaitPlan, samples, joints, pad, options: StaticsOptions,
+                backend: Backend) -> Trajectory:
+    """The trajectory's derived arrays (feet, approach angles, poses) and the statics of every tick."""
+    T, Q = joints.T_world_body, joints.q
+    ticks, n = Q.shape[:2]
+    R = T[:, :3, :3]
+    frames = backend.robot_frames(Q)
+    feet = np.einsum("tij,tkj->tki", R, frames[..., :3, 3]) + T[:, None, :3, 3]
+    normal = samples.normal
+    approach = np.empty((ticks, n))
+    for k in range(n):
+        approach[:, k] = backend.leg_approach(k, Q[:, k], np.einsum("tji,tj->ti", R, normal[:, k]))[0]
+    angles = kernel("zyz")(R.transpose(0, 2, 1).reshape(ticks, 9))["angles"]
+    pose = np.concatenate([T[:, :3, 3], angles], axis=1)
+    contact = samples.phase <= Phase.DETACH.code
+    statics, other = _statics(model, T, Q, contact, samples, pad, options, backend)
+    return Trajectory(
+        samples.t, T, pose, Q, contact, feet, approach, samples.phase.copy(), normal, samples.surface.copy(),
+        joints.status, *statics, plan.surface, model, pad if pad is not None else Pad.default(), plan,
+        statics=options, other_load_factor=other,
+    )
+
+
+def _statics(model, T, Q, contact, samples, pad, options: StaticsOptions, backend) -> tuple[tuple, np.ndarray]:
+    """Every tick's contact forces, torques, utilisation, load factor, centre of mass and binding limit of the
+    distribution the options name first, and every tick's load factor of the other distribution."""
+    points = np.nan_to_num(samples.contact)
+    r = options.solver(model, pad, backend).solve_series(T, Q, contact, points, samples.normal)
+    if not options.other:
+        return (r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding), None
+    other = "passive" if options.distribution == "minimax" else "minimax"
+    o = options.solver(model, pad, backend, other).solve_series(T, Q, contact, points, samples.normal)
+    return (r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding), o.load_factor

@@ -1,0 +1,86 @@
+"""``simulate``: a walk of any gait over any surface, in the nominal posture or in the one that holds on best."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
+
+from ..backends import Backend
+from ..errors import ValidationError
+from ..model import SpiderModel
+from ..statics import Pad, StaticsOptions
+from ..surfaces import Plane, Surface
+from .params import GaitParams
+from .posture import POSTURES, PROBE_DT, search_posture
+from .trajectory import Trajectory
+from .walk import check_run, walk
+
+__all__ = ["simulate"]
+
+
+def simulate(
+    model: SpiderModel,
+    *,
+    slope: float = 0.0,
+    direction: float = 0.0,
+    cycles: int | None = None,
+    dt: float = 0.01,
+    params: GaitParams | None = None,
+    target: Sequence[float] | None = None,
+    waypoints: Sequence | None = None,
+    turn: float = 0.0,
+    gait: str | None = None,
+    pad: Pad | Mapping | None = None,
+    terrain: Surface | None = None,
+    statics: StaticsOptions | None = None,
+    posture: str = "nominal",
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
+) -> Trajectory:
+    """Simulate a gait on an incline, a terrain profile or a pole.
+
+    Args:
+        model: the robot model.
+        slope: the incline's slope sigma [rad], 0 (floor) … pi/2 (wall) … pi (ceiling).
+        direction: direction of motion in the incline's plane from its "uphill" x axis towards its y axis [rad].
+        cycles: cycles of the gait's schedule (>= 1; a tetrapod's fundamental steps; default 1, and on a terrain
+            profile as many as bring every foot onto its last face); with ``target`` or ``waypoints``, as many as the
+            path needs.
+        dt: tick [s], 1e-4 … 0.1.
+        params: gait parameters.
+        target: a point ``(x, y)`` of the incline's plane (x uphill, y = y_W) [m] to walk to by the shortest path
+            (instead of ``direction`` and ``cycles``).
+        waypoints: points ``(m, 2)`` of the plane to walk through in turn (instead of ``target``).
+        turn: turn about the surface's normal over the run [rad] (with no stride: in place).
+        gait: a schedule of :data:`~spidersym.gait.GAITS` (default the alternating one: tetrapod, tripod, ...).
+        pad: the feet's pads (default :meth:`~spidersym.statics.Pad.default`; or a
+            :class:`~spidersym.statics.DirectionalPad`, or a mapping of every leg -> pad).
+        statics: the statics' settings (default :class:`~spidersym.statics.StaticsOptions`: the exact cone, the pads
+            and the motors counting, the minimax distribution, and the passive split's load factor beside it).
+        terrain: the surface instead of the incline: any :class:`~spidersym.surfaces.Plane`, a
+            :class:`~spidersym.surfaces.Terrain` (walked along its profile) or a
+            :class:`~spidersym.surfaces.Cylinder` (climbed along its axis).
+        posture: ``"nominal"`` (the default: ``params``' height, or the nominal posture's, and no offset) or
+            ``"hold"``: the body height, offset and (on a plane) tilt that maximise the worst tick's load factor,
+            searched first by probe walks of up to two cycles (:func:`~spidersym.gait.best_posture`; at most
+            :data:`~spidersym.gait.posture.MAX_PROBES`), the run then the better of that posture and the nominal one.
+        progress: called as ``progress(tick, ticks)``.
+        backend: the kinematics backend (default the model's).
+
+    Raises:
+        ValidationError: bad input; a run above the memory cap (:func:`~spidersym.gait.max_bytes`).
+        GaitError: a foothold or swing the legs cannot reach inside their limits.
+    """
+    if posture not in POSTURES:
+        raise ValidationError(f"posture must be one of {', '.join(POSTURES)}, got {posture!r}")
+    check_run(slope, dt, cycles, turn)  # (before a posture search: a bad input fails at once)
+    run = dict(slope=slope, direction=direction, cycles=cycles, dt=dt, target=target, waypoints=waypoints, turn=turn,
+               gait=gait, pad=pad, terrain=terrain, statics=statics, backend=backend)
+    if posture == "nominal":
+        return walk(model, params=params, progress=progress, **run)
+    probe = dict(slope=slope, terrain=terrain, gait=gait, pad=pad, statics=replace(statics or StaticsOptions(), other=False),
+                 backend=backend, cycles=1, dt=max(dt, PROBE_DT))
+    surface = terrain if terrain is not None else Plane.incline(slope)
+    chosen, traj = search_posture(model, lambda p: walk(model, params=p, **run), lambda p: walk(model, params=p, **probe),
+                                  params, isinstance(surface, Plane))
+    return replace(traj, posture=chosen)

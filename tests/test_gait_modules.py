@@ -1,0 +1,90 @@
+"""The gait's front door: its entry points are the functions they are named for, each in a module of its name;
+a trajectory is a value; no import circle inside the gait package."""
+
+import ast
+import dataclasses
+import importlib
+import inspect
+import math
+
+import pytest
+from conftest import REPO
+
+import spidersym.gait
+from spidersym import SpiderModel
+from spidersym.gait import GaitParams, Trajectory, simulate
+
+
+@pytest.mark.parametrize("name, module", [("walk", "walk"), ("simulate", "simulate"), ("best_posture", "posture"),
+                                          ("load", "trajectory")])
+def test_each_entry_point_is_its_function_in_a_module_of_its_name(name, module):
+    entry = getattr(spidersym.gait, name)
+    assert inspect.isfunction(entry), (name, entry)
+    assert entry.__module__ == f"spidersym.gait.{module}"
+    assert getattr(importlib.import_module(f"spidersym.gait.{module}"), name) is entry
+    assert name in spidersym.gait.__all__
+
+
+def test_the_tick_by_tick_solve_and_the_plan_are_in_modules_of_their_names():
+    assert importlib.import_module("spidersym.gait.run_plan").run_plan.__module__ == "spidersym.gait.run_plan"
+    assert spidersym.gait.GaitPlan.__module__ == "spidersym.gait.plan"
+    assert spidersym.gait.Trajectory.__module__ == "spidersym.gait.trajectory"
+
+
+def test_a_trajectory_is_frozen_and_carries_the_posture_that_produced_it():
+    model = SpiderModel()
+    traj = simulate(model, cycles=1, dt=0.1)
+    assert traj.posture is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        traj.posture = None
+    held = simulate(model, slope=math.radians(30), cycles=1, dt=0.05, posture="hold",
+                    params=GaitParams(height=model.nominal_height))
+    assert isinstance(held, Trajectory) and held.posture is not None
+    assert held.plan.path.height == pytest.approx(held.posture.height, abs=1e-12)
+    assert held.plan.params.body_offset == pytest.approx(held.posture.offset, abs=1e-12)
+
+
+def _gait_imports() -> dict[str, set[str]]:
+    """Every module of spidersym/gait and the gait modules it imports, at any level of its code (AST, relative
+    imports resolved by hand)."""
+    root = REPO / "spidersym" / "gait"
+    names = {}
+    for f in root.rglob("*.py"):
+        parts = ("spidersym",) + f.relative_to(REPO / "spidersym").with_suffix("").parts
+        names[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = f
+    graph = {}
+    for name, f in names.items():
+        package = name.split(".") if f.name == "__init__.py" else name.split(".")[:-1]
+        deps = set()
+        for node in ast.walk(ast.parse(f.read_text())):
+            targets = []
+            if isinstance(node, ast.ImportFrom):
+                base = package[: len(package) - node.level + 1] if node.level else []
+                module = ".".join(base + ([node.module] if node.module else []))
+                targets = [module] + [f"{module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            deps |= {t for t in targets if t in names and t != name}
+        graph[name] = deps
+    return graph
+
+
+def test_no_import_circle_inside_the_gait_package():
+    graph = _gait_imports()
+    assert {"spidersym.gait.walk", "spidersym.gait.simulate", "spidersym.gait.posture"} <= set(graph)
+    assert "spidersym.gait.trajectory" in graph["spidersym.gait.walk"]  # (the graph sees the imports)
+    state: dict[str, int] = {}  # 1: on the path, 2: done
+
+    def visit(node, path):
+        state[node] = 1
+        for dep in sorted(graph[node]):
+            if dep == "spidersym.gait" and node.startswith("spidersym.gait."):
+                raise AssertionError(f"{node} imports the package spidersym.gait itself")
+            assert state.get(dep) != 1, " -> ".join(path + [dep])
+            if dep not in state:
+                visit(dep, path + [dep])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
