@@ -14,9 +14,11 @@ __all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_B
 
 #: The approach angle of touch-down and the optimum of support (Gao's 30°) [deg].
 SUPPORT_BETA_DEG = 30.0
-#: The support window of the stance legs' approach angles [deg].
+#: The support window of the stance legs' approach angles [deg] (the paper's: the default of a gait's
+#: ``GaitParams.window`` and of the body solver's ``ApproachWindow``).
 WINDOW_DEG = (25.0, 35.0)
-#: A foot lifts off only past this approach angle [deg] (the paper's detachment).
+#: A foot lifts off only past this approach angle [deg] (the paper's detachment; the default of
+#: ``GaitParams.liftoff_beta``).
 LIFTOFF_BETA_DEG = 70.0
 #: The approach angle a detaching foot turns to before lift-off [deg].
 DETACH_BETA_DEG = 72.0

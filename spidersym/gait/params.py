@@ -42,8 +42,9 @@ class GaitParams:
             (the paper's 25–35°): the body solver holds every supporting foot inside it, and a foot touches down at
             the angle of :attr:`landing_betas` nearest ``support_beta`` the leg reaches.
         liftoff_beta: a foot lifts off only past this approach angle [rad], above the window (the paper's 70°).
-        support_beta: approach angle at touch-down [rad], inside the window (default 30°, the paper's; for another
-            window, its middle).
+        support_beta: approach angle at touch-down [rad], inside the window (default 30°, the paper's, where the window
+            holds it; else the window's middle). Once built, it and ``detach_beta`` hold their values: a
+            :func:`dataclasses.replace` of the window or the lift-off angle keeps them unless given as ``None``.
         detach_beta: approach angle reached before lift-off [rad], in ``(liftoff_beta, pi/2)`` (default 2° past the
             lift-off angle, 72°; at most half the way from it to 90°).
         attach_fraction: last part of the swing counted as attaching.
