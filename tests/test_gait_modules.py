@@ -11,7 +11,7 @@ import pytest
 from conftest import REPO
 
 import spidersym.gait
-from spidersym import SpiderModel
+from spidersym import SpiderModel, ValidationError
 from spidersym.gait import GaitParams, Trajectory, simulate
 
 
@@ -88,3 +88,26 @@ def test_no_import_circle_inside_the_gait_package():
     for node in sorted(graph):
         if node not in state:
             visit(node, [node])
+
+
+def test_a_walk_spec_is_one_checked_frozen_value():
+    from spidersym.gait.walk import walk, walk_spec
+    from spidersym.gait.walk_spec import WalkSpec
+    from spidersym.statics import StaticsOptions
+
+    spec = WalkSpec(slope=math.radians(30), cycles=1, dt=0.1, params=GaitParams(window=(math.radians(28), math.radians(32))))
+    assert spec.statics == StaticsOptions() and spec.pad is None and spec.terrain is None
+    assert spec.surface.normal == pytest.approx((-0.5, 0.0, math.sqrt(3) / 2), abs=1e-12)  # the 30 deg incline's
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        spec.dt = 0.05
+    for bad, message in [({"dt": 1.0}, "dt must be in"), ({"cycles": 0}, "cycles must be an integer"),
+                         ({"target": (0.1, 0.0), "waypoints": [(0.1, 0.0)]}, "target or waypoints, not both"),
+                         ({"params": {"stride": 0.02}}, "params must be a spidersym.gait.GaitParams")]:
+        with pytest.raises(ValidationError, match=message):
+            dataclasses.replace(spec, **bad)  # (a variant is checked again)
+    model = SpiderModel()
+    a = walk(model, slope=spec.slope, cycles=1, dt=0.1, params=spec.params)
+    b = walk_spec(model, spec)
+    assert a.plan.params == b.plan.params == spec.params
+    for name in ("t", "T_world_body", "q", "contact", "force", "load_factor"):
+        assert (getattr(a, name) == getattr(b, name)).all(), name

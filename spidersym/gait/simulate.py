@@ -13,7 +13,8 @@ from ..surfaces import Plane, Surface
 from .params import GaitParams
 from .posture import POSTURES, PROBE_DT, search_posture
 from .trajectory import Trajectory
-from .walk import check_run, walk
+from .walk import walk_spec
+from .walk_spec import WalkSpec
 
 __all__ = ["simulate"]
 
@@ -73,14 +74,14 @@ def simulate(
     """
     if posture not in POSTURES:
         raise ValidationError(f"posture must be one of {', '.join(POSTURES)}, got {posture!r}")
-    check_run(slope, dt, cycles, turn)  # (before a posture search: a bad input fails at once)
-    run = dict(slope=slope, direction=direction, cycles=cycles, dt=dt, target=target, waypoints=waypoints, turn=turn,
-               gait=gait, pad=pad, terrain=terrain, statics=statics, backend=backend)
+    spec = WalkSpec(slope=slope, direction=direction, cycles=cycles, dt=dt, params=params, target=target,
+                    waypoints=waypoints, turn=turn, gait=gait, pad=pad, terrain=terrain, statics=statics)
     if posture == "nominal":
-        return walk(model, params=params, progress=progress, **run)
-    probe = dict(slope=slope, terrain=terrain, gait=gait, pad=pad, statics=replace(statics or StaticsOptions(), other=False),
-                 backend=backend, cycles=1, dt=max(dt, PROBE_DT))
-    surface = terrain if terrain is not None else Plane.incline(slope)
-    chosen, traj = search_posture(model, lambda p: walk(model, params=p, **run), lambda p: walk(model, params=p, **probe),
-                                  params, isinstance(surface, Plane))
+        return walk_spec(model, spec, progress=progress, backend=backend)
+    # the probes: one cycle straight ahead at a tick of at least PROBE_DT, without the other distribution
+    probe = replace(spec, direction=0.0, cycles=1, dt=max(spec.dt, PROBE_DT), target=None, waypoints=None, turn=0.0,
+                    statics=replace(spec.statics, other=False))
+    chosen, traj = search_posture(model, lambda p: walk_spec(model, replace(spec, params=p), backend=backend),
+                                  lambda p: walk_spec(model, replace(probe, params=p), backend=backend), spec.params,
+                                  isinstance(spec.surface, Plane))
     return replace(traj, posture=chosen)

@@ -3,19 +3,17 @@ posture for holding on)."""
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .._validate import scalar
 from ..backends import Backend
 from ..errors import ValidationError
 from ..kernels import kernel
 from ..model import SpiderModel
 from ..statics import Pad, StaticsOptions
-from ..surfaces import Plane, Surface, Terrain
+from ..surfaces import Surface, Terrain
 from .params import GaitParams
 from .paths import ProfilePath
 from .plan import GaitError, GaitPlan, stance_radius
@@ -23,8 +21,9 @@ from .route import MAX_AUTO_CYCLES, route
 from .run_plan import run_plan
 from .schedule import Phase, default_gait, schedule
 from .trajectory import Trajectory
+from .walk_spec import WalkSpec
 
-__all__ = ["walk", "check_run", "default_gait", "estimate_bytes", "MAX_BYTES", "max_bytes"]
+__all__ = ["walk", "walk_spec", "default_gait", "estimate_bytes", "MAX_BYTES", "max_bytes"]
 
 #: Default cap on a run's memory [bytes]; ``$SPIDERSYM_MAX_MEMORY_GB`` raises or lowers it.
 MAX_BYTES = 4 * 1024**3
@@ -48,29 +47,6 @@ def estimate_bytes(ticks: int, n_legs: int) -> int:
     """A run's peak memory [bytes]: about 2.6 KB per tick and leg (the plan's samples, every IK branch of the swing
     legs, the trajectory and its statics)."""
     return int(ticks) * (600 + 2600 * int(n_legs))
-
-
-def check_run(slope, dt, cycles, turn) -> tuple[float, float, float]:
-    """The run's slope [rad], tick [s] and turn [rad], checked (and its cycles: ``None`` or an integer >= 1)."""
-    sigma = scalar(slope, "slope")
-    if not 0.0 <= sigma <= math.pi:
-        raise ValidationError(f"slope must be in [0, pi] rad (0..180 deg), got {sigma!r}")
-    step = scalar(dt, "dt")
-    if not 1e-4 <= step <= 0.1:
-        raise ValidationError(f"dt must be in [1e-4, 0.1] s, got {step}")
-    if cycles is not None and (isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1):
-        raise ValidationError(f"cycles must be an integer >= 1, got {cycles!r}")
-    return sigma, step, scalar(turn, "turn")
-
-
-def _surface(terrain: Surface | None, sigma: float) -> Surface:
-    if terrain is None:
-        return Plane.incline(sigma)
-    if not isinstance(terrain, Surface):
-        raise ValidationError(f"terrain must be a spidersym surface (Plane, Cylinder, Terrain), got {type(terrain).__name__}")
-    if sigma != 0.0:
-        raise ValidationError("give a slope or a terrain, not both (a terrain sets its own faces)")
-    return terrain
 
 
 def walk(
@@ -121,19 +97,22 @@ def walk(
         ValidationError: bad input; a run above the memory cap (:func:`max_bytes`).
         GaitError: a foothold or swing the legs cannot reach inside their limits.
     """
-    sigma, step, turn = check_run(slope, dt, cycles, turn)
-    params = params or GaitParams()
-    if not isinstance(params, GaitParams):
-        raise ValidationError(f"params must be a spidersym.gait.GaitParams, got {type(params).__name__}")
-    if target is not None and waypoints is not None:
-        raise ValidationError("give target or waypoints, not both")
-    sched = schedule(gait or default_gait(model.n_legs), model.n_legs)
-    surface = _surface(terrain, sigma)
+    spec = WalkSpec(slope=slope, direction=direction, cycles=cycles, dt=dt, params=params, target=target,
+                    waypoints=waypoints, turn=turn, gait=gait, pad=pad, terrain=terrain, statics=statics)
+    return walk_spec(model, spec, progress=progress, backend=backend)
+
+
+def walk_spec(model: SpiderModel, spec: WalkSpec, *, progress: Callable[[int, int], None] | None = None,
+              backend: Backend | None = None) -> Trajectory:
+    """:func:`walk` of a :class:`~spidersym.gait.walk_spec.WalkSpec` (checked already)."""
+    params, step, cycles = spec.params, spec.dt, spec.cycles
+    sched = schedule(spec.gait or default_gait(model.n_legs), model.n_legs)
+    surface = spec.surface
     height = params.height if params.height is not None else model.nominal_height
     backend = backend or model.backend
     rear = stance_radius(model, params, backend) * max(0.0, float(-np.cos(model.mount_angles_array).min()))
-    path, n_cycles = route(surface, params, sched, height, None if cycles is None else int(cycles),
-                           scalar(direction, "direction"), target, waypoints, turn, rear)
+    path, n_cycles = route(surface, params, sched, height, None if cycles is None else int(cycles), spec.direction,
+                           spec.target, spec.waypoints, spec.turn, rear)
     plan = _plan(model, path, sched, n_cycles, params, backend, step)
     to_last = isinstance(surface, Terrain) and cycles is None
     while to_last and not _on_last_face(plan):
@@ -144,7 +123,7 @@ def walk(
         plan = _plan(model, path, sched, n_cycles, params, backend, step)
     times = np.linspace(0.0, plan.duration, int(round(plan.duration / step)) + 1)
     samples, joints = run_plan(model, plan, times, backend=backend, progress=progress)
-    return _trajectory(model, plan, samples, joints, pad, statics or StaticsOptions(), backend)
+    return _trajectory(model, plan, samples, joints, spec.pad, spec.statics, backend)
 
 
 def _plan(model, path, sched, n_cycles, params, backend, step) -> GaitPlan:
