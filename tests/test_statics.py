@@ -21,6 +21,7 @@ from spidersym.pose import retract, so3_exp
 from spidersym.stance import Stance
 from spidersym.statics import EPS, Pad, PadRows, approach_factor, build_programs
 from spidersym.statics import solve_contact_forces as _solve
+from spidersym.surfaces import contact_rotation
 
 #: These tests check the documented option of a fixed inscribed pyramid with the pads alone (the exact cone, the
 #: motors, directional pads and the passive split are checked in test_statics_truth.py).
@@ -35,7 +36,7 @@ def pyramid_gauge(f, frame, pull, shear, mu, facets=8):
     """The solver's gauge of the inscribed pyramid, for one force f (1, 3) in frame (1, 3, 3)."""
     rows = PadRows.of([Pad(float(pull[0]), float(shear[0]), float(mu[0]))], frame[None], None, None, "pyramid", facets)
     return rows.gauges(f[None], np.zeros(1))[0]
-from spidersym.surfaces import contact_rotation
+
 
 MODEL_HEIGHT = SpiderModel.default().nominal_height
 

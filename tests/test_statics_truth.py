@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import sparse
 from scipy.optimize import linprog
-from test_statics import G, TETRAPOD, random_cases, skew
+from test_statics import TETRAPOD, G, random_cases, skew
 
 from spidersym import Plane, SpiderModel, ValidationError
 from spidersym.backends import NumpyBackend
@@ -125,7 +125,7 @@ def test_exact_cone_and_motors_against_a_conic_solver(model, rng, motors):
     limits = ("pads", "motors") if motors else ("pads",)
     kinds, done = set(), 0
     twin = NumpyBackend(model)
-    for attempt, (T, Q, stance, legs, normals), (pad_arg, pads) in random_cases(model, rng):
+    for attempt, (T, Q, stance, legs, _), (pad_arg, pads) in random_cases(model, rng):
         r = solve_contact_forces(model, T, Q, stance, pad=pad_arg, limits=limits)
         order = np.argsort(legs)
         lam = reference(model, T, Q, sorted(legs), stance.points[order], stance.normals[order],
@@ -220,7 +220,7 @@ def test_passive_split_against_the_stiffness_equations(model, rng):
     leg's joint deflection, the body's small motion, the foot forces), with unequal joint stiffnesses."""
     stiff = SpiderModel(joint_stiffness=rng.uniform(1.0, 20.0, (8, 4)))
     done = 0
-    for attempt, (T, Q, stance, legs, normals), _ in random_cases(stiff, rng):
+    for _, (T, Q, stance, legs, _), _ in random_cases(stiff, rng):
         r = solve_contact_forces(stiff, T, Q, stance, distribution="passive")
         ls = sorted(legs)
         J, tau, com = kinematics(stiff, T, Q)

@@ -207,9 +207,8 @@ def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
     from spidersym.statics.pad_rows import CUT_TOL
 
     done = 0
-    for _, (T, Q, stance, legs, normals), (pad_arg, pads) in random_cases(model, rng):
+    for _, (T, _, stance, legs, _), (_, pads) in random_cases(model, rng):
         order = np.argsort(legs)
-        g = len(legs)
         frames = stance.frames[order]
         rows = PadRows.of([pads[k] for k in sorted(legs)], np.stack([frames, frames]), None, None, "exact")
         com = T[:3, 3]

@@ -27,7 +27,7 @@ from .._validate import scalar
 from ..defaults import LIFTOFF_BETA, SUPPORT_BETA
 from ..errors import ValidationError
 
-__all__ = ["Pad", "DirectionalPad", "PadRows", "approach_factor", "pads_for", "capacities_of", "OPTIMUM_BETA",
+__all__ = ["Pad", "DirectionalPad", "AnyPad", "approach_factor", "pads_for", "capacities_of", "OPTIMUM_BETA",
            "DETACH_BETA"]
 
 #: The approach angle of the largest adhesion (Gao's 30°) and the one where it vanishes (detachment, 70°) [rad].

@@ -20,9 +20,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..backends.cone import ConeBatch, cone_refined
 from ..defaults import TIE
 from ..errors import SolverError
-from ..backends.cone import ConeBatch, cone_refined
 from .pad_rows import CUT_TOL, PadRows
 from .passive import passive_forces
 from .program import build_programs, problem_of
