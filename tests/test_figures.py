@@ -252,3 +252,21 @@ def test_a_signal_while_the_figures_are_drawn_stops_at_once_and_leaves_nothing(w
     assert f"interrupted ({why}); nothing was written" in line, line
     assert sorted(p.name for p in work.iterdir()) == ["run"]  # no staging folder, no .old-* folder
     assert sorted(p.name for p in (work / "run").iterdir()) == [".spidersym-run", "summary.json"]
+
+
+def test_the_animation_has_a_frame_every_twentieth_of_a_second_and_the_robot_moves(tmp_path):
+    """``animate``: one frame per 0.05 s of the walk (20 fps of simulated time), each shown 50 ms, the robot's pixels
+    moving from frame to frame over a still scene (the view never moves: the corners stay the same)."""
+    from spidersym.gait.outputs.animation import animate
+
+    traj = simulate(SpiderModel.default(), slope=np.radians(30), cycles=1, dt=0.01)
+    animate(traj, tmp_path / "a.gif")
+    with Image.open(tmp_path / "a.gif") as im:
+        assert im.n_frames == len(range(0, len(traj.t), 5)) and im.info["duration"] == 50
+        frames = []
+        for i in (0, im.n_frames // 2, im.n_frames - 1):
+            im.seek(i)
+            frames.append(np.asarray(im.convert("RGB"), dtype=int))
+    assert all((np.abs(a - b).sum(axis=-1) > 0).mean() > 0.002 for a, b in zip(frames, frames[1:]))  # the robot moved
+    corner = (slice(0, 40), slice(0, 40))
+    assert all(np.array_equal(f[corner], frames[0][corner]) for f in frames)

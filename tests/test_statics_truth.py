@@ -114,13 +114,14 @@ def assert_physical(model, T, Q, r, W):
         if "motors" in r.limits:
             assert r.torque_utilisation.max() <= s * (1 + 1e-9)
         if "pads" in r.limits:
-            assert np.nanmax(r.utilisation) <= s * (1 + 1e-9)
+            assert np.max(r.utilisation) <= s * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("motors", [True, False])
 def test_exact_cone_and_motors_against_a_conic_solver(model, rng, motors):
     """On random stances and pads (tilted surfaces, zero capacities): the load factor equals Clarabel's SOCP to
-    1e-9 relative (both backends), the forces balance and stay inside every pad and motor at 1 / load factor."""
+    1e-9 relative (or the regulariser's bound, where larger; both backends), the forces balance and stay inside every
+    pad and motor at 1 / load factor."""
     W = model.mass * 9.81
     limits = ("pads", "motors") if motors else ("pads",)
     kinds, done = set(), 0
@@ -137,11 +138,11 @@ def test_exact_cone_and_motors_against_a_conic_solver(model, rng, motors):
             assert r.load_factor <= 1e-6, (attempt, r.load_factor, lam)
             kinds.add("nothing")
         else:
-            # 1e-8 relative, or the regulariser's own bound where that is larger (eps/2 (|phi|^2 + s^2), phi = f / W:
-            # above 1e-8 only where the load factor is large, ~100)
+            # 1e-9 relative, or the regulariser's own bound where that is larger (eps/2 (|phi|^2 + s^2), phi = f / W:
+            # above 1e-9 only where the load factor is large)
             s, s_ref = 1.0 / r.load_factor, 1.0 / lam
             bound = EPS / 2 * (float(np.sum((r.forces / W) ** 2)) + s**2)
-            assert -1e-8 * s_ref <= s - s_ref <= max(bound, 1e-8 * s_ref), (attempt, r.load_factor, lam, bound)
+            assert -1e-9 * s_ref <= s - s_ref <= max(bound, 1e-9 * s_ref), (attempt, r.load_factor, lam, bound)
             assert_physical(model, T, Q, r, W)
             kinds.add("holds" if lam >= 1 else "slips")
         if attempt % 6 == 0:
@@ -220,8 +221,8 @@ def test_passive_split_against_the_stiffness_equations(model, rng):
     leg's joint deflection, the body's small motion, the foot forces), with unequal joint stiffnesses."""
     stiff = SpiderModel(joint_stiffness=rng.uniform(1.0, 20.0, (8, 4)))
     done = 0
-    for _, (T, Q, stance, legs, _), _ in random_cases(stiff, rng):
-        r = solve_contact_forces(stiff, T, Q, stance, distribution="passive")
+    for _, (T, Q, stance, legs, _), (pad_arg, pads) in random_cases(stiff, rng):
+        r = solve_contact_forces(stiff, T, Q, stance, pad=pad_arg, distribution="passive")
         ls = sorted(legs)
         J, tau, com = kinematics(stiff, T, Q)
         g = len(ls)
@@ -229,7 +230,6 @@ def test_passive_split_against_the_stiffness_equations(model, rng):
         n_dq, n_f = 4 * g, 3 * g
         size = n_dq + 6 + n_f
         M, rhs = np.zeros((size, size)), np.zeros(size)
-        feet = np.array([stance.points[list(stance.legs).index(stance.legs[0])]])  # (unused; points by leg below)
         by_leg = {stiff.leg_index(k): p for k, p in zip(stance.legs, stance.points)}
         for i, k in enumerate(ls):
             dq, f = slice(4 * i, 4 * i + 4), slice(n_dq + 6 + 3 * i, n_dq + 9 + 3 * i)
@@ -247,7 +247,25 @@ def test_passive_split_against_the_stiffness_equations(model, rng):
         f = x[n_dq + 6:].reshape(g, 3)
         np.testing.assert_allclose(r.forces[ls], f, atol=1e-9 * stiff.mass * 9.81)
         assert r.distribution == "passive" and r.balanced
-        del feet
+        # its load factor: 1 / the largest utilisation of the direct solve's forces (each pad's exact gauge, written
+        # here) and of its torques -(J^T f + tau_g) against the limits
+        gauges = []
+        for i, k in enumerate(ls):
+            p = pads[k]
+            n = stance.normals[list(stance.legs).index(next(x for x in stance.legs if stiff.leg_index(x) == k))]
+            N = float(f[i] @ n)
+            Tm = float(np.linalg.norm(f[i] - N * n))
+            pull = -N / p.pull_off if N < 0 and p.pull_off > 0 else (math.inf if N < -1e-9 else 0.0)
+            fr = (Tm - p.friction * N) / p.shear if p.shear > 0 else (math.inf if Tm - p.friction * N > 1e-9 else 0.0)
+            gauges.append(max(0.0, pull, fr))
+        tau = -tau.copy()
+        for i, k in enumerate(ls):
+            tau[k] -= J[k].T @ f[i]
+        worst = max(max(gauges), float((np.abs(tau) / stiff.torque_limits_per_leg).max()))
+        if math.isfinite(worst):
+            assert r.load_factor == pytest.approx(1.0 / worst, rel=1e-9)
+        else:
+            assert r.load_factor == 0.0
         done += 1
         if done == 12:
             break
@@ -343,3 +361,35 @@ def test_the_posture_search_predicts_its_run_and_never_loses(model, slope_deg):
     tilt = math.acos(math.cos(p.tilt[0]) * math.cos(p.tilt[1]))
     assert p.height - model.len_hip * math.sin(tilt) >= 0.005 - 1e-12
     assert hold.plan.params.body_tilt == p.tilt and 0 < p.probes <= 60
+
+
+def test_a_directional_pad_names_the_row_it_breaks_and_needs_a_direction_across_the_normal(model):
+    """Passive forces on a floor push some directional pad against its grain with too little normal force: the load
+    factor is 0 and the binding limit names that row (not "shear"); a fixed direction along the normal is refused."""
+    plane = Plane.incline(0.0)
+    T, feet = nominal_stance(model, plane)
+    stance = Stance.on(plane, {k: feet[k] for k in TETRAPOD})
+    r = solve_contact_forces(model, T, model.nominal_robot_q(), stance, pad=DirectionalPad.default(), distribution="passive")
+    assert r.load_factor == 0.0 and r.binding[1] in ("adhesion", "friction", "lateral_friction")
+    with pytest.raises(ValidationError, match="no distal direction"):
+        solve_contact_forces(model, T, model.nominal_robot_q(), stance, pad=DirectionalPad(10.0, 0.2, 0.3, 0.3, (0.0, 0.0, 1.0)))
+
+
+def test_per_leg_torque_limits_walk_and_export(model, tmp_path):
+    """Torque limits of shape (n_legs, 4): one weak leg binds the statics at a lower load factor, and the URDF carries
+    each leg's own efforts back."""
+    from spidersym.export import model_from_urdf, to_urdf
+
+    limits = np.full((8, 4), 0.25)
+    limits[model.leg_index("L2")] = 0.05
+    weak = SpiderModel(torque_limits=limits)
+    plane = Plane.incline(math.radians(30))
+    T, feet = nominal_stance(weak, plane)
+    stance = Stance.on(plane, {k: feet[k] for k in TETRAPOD})
+    r = solve_contact_forces(weak, T, weak.nominal_robot_q(), stance)
+    full = solve_contact_forces(model, T, model.nominal_robot_q(), stance)
+    assert r.load_factor < full.load_factor and r.binding[0] == "L2" and r.binding[1].startswith("theta")
+    path = tmp_path / "weak.urdf"
+    path.write_text(to_urdf(weak))
+    back = model_from_urdf(path.read_text())
+    np.testing.assert_array_equal(back.torque_limits_per_leg, limits)

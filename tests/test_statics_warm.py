@@ -121,7 +121,7 @@ def assert_binds(model, binding, utilisation, reference, motors=None, motors_ref
     if binding is not None:
         k = model.leg_index(binding[0])
         mine = motors[k, int(binding[1][-1]) - 1] if binding[1].startswith("theta") else utilisation[k]
-        assert mine == pytest.approx(top, rel=1e-7)
+        assert mine == pytest.approx(top, rel=1e-10)
 
 
 def assert_same_statics(a, b, W):
@@ -130,9 +130,9 @@ def assert_same_statics(a, b, W):
     np.testing.assert_allclose(a.shear, b.shear, atol=1e-9 * W)
     finite = np.isfinite(b.utilisation)
     assert np.array_equal(np.isfinite(a.utilisation), finite)
-    np.testing.assert_allclose(a.utilisation[finite], b.utilisation[finite], rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(a.utilisation[finite], b.utilisation[finite], rtol=1e-10, atol=1e-9)
     assert (a.load_factor == b.load_factor) if math.isinf(b.load_factor) or b.load_factor == 0 else \
-        a.load_factor == pytest.approx(b.load_factor, rel=1e-7)
+        a.load_factor == pytest.approx(b.load_factor, rel=1e-10)
     assert a.balanced == b.balanced and a.holds == b.holds
     np.testing.assert_allclose(a.com, b.com, atol=1e-12)
     np.testing.assert_allclose(a.torques, b.torques, atol=1e-9)
@@ -154,8 +154,8 @@ def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
         traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal)
     for name in ("forces", "normal", "shear", "contact_torques", "torques", "com"):
         np.testing.assert_allclose(getattr(series, name), getattr(numpy_series, name), atol=1e-9 * W, err_msg=name)
-    np.testing.assert_allclose(series.load_factor, numpy_series.load_factor, rtol=1e-7)
-    np.testing.assert_allclose(series.utilisation, numpy_series.utilisation, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(series.load_factor, numpy_series.load_factor, rtol=1e-10)
+    np.testing.assert_allclose(series.utilisation, numpy_series.utilisation, rtol=1e-10, atol=1e-9)
     assert np.array_equal(series.balanced, numpy_series.balanced)
     for t in range(len(traj.t)):
         assert_binds(model, series.binding[t], series.utilisation[t], numpy_series.utilisation[t],
@@ -166,7 +166,7 @@ def test_pose_after_pose_equals_cold_and_the_series(model, cbackend, slope_deg):
         if t % 7 == 0:
             assert_same_statics(r, ContactForceSolver(model).solve(traj.T_world_body[t], traj.q[t], stances[t]), W)
         np.testing.assert_allclose(r.forces, series.forces[t], atol=1e-9 * W)
-        assert r.load_factor == pytest.approx(series.load_factor[t], rel=1e-7)
+        assert r.load_factor == pytest.approx(series.load_factor[t], rel=1e-10)
         assert_binds(model, r.binding, r.utilisation, series.utilisation[t], r.torque_utilisation,
                      series.torque_utilisation[t])
         np.testing.assert_allclose(r.torques, series.torques[t], atol=1e-9)
@@ -225,6 +225,12 @@ def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
         np.testing.assert_allclose(out.x[out.ok], ref.x[ref.ok], atol=1e-10)
         np.testing.assert_allclose(c_dirs, ref_dirs, atol=1e-12)
         assert sorted(c_warm) == sorted(ref_warm)
+        # a second call, warm from the first's active set and cuts, as a series' next set of ticks is
+        again = cbackend.qp_cone_batch(prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, c_warm, c_dirs)
+        ref2 = cone_refined(lambda C, b, d_, meq, guess: cbackend.qp_identity_warm(C, b, d_, meq, guess)[:2],
+                            prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, ref_warm, ref_dirs)
+        assert np.array_equal(again.rounds, ref2.rounds) and sorted(c_warm) == sorted(ref_warm)
+        np.testing.assert_allclose(again.x[again.ok], ref2.x[ref2.ok], atol=1e-10)
         done += 1
         if done == 20:
             break

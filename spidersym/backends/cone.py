@@ -74,7 +74,7 @@ def cone_refined(solve: Solve, C: Array, b: Array, d: Array, meq: int, cones: Ar
                 break
             v = np.einsum("kin,n->ki", cones[j], xj)  # (k, 3): a1 . x, a2 . x, c . x
             t = np.hypot(v[:, 0], v[:, 1])
-            over = np.flatnonzero(t - v[:, 2] > tol * np.maximum(t, 1.0))
+            over = np.flatnonzero((t > 0.0) & (t - v[:, 2] > tol * np.maximum(t, 1.0)))
             if not len(over):
                 x[j], ok[j] = xj, True
                 break

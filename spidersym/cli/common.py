@@ -40,10 +40,11 @@ def add_pad(p) -> None:
     p.add_argument("--pad-alpha-deg", type=float, metavar="DEG",
                    help="a directional pad's critical angle alpha* [deg] (default atan 0.2 = 11.3: the default pad's "
                         "pull-off per newton of shear)")
-    p.add_argument("--limits", choices=["pads,motors", "pads", "motors"], default="pads,motors",
-                   help="the limits that count in the load factor and the distribution (default: pads and motors)")
+    p.add_argument("--limits", choices=["both", "pads", "motors"], default="both",
+                   help="the limits that count in the load factor and the distribution: the pads and the motors (both), "
+                        "or one of them")
     p.add_argument("--cone", choices=["exact", "pyramid"], default="exact",
-                   help="an isotropic pad's friction cone: exact (default) or the inscribed 8-facet pyramid")
+                   help="an isotropic pad's friction cone: exact, or the inscribed 8-facet pyramid")
 
 
 def pad_from(args):
@@ -58,6 +59,8 @@ def pad_from(args):
             raise ValidationError("--pad-pull-off is an isotropic pad's; a directional pad's pull-off follows from its "
                                   "shear and --pad-alpha-deg")
         d = DirectionalPad.default()
+        if args.pad_alpha_deg is not None and not 0.0 <= args.pad_alpha_deg < 90.0:
+            raise ValidationError(f"--pad-alpha-deg must be in [0, 90) deg (the critical angle), got {args.pad_alpha_deg:g}")
         alpha = d.alpha if args.pad_alpha_deg is None else math.radians(args.pad_alpha_deg)
         mu = d.friction if args.pad_friction is None else args.pad_friction
         return DirectionalPad(d.f_max if args.pad_shear is None else args.pad_shear, alpha, mu, mu)
@@ -75,7 +78,8 @@ def statics_from(args, distribution: str = "minimax"):
     """The statics' settings of the options."""
     from ..statics import StaticsOptions
 
-    return StaticsOptions(limits=tuple(args.limits.split(",")), cone=args.cone, distribution=distribution)
+    limits = ("pads", "motors") if args.limits == "both" else (args.limits,)
+    return StaticsOptions(limits=limits, cone=args.cone, distribution=distribution)
 
 
 def slope(degrees: float, name: str = "--slope-deg") -> float:

@@ -77,7 +77,7 @@ def to_urdf(model: SpiderModel, name: str = "spider") -> str:
             lo, hi = model.joint_limits[j]
             out.append(
                 f'  <joint name={attr(f"{leg}_theta{j + 1}")} type="revolute"><parent link={attr(parent)}/><child link={attr(link)}/>'
-                f'{_origin(origin)}<axis xyz="0 0 1"/><limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{_f(model.torque_limits[j])}" '
+                f'{_origin(origin)}<axis xyz="0 0 1"/><limit lower="{_f(lo)}" upper="{_f(hi)}" effort="{_f(model.torque_limits_per_leg[k, j])}" '
                 f'velocity="10"/></joint>\n'
             )
             parent = link
@@ -123,18 +123,19 @@ def model_from_urdf(source: str | os.PathLike[str], nominal_q: tuple[float, ...]
     leg = names[0]
     len_hip = float(np.hypot(*xyz(joints[f"{leg}_mount"])[:2]))
     lens = [float(xyz(joints[f"{leg}_{j}"])[0]) for j in ("theta3", "theta4", "foot_tip")]
-    limits, efforts = [], []
+    limits = []
     for j in range(4):
         lim = joints[f"{leg}_theta{j + 1}"].find("limit")
         limits.append((float(lim.get("lower")), float(lim.get("upper"))))
-        efforts.append(float(lim.get("effort")))
+    efforts = [[float(joints[f"{name}_theta{j + 1}"].find("limit").get("effort")) for j in range(4)] for name in names]
+    efforts = efforts[0] if all(e == efforts[0] for e in efforts) else efforts  # (one row where every leg is alike)
     links = {link.get("name"): link for link in root.iter("link")}
     masses = {name: float(m.get("value")) for name, link in links.items() for m in link.iter("mass")}
     total = sum(masses.values())
     kwargs = {
         "len_hip": len_hip, "len_f": lens[0], "len_t": lens[1], "len_m": lens[2], "mount_angles": tuple(mounts),
         "joint_limits": tuple(limits), "mass": total, "leg_names": tuple(names), "n_legs": len(names),
-        "body_mass_fraction": masses.get("body", 0.0) / total, "torque_limits": tuple(efforts),
+        "body_mass_fraction": masses.get("body", 0.0) / total, "torque_limits": efforts,
     }
     if nominal_q is not None:
         kwargs["nominal_q"] = tuple(nominal_q)

@@ -61,8 +61,10 @@ class ContactForces:
             its body and its legs' links scaled alike (inf where nothing limits it, 0 where no scale holds it).
         holds: ``load_factor >= 1``.
         binding: ``(leg name, limit)`` of the limit that binds first: a pad's ``"pull_off"``, ``"shear"`` (the pad's
-            shear capacity carries most of the tangential force) or ``"friction"`` (friction carries most), or a
-            motor's joint ``"theta1"`` … ``"theta4"``; ``None`` where nothing binds or nothing balances.
+            shear capacity carries most of the tangential force) or ``"friction"`` (friction carries most); a
+            directional pad's ``"shear"`` or, outside its cone, ``"adhesion"``, ``"friction"`` or
+            ``"lateral_friction"``; or a motor's joint ``"theta1"`` … ``"theta4"``; ``None`` where nothing binds or
+            nothing balances.
         balanced: whether the forces balance gravity (False where no scale of the limits holds the robot).
         com: (3,) the robot's centre of mass, world frame [m]; mass: [kg].
         contact_torques: (n_legs, 4) ``J^T f`` [N m]; torques: (n_legs, 4) the motors' torques [N m].

@@ -72,8 +72,8 @@ class Pad:
 
     @classmethod
     def default(cls) -> Pad:
-        """The pad of the default 0.5 kg model: a directional dry adhesive with pull-off 0.2 x its shear, 2 N and
-        10 N, and friction 0.3 (the reasoning for these numbers: ``docs/statics.md``)."""
+        """The pad of the default 0.5 kg model: a dry adhesive held far better in shear than in pull (pull-off 0.2 x its
+        shear: 2 N and 10 N), alike in every tangential direction, with friction 0.3 (``docs/statics.md``)."""
         return cls(pull_off=2.0, shear=10.0, friction=0.3)
 
     def scaled(self, factor: float) -> Pad:

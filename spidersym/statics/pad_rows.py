@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..defaults import TIE
+from ..errors import ValidationError
 from .pad import DirectionalPad, Pad, approach_factor
 from .program import FACETS, OUTER_FACETS, facet_directions
 
@@ -69,8 +70,12 @@ class PadRows:
             d = distal[:, i] if p.direction is None else np.broadcast_to(np.asarray(p.direction), (m, 3))
             d = d - np.einsum("mj,mj->m", d, n[:, i])[:, None] * n[:, i]
             norm = np.linalg.norm(d, axis=1)
-            d = np.where(norm[:, None] > 1e-12, d / np.maximum(norm, 1e-300)[:, None], frames[:, i, :, 0])
-            dist[:, i] = d
+            if (norm <= 1e-9).any():
+                what = f"its direction {p.direction}" if p.direction is not None else "its leg's hip-to-foot direction"
+                raise ValidationError(f"stance foot {i}'s directional pad has no distal direction on its surface: {what} "
+                                      "is along the surface's normal; give DirectionalPad(direction=...) a direction "
+                                      "across the normal")
+            dist[:, i] = d / norm[:, None]
         return cls(iso, frames, caps, dist, cone, int(facets))
 
     @property
@@ -156,13 +161,26 @@ class PadRows:
         ``-N / pull_off`` attains it (within :data:`~spidersym.defaults.TIE`), else ``"shear"`` (the pad's shear
         capacity carries most of the tangential force; a directional pad's only capacity) or ``"friction"``."""
         if not self.iso[i]:
-            return "shear"
+            return self._directional_limit(j, i, f, tol)
         P, S, mu = self.caps[j, i, :3]
         N = float(f @ self.frames[j, i, :, 2])
         pull = -N / P if P > 0 and N < 0 else (math.inf if N < -tol else 0.0)
         if pull >= s * (1.0 - TIE):
             return "pull_off"
+        if not math.isfinite(s):  # (beyond a zero shear capacity: what holds it there is friction alone)
+            return "friction"
         return "shear" if s * S >= mu * max(N, 0.0) else "friction"
+
+    def _directional_limit(self, j: int, i: int, f: Array, tol: float) -> str:
+        """A directional pad's binding limit: its distal shear (``"shear"``, its one capacity) or, where the force is
+        outside its cone at any scale, the row it breaks most: ``"adhesion"`` (``N + tan(alpha) T_d >= 0``),
+        ``"friction"`` (against the grain) or ``"lateral_friction"``."""
+        fr, (_, ta, mu, mue) = self.frames[j, i], self.caps[j, i]
+        d = self.distal[j, i]
+        N, Td, Te = float(f @ fr[:, 2]), float(f @ d), float(f @ np.cross(fr[:, 2], d))
+        rows = {"adhesion": N + ta * Td, "friction": Td + mu * N, "lateral_friction": mue * (N + ta * Td) - abs(Te)}
+        worst = min(rows, key=rows.get)
+        return worst if rows[worst] < -tol else "shear"
 
     def cones(self, W: float) -> Array:
         """Each isotropic foot's exact cone ``|T| <= S s + mu N`` as rows ``(a1, a2, c)`` of the program (``x = (phi,

@@ -314,7 +314,7 @@ class CBackend(Backend):
         d = np.ascontiguousarray(d, dtype=np.float64)
         size = self.lib.spidersym_qp_cone_work(nv, nc, MAX_CUTS)
         work, x = np.empty(size), np.full((m, nv), np.nan)
-        guess = active_guess([i for i in warm if i < nc], nv)
+        guess = active_guess(warm, nv)  # (the C keeps, each round, the rows the QP has, as the reference does)
         active = np.zeros(nv + 2, dtype=np.intc)
         active[0], active[2:2 + len(guess)] = len(guess), guess
         carried = np.ascontiguousarray(dirs, dtype=np.float64)
@@ -325,7 +325,8 @@ class CBackend(Backend):
                                               size, dd("int[]", active), dd(_DOUBLES, carried), dd(_DOUBLES, x),
                                               dd("int[]", status), dd("int[]", rounds))
         if rc == _EINTERNAL:
-            raise SolverError(f"the cones did not converge in {MAX_ROUNDS} solves or {MAX_CUTS} cuts")
+            raise SolverError(f"the cone-refined QP failed: no convergence in {MAX_ROUNDS} solves or {MAX_CUTS} cuts, "
+                              "or the exact QP solver broke down")
         self.check(rc, "qp_cone_batch")
         ok = status == 0
         x[~ok] = np.nan

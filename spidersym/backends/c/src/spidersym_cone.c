@@ -11,6 +11,7 @@
  * the spidersym_ / SPIDERSYM_ identifiers). No allocation: the caller passes the work memory (spidersym_qp_cone_work
  * gives its size).
  */
+#include <limits.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -18,7 +19,7 @@
 
 long spidersym_qp_cone_work(int nv, int nc, int max_cuts) {
   long rows = (long)nc + max_cuts;
-  if (nv < 1 || nc < 0 || max_cuts < 0) return 0;
+  if (nv < 1 || nc < 0 || max_cuts < 0 || rows > INT_MAX) return 0;
   return rows * nv + rows + nv + spidersym_qp_identity_work(nv, (int)rows);
 }
 
@@ -75,7 +76,7 @@ static int cone_one(int nv, int nc, int meq, const double *C, const double *b, c
     for (k = 0; k < ncones; ++k) {
       const double *cone = cones + 3L * k * nv;
       double v1 = cone_dot(cone, x, nv), v2 = cone_dot(cone + nv, x, nv), t = hypot(v1, v2);
-      if (t - cone_dot(cone + 2 * nv, x, nv) > tol * (t > 1.0 ? t : 1.0)) {
+      if (t > 0.0 && t - cone_dot(cone + 2 * nv, x, nv) > tol * (t > 1.0 ? t : 1.0)) {
         if (rows >= nc + max_cuts) return SPIDERSYM_EINTERNAL; /* (more cuts than room: not converging) */
         dirs[2 * k] = v1 / t;
         dirs[2 * k + 1] = v2 / t;
@@ -100,7 +101,9 @@ long spidersym_qp_cone_batch(long m, int nv, int nc, int meq, const double *C, c
     return SPIDERSYM_EBADARG;
   if (!C || !b || !d || (ncones && !cones) || !work || !active || !dirs || !x || !status || !rounds)
     return SPIDERSYM_EBADARG;
-  if (n_work < spidersym_qp_cone_work(nv, nc, max_cuts) || active[0] < 0 || active[0] > nv) return SPIDERSYM_EBADARG;
+  if (spidersym_qp_cone_work(nv, nc, max_cuts) == 0 || n_work < spidersym_qp_cone_work(nv, nc, max_cuts) || active[0] < 0 ||
+      active[0] > nv)
+    return SPIDERSYM_EBADARG;
   for (j = 0; j < m; ++j) {
     int rc = cone_one(nv, nc, meq, C + j * (long)nc * nv, b + j * (long)nc, d, ncones,
                       ncones ? cones + j * 3L * ncones * nv : NULL,
