@@ -46,8 +46,8 @@ def add(sub, formatter) -> None:
     p.add_argument("--stance-radius", type=float, metavar="M", help="the footholds' distance from the body centre in the "
                    "surface's plane [m]; default 0.923 of the way from the hip to the nominal foot")
     p.add_argument("--posture", choices=("nominal", "hold"), default="nominal", help="the body's posture: nominal (its "
-                   "height and no offset), or hold: the height and offset that maximise the worst tick's load factor, "
-                   "searched by some tens of probe walks first (a few seconds)")
+                   "height and no offset), or hold: the height, offset and (on a plane) pitch and roll that maximise the worst "
+                   "tick's load factor, searched by up to 60 probe walks first (several seconds)")
     p.add_argument("--window-deg", type=float, nargs=2, metavar=("LO", "HI"), help="the support window of the stance "
                    f"feet's approach angles [deg], 0 < LO < HI < 90; default {WINDOW_DEG[0]:g} {WINDOW_DEG[1]:g} (the paper's); "
                    f"a foot touches down at {SUPPORT_BETA_DEG:g} deg, or the window's middle where that is outside it")

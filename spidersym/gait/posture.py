@@ -7,7 +7,8 @@ own x and y) and, on a plane, its pitch and roll relative to the path (the footh
 maximise the smallest load factor of the walk, with the limits that count (the pads and the motors by default).
 
 The search is a bounded Nelder–Mead simplex (:func:`scipy.optimize.minimize`), a continuous method, over probe walks
-of the same gait on the same surface (up to two cycles at a tick of at least 20 ms, the minimax split alone). Every probe
+of the same gait on the same surface (up to two cycles at a tick of at least 20 ms, the run's distribution alone,
+without the other one's load factor beside it). Every probe
 is a full walk (:func:`~spidersym.gait.walk`), so the posture is within reach, inside the approach window and the
 joint limits at every tick; a posture the gait cannot walk, or whose body plate would come within its half-thickness
 of the surface, scores minus infinity. The search's final posture, its three next best probes and the nominal posture
