@@ -270,3 +270,18 @@ def test_the_animation_has_a_frame_every_twentieth_of_a_second_and_the_robot_mov
     assert all((np.abs(a - b).sum(axis=-1) > 0).mean() > 0.002 for a, b in zip(frames, frames[1:]))  # the robot moved
     corner = (slice(0, 40), slice(0, 40))
     assert all(np.array_equal(f[corner], frames[0][corner]) for f in frames)
+
+
+def test_the_posture_search_and_the_animation_show_their_progress(tmp_path, capsys):
+    """``--posture hold --animate`` in a log (no terminal): a start and an end line for the search and for the
+    animation's frames; ``--quiet``: none."""
+    from spidersym.cli import main
+
+    args = ["simulate", "--slope-deg", "30", "--cycles", "1", "--dt", "0.05", "--posture", "hold", "--animate"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    for what in ("searching the posture", "animating"):
+        assert any(line.startswith(f"{what}: ") and line.endswith(" steps") for line in err), err
+        assert any(line.startswith(f"{what}: done, ") for line in err), err
+    assert main([*args, "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

@@ -163,13 +163,19 @@ def run(args) -> int:
 
         params = GaitParams(stride=args.stride, slot_time=args.slot_time, height=args.height, stance_radius=args.stance_radius,
                             preload_time=args.preload_time, drag=args.drag, drag_time=args.drag_time, **_window(args))
-        traj = simulate(
-            model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
-            dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
-            gait=args.gait, pad=pad_from(args), statics=statics_from(args), terrain=terrain, posture=args.posture, progress=progress,
-        )
+        search = progress_or_none(args.quiet or args.posture != "hold", "searching the posture")
+        with search if search is not None else contextlib.nullcontext():
+            traj = simulate(
+                model, slope=sigma, direction=math.radians(args.direction_deg or 0.0), cycles=_cycles(args, terrain),
+                dt=args.dt, params=params, target=args.target, waypoints=waypoints, turn=math.radians(args.turn_deg),
+                gait=args.gait, pad=pad_from(args), statics=statics_from(args), terrain=terrain, posture=args.posture,
+                progress=progress, search_progress=search,
+            )
         s = summary(traj)
-        write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, run_summary=s)
+        frames = progress_or_none(args.quiet or not args.animate, "animating")
+        with frames if frames is not None else contextlib.nullcontext():
+            write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, run_summary=s,
+                          animation_progress=frames)
     st = s["statics"]
     lf = "unlimited (level floor)" if st["min_load_factor_unlimited"] else f"{st['min_load_factor']:#.3g} at t = {st['min_load_factor_t_s']:.2f} s"
     bind = "" if st["binding"] is None else f"{st['binding']['leg']} {st['binding']['limit'].replace('_', '-')}; "

@@ -61,7 +61,7 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
         params: the gait's other parameters (its ``height``, ``body_offset`` and ``body_tilt`` are the search's start).
         cycles, dt: the walk's cycles and tick [s] (the probes': up to two cycles, a tick of at least :data:`PROBE_DT`).
         min_height: the least body height searched [m] (default half the nominal height).
-        progress: called as ``progress(probe, MAX_PROBES)``.
+        progress: called as ``progress(step, steps)``: each probe, then each of the run's own walks.
 
     Raises:
         ValidationError: bad input.
@@ -103,11 +103,13 @@ def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], 
         return replace(base, height=float(x[0]), body_offset=(float(x[1]), float(x[2])),
                        body_tilt=(float(x[3]), float(x[4])) if tilt else base.body_tilt)
 
+    n_steps = MAX_PROBES + VERIFIED + 1  # (the probes, then the run's own walks of the best postures and the nominal one)
+
     def cost(x) -> float:
         nonlocal probes
         probes += 1
         if progress is not None:
-            progress(min(probes, MAX_PROBES), MAX_PROBES)
+            progress(min(probes, MAX_PROBES), n_steps)
         if tilt and x[0] - model.len_hip * math.sin(math.acos(math.cos(x[3]) * math.cos(x[4]))) < BODY_CLEARANCE:
             return math.inf  # (the body plate's rim would touch the surface)
         try:
@@ -126,9 +128,15 @@ def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], 
     simplex = np.clip(simplex, [b[0] for b in bounds], [b[1] for b in bounds])
     found = minimize(cost, x0, method="Nelder-Mead", bounds=bounds,
                      options={"initial_simplex": simplex, "maxfev": MAX_PROBES - 1, "xatol": 1e-4, "fatol": 1e-3})
+    done = MAX_PROBES
+    if progress is not None:
+        progress(done, n_steps)
     nominal = run(at(x0))  # (the start's own error, where it cannot be walked)
     chosen, x = nominal, x0
     for _, xc in _best_distinct(seen, found.x, VERIFIED):  # the run's own walk decides between the probes' best
+        done += 1
+        if progress is not None:
+            progress(done, n_steps)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -137,6 +145,8 @@ def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], 
             continue  # (the probes' coarser walk found a posture the run's own ticks cannot walk)
         if candidate.load_factor.min() > chosen.load_factor.min():
             chosen, x = candidate, np.array(xc)
+    if progress is not None:
+        progress(n_steps, n_steps)
     p = Posture(float(x[0]), (float(x[1]), float(x[2])), float(chosen.load_factor.min()), float(nominal.load_factor.min()),
                 probes, (float(x[3]), float(x[4])) if tilt else tuple(base.body_tilt), time.perf_counter() - start)
     return p, chosen

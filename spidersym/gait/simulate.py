@@ -36,6 +36,7 @@ def simulate(
     statics: StaticsOptions | None = None,
     posture: str = "nominal",
     progress: Callable[[int, int], None] | None = None,
+    search_progress: Callable[[int, int], None] | None = None,
     backend: Backend | None = None,
 ) -> Trajectory:
     """Simulate a gait on an incline, a terrain profile or a pole.
@@ -66,6 +67,7 @@ def simulate(
             searched first by probe walks of up to two cycles (:func:`~spidersym.gait.best_posture`; at most
             :data:`~spidersym.gait.posture.MAX_PROBES`), the run then the better of that posture and the nominal one.
         progress: called as ``progress(tick, ticks)``.
+        search_progress: with ``posture="hold"``, called as ``progress(step, steps)`` through the posture search.
         backend: the kinematics backend (default the model's).
 
     Raises:
@@ -84,5 +86,5 @@ def simulate(
                     statics=replace(spec.statics, other=False))
     chosen, traj = search_posture(model, lambda p: walk_spec(model, replace(spec, params=p), backend=backend),
                                   lambda p: walk_spec(model, replace(probe, params=p), backend=backend), spec.params,
-                                  isinstance(spec.surface, Plane))
+                                  isinstance(spec.surface, Plane), progress=search_progress)
     return replace(traj, posture=chosen)

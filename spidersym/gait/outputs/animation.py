@@ -9,6 +9,7 @@ scene without the robot is rendered once and each frame draws only the robot ove
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import numpy as np
 
@@ -18,8 +19,10 @@ from ..trajectory import Trajectory
 __all__ = ["animate"]
 
 
-def animate(traj: Trajectory, path: str | os.PathLike[str], *, fps: int = 20) -> None:
-    """Write a GIF of the walk (``fps`` frames per second of simulated time), stance feet ringed, legs named."""
+def animate(traj: Trajectory, path: str | os.PathLike[str], *, fps: int = 20,
+            progress: Callable[[int, int], None] | None = None) -> None:
+    """Write a GIF of the walk (``fps`` frames per second of simulated time), stance feet ringed, legs named;
+    ``progress(frame, frames)`` is called as each frame is drawn."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # (Matplotlib is imported where a figure is drawn)
     from matplotlib.figure import Figure
     from PIL import Image
@@ -76,8 +79,10 @@ def animate(traj: Trajectory, path: str | os.PathLike[str], *, fps: int = 20) ->
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
     images = []
-    for i in frames:
+    for done, i in enumerate(frames, 1):
         pose(i)
+        if progress is not None:
+            progress(done, len(frames))
         canvas.restore_region(background)
         for artist in moving:
             ax.draw_artist(artist) if artist is not ax.title else fig.draw_artist(artist)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -55,10 +56,12 @@ def _draw(name: str, draw, what, folder: Path) -> None:
 
 
 def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animation: bool = False, figures: bool = True,
-                  what: str = "--out", run_summary: dict | None = None) -> Path:
+                  what: str = "--out", run_summary: dict | None = None,
+                  animation_progress: Callable[[int, int], None] | None = None) -> Path:
     """Write the run's files into ``out_dir``, whole or not at all (:func:`spidersym.output_folder.output_folder`):
     the trajectory and summary (``run_summary`` where the caller has made it already, else :func:`summary`), the four
-    figures unless ``figures`` is false, the animation where asked; returns the folder.
+    figures unless ``figures`` is false, the animation where asked (``animation_progress(frame, frames)`` called as
+    it is drawn); returns the folder.
 
     Raises:
         FigureError: a figure that could not be drawn (nothing is written).
@@ -71,5 +74,5 @@ def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animatio
             for name, draw in FIGURES.items():
                 _draw(name, draw, data, stage)
         if animation:
-            _draw(ANIMATION, animate, traj, stage)
+            _draw(ANIMATION, lambda t, path: animate(t, path, progress=animation_progress), traj, stage)
     return Path(out_dir)
