@@ -25,8 +25,8 @@ def animate(traj: Trajectory, path: str | os.PathLike[str], *, fps: int = 20,
     ``progress(frame, frames)`` is called as each frame is drawn."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # (Matplotlib is imported where a figure is drawn)
     from matplotlib.figure import Figure
-    from PIL import Image
     from matplotlib.ticker import MaxNLocator
+    from PIL import Image
 
     model = traj.model
     every = max(1, int(round(1.0 / (fps * (traj.t[1] - traj.t[0])))))
