@@ -10,7 +10,10 @@ import math
 import os
 
 __all__ = ["BODY_CLEARANCE", "SUPPORT_BETA", "WINDOW", "LIFTOFF_BETA", "DETACH_BETA", "CORNER_DISTANCE", "C3_SNAP", "TIE", "SUPPORT_BETA_DEG", "WINDOW_DEG",
-           "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG", "usable_cores"]
+           "LIFTOFF_BETA_DEG", "DETACH_BETA_DEG", "MAX_LEGS", "usable_cores"]
+
+#: The most legs a model may have (the model's checks; the C parameter block has room for as many).
+MAX_LEGS = 32
 
 #: The approach angle of touch-down and the optimum of support (Gao's 30°) [deg].
 SUPPORT_BETA_DEG = 30.0

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ._validate import as_float_array, finite, scalar
-from .backends.c.signatures import MAX_LEGS
+from .defaults import MAX_LEGS
 from .dh import JOINT_NAMES, LENGTH_NAMES
 from .errors import SpiderSymWarning, ValidationError
 

@@ -27,8 +27,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Union
 
-from ..backends.c.signatures import MAX_LEGS
-from ..defaults import CORNER_DISTANCE, LIFTOFF_BETA_DEG, WINDOW_DEG
+from ..defaults import CORNER_DISTANCE, LIFTOFF_BETA_DEG, MAX_LEGS, WINDOW_DEG
 from ..errors import ValidationError
 from .errors import SpecError
 

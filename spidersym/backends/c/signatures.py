@@ -14,10 +14,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ...defaults import MAX_LEGS as DEFAULT_MAX_LEGS
+
 __all__ = ["Arg", "CFunction", "C_API", "C_UNITS", "PARAMS_FIELDS", "MAX_LEGS", "ERRORS", "function", "cdef"]
 
-#: Legs a parameter block has room for (``SPIDERSYM_MAX_LEGS``).
-MAX_LEGS = 32
+#: Legs a parameter block has room for (``SPIDERSYM_MAX_LEGS``): the model's most (:data:`spidersym.defaults.MAX_LEGS`).
+MAX_LEGS = DEFAULT_MAX_LEGS
 
 #: The C files of a bundle that are compiled (before a prefix renames them).
 C_UNITS = ("spidersym_kinematics.c", "spidersym.c", "spidersym_robot.c", "spidersym_held.c", "spidersym_qp.c",
