@@ -37,20 +37,20 @@ def test_every_tick_of_every_slope(walk):
 
 def test_body_advances_every_cycle_parallel_to_the_surface(walk):
     s = summary(walk)
-    assert all(adv > 0.9 * 0.03 for adv in s["advance_per_cycle_m"])
+    assert all(adv > 0.9 * 0.03 for adv in s.advance_per_cycle_m)
     heights = (walk.T_world_body[:, :3, 3] - np.array(walk.surface.point)) @ walk.surface.n
     np.testing.assert_allclose(heights, heights[0], atol=1e-9)
     np.testing.assert_allclose(walk.T_world_body[:, :3, 2] @ walk.surface.n, 1.0, atol=1e-12)
-    assert s["contact_sets_follow_the_schedule"]
+    assert s.contact_sets_follow_the_schedule
 
 
 def test_the_default_pads_hold_on_every_slope(walk):
-    s = summary(walk)["statics"]
-    assert s["holds"] and s["slip_events"] == [] and s["max_torque_utilisation"] < 1.0
+    s = summary(walk).statics
+    assert s.holds and s.slip_events == () and s.max_torque_utilisation < 1.0
     if abs(walk.surface.n[2] - 1.0) < 1e-12:  # a level floor with friction: the pads never bind, a motor does
-        assert not s["min_load_factor_unlimited"] and s["binding"]["limit"].startswith("theta")
+        assert not s.min_load_factor_unlimited and s.binding.limit.startswith("theta")
         pads_only = simulate(MODEL, cycles=1, statics=StaticsOptions(limits=("pads",)))
-        assert summary(pads_only)["statics"]["min_load_factor_unlimited"]  # (and with the pads alone, nothing does)
+        assert summary(pads_only).statics.min_load_factor_unlimited  # (and with the pads alone, nothing does)
 
 
 def test_weak_pads_slip_and_say_which_foot_and_limit():
@@ -58,7 +58,8 @@ def test_weak_pads_slip_and_say_which_foot_and_limit():
     events = traj.slip_events()
     assert events and events[0]["min_load_factor"] < 1
     assert events[0]["binding"]["limit"] == "pull_off" and events[0]["binding"]["leg"] in MODEL.leg_names
-    assert summary(traj)["statics"]["slip_events"] == events and not summary(traj)["statics"]["holds"]
+    statics = summary(traj).statics
+    assert [e.to_dict() for e in statics.slip_events] == events and not statics.holds
 
 
 @pytest.mark.parametrize("gait, feet_down", [("wave", 7), ("ripple", 6)])
@@ -93,7 +94,7 @@ def test_a_model_with_its_own_leg_names_walks():
     named = SpiderModel(leg_names=("a", "b", "c", "d", "e", "f", "g", "h"))
     traj = simulate(named, slope=math.radians(30), cycles=1, dt=0.02)
     check_contact_sets(traj)
-    assert summary(traj)["statics"]["peak_torque"]["theta2"]["leg"] in named.leg_names
+    assert summary(traj).statics.peak_torque["theta2"].leg in named.leg_names
 
 
 def test_any_direction_a_target_point_and_waypoints():
@@ -257,13 +258,13 @@ def test_the_summary_names_the_feet_tied_with_the_binding_one():
     first in stance order binds, the other three are named with it; each tied foot's utilisation within 1e-9 of the
     binding one's."""
     traj = simulate(MODEL, slope=math.radians(30), cycles=1, statics=StaticsOptions(limits=("pads",)))
-    st = summary(traj)["statics"]
-    i, bind = st["min_load_factor_tick"], st["binding"]
-    assert (bind["leg"], bind["limit"]) == traj.binding[i] == ("L2", "shear")
-    assert bind["tied_with"] == ["L4", "R3", "R1"]
+    st = summary(traj).statics
+    i, bind = st.min_load_factor_tick, st.binding
+    assert (bind.leg, bind.limit) == traj.binding[i] == ("L2", "shear")
+    assert bind.tied_with == ("L4", "R3", "R1")
     u = traj.utilisation[i]
     top = u[MODEL.leg_index("L2")]
-    for leg in ("L2", *bind["tied_with"]):
+    for leg in ("L2", *bind.tied_with):
         assert traj.contact[i, MODEL.leg_index(leg)] and u[MODEL.leg_index(leg)] == pytest.approx(top, rel=1e-9)
-    others = [k for k in np.flatnonzero(traj.contact[i]) if MODEL.leg_names[k] not in ("L2", *bind["tied_with"])]
+    others = [k for k in np.flatnonzero(traj.contact[i]) if MODEL.leg_names[k] not in ("L2", *bind.tied_with)]
     assert all(u[k] < top * (1 - 1e-9) for k in others)

@@ -176,16 +176,16 @@ def run(args) -> int:
         with frames if frames is not None else contextlib.nullcontext():
             write_outputs(traj, args.out, animation=args.animate, figures=not args.no_figures, run_summary=s,
                           animation_progress=frames)
-    st = s["statics"]
-    lf = "unlimited (level floor)" if st["min_load_factor_unlimited"] else f"{st['min_load_factor']:#.3g} at t = {st['min_load_factor_t_s']:.2f} s"
-    bind = "" if st["binding"] is None else f"{st['binding']['leg']} {st['binding']['limit'].replace('_', '-')}; "
-    peak = max(st["peak_torque"].values(), key=lambda v: abs(v["torque_nm"]))
-    limits = " and ".join(st["limits"])
-    other = st["other_min_load_factor"]
-    other = "unlimited" if other is None else f"{other:#.3g}"
+    st = s.statics
+    lf = "unlimited (level floor)" if st.min_load_factor_unlimited else f"{st.min_load_factor:#.3g} at t = {st.min_load_factor_t_s:.2f} s"
+    bind = "" if st.binding is None else f"{st.binding.leg} {st.binding.limit.replace('_', '-')}; "
+    peak = max(st.peak_torque.values(), key=lambda v: abs(v.torque_nm))
+    limits = " and ".join(st.limits)
+    other = "unlimited" if st.other_min_load_factor is None else f"{st.other_min_load_factor:#.3g}"
+    lo, hi = s.support_approach_deg
     print(
-        f"wrote {args.out}: {s['gait']}, {s['ticks']} ticks over {s['duration_s']:.2f} s, travelled {s['distance_travelled_m']:.4f} m "
-        f"({s['mean_speed_m_s'] * 100:.2f} cm/s); support approach {s['support_approach_deg'][0]:.2f}..{s['support_approach_deg'][1]:.2f} deg; "
-        f"min load factor {lf} ({bind}{limits}, {st['cone']} cone); {st['other_distribution']} split {other}; peak torque {abs(peak['torque_nm']):.3f} N m ({peak['leg']}); slip events {len(st['slip_events'])}"
+        f"wrote {args.out}: {s.gait}, {s.ticks} ticks over {s.duration_s:.2f} s, travelled {s.distance_travelled_m:.4f} m "
+        f"({s.mean_speed_m_s * 100:.2f} cm/s); support approach {lo:.2f}..{hi:.2f} deg; "
+        f"min load factor {lf} ({bind}{limits}, {st.cone} cone); {st.other_distribution} split {other}; peak torque {abs(peak.torque_nm):.3f} N m ({peak.leg}); slip events {len(st.slip_events)}"
     )
     return 0

@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-__all__ = ["KEYS", "METRICS", "STATUS"]
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..gait.outputs import RunSummary
+
+__all__ = ["FIGURES", "KEYS", "METRICS", "STATUS", "Figure", "figures"]
 
 #: The row's identity: a stable id, the design's and the condition's numbers (0-based, spec order).
 KEYS: dict[str, str] = {
@@ -11,18 +19,47 @@ KEYS: dict[str, str] = {
     "condition": "the condition's number, 0-based in the spec's order",
 }
 
-#: The figures of a row and their units (NaN where a design failed). Then come the model fields and the
-#: conditions under their own names (SI units; the conditions' units in their names).
-METRICS: dict[str, str] = {
-    "speed_mps": "mean body speed, start to end over the duration [m/s]",
-    "min_joint_margin_deg": "smallest distance of any joint to its nearest limit over the walk [deg]",
-    "min_approach_deg": "smallest approach angle of a supporting foot [deg]",
-    "min_liftoff_approach_deg": "smallest approach angle just before a lift-off [deg] (past liftoff_deg, 70 by default: the pad detaches)",
-    "min_leg_clearance_m": "smallest distance between neighbouring legs' segments [m]",
-    "min_load_factor": "smallest load factor of the pads over the walk (inf: nothing limits it, a level floor)",
-    "peak_torque_nm": "largest motor torque magnitude over the walk [N m]",
-    "max_torque_utilisation": "largest motor torque over its limit (above 1: a motor is too weak)",
+@dataclass(frozen=True)
+class Figure:
+    """A figure column: what it holds (with its unit) and how it is read from the walk's
+    :class:`~spidersym.gait.outputs.RunSummary` (NaN where the summary has none)."""
+
+    doc: str
+    read: Callable[[RunSummary], float]
+
+
+def _or_nan(value: float | None) -> float:
+    return math.nan if value is None else value
+
+
+#: The figures of a row, each read from a field of the walk's summary (what ``summary.json`` holds under that
+#: field's name). Then come the model fields and the conditions under their own names (SI units; the
+#: conditions' units in their names).
+FIGURES: dict[str, Figure] = {
+    "speed_mps": Figure("mean body speed, start to end over the duration [m/s]", lambda s: s.mean_speed_m_s),
+    "min_joint_margin_deg": Figure("smallest distance of any joint to its nearest limit over the walk [deg]",
+                                   lambda s: math.degrees(s.min_joint_limit_margin_rad)),
+    "min_approach_deg": Figure("smallest approach angle of a supporting foot [deg]",
+                               lambda s: math.nan if s.support_approach_deg is None else s.support_approach_deg[0]),
+    "min_liftoff_approach_deg": Figure(
+        "smallest approach angle just before a lift-off [deg] (past liftoff_deg, 70 by default: the pad detaches)",
+        lambda s: _or_nan(s.liftoff_approach_deg_min)),
+    "min_leg_clearance_m": Figure("smallest distance between neighbouring legs' segments [m]", lambda s: s.min_leg_clearance_m),
+    "min_load_factor": Figure("smallest load factor of the pads over the walk (inf: nothing limits it, a level floor)",
+                              lambda s: s.statics.load_factor),
+    "peak_torque_nm": Figure("largest motor torque magnitude over the walk [N m]", lambda s: s.statics.peak_torque_nm),
+    "max_torque_utilisation": Figure("largest motor torque over its limit (above 1: a motor is too weak)",
+                                     lambda s: s.statics.max_torque_utilisation),
 }
+
+#: The figures' columns and what each holds, in the row's order.
+METRICS: dict[str, str] = {name: figure.doc for name, figure in FIGURES.items()}
+
+
+def figures(s: RunSummary) -> dict[str, float]:
+    """The figure columns of a walk's summary."""
+    return {name: figure.read(s) for name, figure in FIGURES.items()}
+
 
 #: How the row went.
 STATUS: dict[str, str] = {

@@ -1,7 +1,8 @@
 """One row of a sweep: build a design, walk it under one condition, keep the figures of its summary.
 
-The figures are those of :func:`spidersym.gait.outputs.summary` (what ``spidersym simulate`` writes to
-``summary.json``), so a row re-simulated alone gives the same numbers. A design that cannot be built or
+The figures are read from the fields of :func:`spidersym.gait.outputs.summary`'s
+:class:`~spidersym.gait.outputs.RunSummary` (what ``spidersym simulate`` writes to ``summary.json``; the columns in
+:data:`spidersym.sweep.columns.FIGURES`), so a row re-simulated alone gives the same numbers. A design that cannot be built or
 cannot walk is recorded in its row (``status`` the error's class, ``error`` its message, figures NaN) and
 the sweep goes on. This is what the Dask workers run, a batch of rows per task.
 """
@@ -23,7 +24,7 @@ from ..gait import GaitParams, simulate
 from ..gait.outputs import summary
 from ..model import SpiderModel
 from ..surfaces import Cylinder, Terrain
-from .columns import METRICS
+from .columns import METRICS, figures
 from .sampling import Task
 from .spec import MODEL_FIELDS
 
@@ -73,22 +74,6 @@ def _window(conditions: Mapping[str, Any]) -> dict[str, Any]:
     return {"window": (lo, hi), "liftoff_beta": math.radians(conditions["liftoff_deg"])}
 
 
-def _figures(s: dict) -> dict[str, float]:
-    st = s["statics"]
-    support, liftoff = s["support_approach_deg"], s["liftoff_approach_deg_min"]
-    load = math.inf if st["min_load_factor_unlimited"] else st["min_load_factor"]
-    return {
-        "speed_mps": s["mean_speed_m_s"],
-        "min_joint_margin_deg": math.degrees(s["min_joint_limit_margin_rad"]),
-        "min_approach_deg": math.nan if support is None else support[0],
-        "min_liftoff_approach_deg": math.nan if liftoff is None else liftoff,
-        "min_leg_clearance_m": s["min_leg_clearance_m"],
-        "min_load_factor": math.nan if load is None else load,
-        "peak_torque_nm": st["peak_torque_nm"],
-        "max_torque_utilisation": st["max_torque_utilisation"],
-    }
-
-
 def _failure(exc: BaseException) -> tuple[str, str]:
     """``(status, error)`` of a failed row; an unexpected error also names where it was raised."""
     if isinstance(exc, SpiderSymError):
@@ -118,7 +103,7 @@ def evaluate(task: Task, model: SpiderModel | BaseException | None = None, notes
     if model is None:
         model, notes = _build(task.model)
     row: dict[str, Any] = {"id": task.id, "design": task.design, "condition": task.condition, **task.model, **task.conditions}
-    figures = dict.fromkeys(METRICS, math.nan)
+    row_figures = dict.fromkeys(METRICS, math.nan)
     status, error = "ok", ""
     if isinstance(model, BaseException):
         status, error = _failure(model)
@@ -126,11 +111,11 @@ def evaluate(task: Task, model: SpiderModel | BaseException | None = None, notes
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                figures = _figures(summary(simulate_row(model, task.conditions)))
+                row_figures = figures(summary(simulate_row(model, task.conditions)))
             except Exception as exc:  # recorded in the row with its class name; the sweep goes on
                 status, error = _failure(exc)
         notes += [str(w.message) for w in caught]
-    row.update(status=status, error=error, **figures)
+    row.update(status=status, error=error, **row_figures)
     row["warnings"] = "; ".join(dict.fromkeys(notes))
     row["wall_s"] = time.perf_counter() - start
     return row

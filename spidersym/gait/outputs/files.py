@@ -14,6 +14,7 @@ from ...output_folder import output_folder
 from ..trajectory import Trajectory
 from .animation import animate
 from .figures import FIGURES, figure_data
+from .run_summary import RunSummary
 from .summary import summary
 
 __all__ = ["write_outputs", "save_trajectory", "FigureError", "OUTPUTS", "ANIMATION"]
@@ -56,7 +57,7 @@ def _draw(name: str, draw, what, folder: Path) -> None:
 
 
 def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animation: bool = False, figures: bool = True,
-                  what: str = "--out", run_summary: dict | None = None,
+                  what: str = "--out", run_summary: RunSummary | None = None,
                   animation_progress: Callable[[int, int], None] | None = None) -> Path:
     """Write the run's files into ``out_dir``, whole or not at all (:func:`spidersym.output_folder.output_folder`):
     the trajectory and summary (``run_summary`` where the caller has made it already, else :func:`summary`), the four
@@ -68,7 +69,7 @@ def write_outputs(traj: Trajectory, out_dir: str | os.PathLike[str], *, animatio
     """
     with output_folder(out_dir, what) as stage:
         save_trajectory(traj, stage / "trajectory.npz")
-        (stage / "summary.json").write_text(json.dumps(summary(traj) if run_summary is None else run_summary, indent=2) + "\n")
+        (stage / "summary.json").write_text(json.dumps((summary(traj) if run_summary is None else run_summary).to_dict(), indent=2) + "\n")
         if figures:
             data = figure_data(traj)
             for name, draw in FIGURES.items():

@@ -1,4 +1,5 @@
-"""The figures of a walk, as a JSON-ready summary (SI units; angles in degrees where the key says so)."""
+"""The figures of a walk as a :class:`~spidersym.gait.outputs.run_summary.RunSummary` (SI units; angles in degrees
+where the field's name says so; ``summary(traj).to_dict()`` is ``summary.json``)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from ..schedule import Phase
 from ..swing import true_runs
 from ..trajectory import Trajectory
 from .clearance import leg_clearance
+from .run_summary import Binding, PeakTorque, PostureSummary, RunSummary, SlipEvent, StaticsSummary
 
 __all__ = ["summary"]
 
@@ -20,46 +22,42 @@ def _finite(x: float) -> float | None:
     return None if math.isinf(x) or math.isnan(x) else float(x)
 
 
-def _statics(traj: Trajectory) -> dict:
+def _statics(traj: Trajectory) -> StaticsSummary:
     model = traj.model
     lf, i = traj.min_load_factor
     peak = {}
     for j in range(4):
         tau = np.abs(traj.torque[:, :, j])
         t, k = np.unravel_index(int(np.argmax(tau)), tau.shape)
-        peak[f"theta{j + 1}"] = {"torque_nm": float(traj.torque[t, k, j]), "leg": model.leg_names[k], "tick": int(t),
-                                 "t_s": float(traj.t[t]), "limit_nm": float(model.torque_limits_per_leg[k, j])}
+        peak[f"theta{j + 1}"] = PeakTorque(torque_nm=float(traj.torque[t, k, j]), leg=model.leg_names[k], tick=int(t),
+                                           t_s=float(traj.t[t]), limit_nm=float(model.torque_limits_per_leg[k, j]))
     u = traj.utilisation
     t_u, k_u = np.unravel_index(int(np.argmax(u)), u.shape)
     pads = traj.pads
     opts = traj.statics
     other = traj.other_load_factor
     other_min = float(other.min()) if other is not None and len(other) else None
-    return {
-        "limits": list(opts.limits) if opts else None, "cone": opts.cone if opts else None,
-        "distribution": opts.distribution if opts else None,
-        "other_distribution": None if opts is None else ("passive" if opts.distribution == "minimax" else "minimax"),
-        "other_min_load_factor": None if other_min is None else _finite(other_min),
-        "holds_without_force_control": None if opts is None or other_min is None else bool(
+    return StaticsSummary(
+        limits=tuple(opts.limits) if opts else None, cone=opts.cone if opts else None,
+        distribution=opts.distribution if opts else None,
+        other_distribution=None if opts is None else ("passive" if opts.distribution == "minimax" else "minimax"),
+        other_min_load_factor=None if other_min is None else _finite(other_min),
+        holds_without_force_control=None if opts is None or other_min is None else bool(
             (other_min if opts.distribution == "minimax" else lf) >= 1.0),
-        "min_load_factor": _finite(lf), "min_load_factor_unlimited": math.isinf(lf), "min_load_factor_tick": i,
-        "min_load_factor_t_s": float(traj.t[i]), "binding": traj.binding_at(i),
-        "holds": bool(lf >= 1.0), "peak_torque": peak,
-        "peak_torque_nm": float(np.abs(traj.torque).max()),
-        "max_torque_utilisation": float((np.abs(traj.torque) / model.torque_limits_per_leg).max()),
-        "max_utilisation": _finite(float(u.max())), "max_utilisation_leg": model.leg_names[k_u], "max_utilisation_t_s": float(traj.t[t_u]),
-        "pad": _pad(pads) if isinstance(pads, (Pad, DirectionalPad)) else {model.leg_name(k): _pad(v) for k, v in pads.items()},
-        "slip_events": traj.slip_events(),
-    }
+        min_load_factor=_finite(lf), min_load_factor_unlimited=math.isinf(lf), min_load_factor_tick=i,
+        min_load_factor_t_s=float(traj.t[i]), binding=Binding.of(traj.binding_at(i)),
+        holds=bool(lf >= 1.0), peak_torque=peak,
+        peak_torque_nm=float(np.abs(traj.torque).max()),
+        max_torque_utilisation=float((np.abs(traj.torque) / model.torque_limits_per_leg).max()),
+        max_utilisation=_finite(float(u.max())), max_utilisation_leg=model.leg_names[k_u], max_utilisation_t_s=float(traj.t[t_u]),
+        pad=pads if isinstance(pads, (Pad, DirectionalPad)) else {model.leg_name(k): v for k, v in pads.items()},
+        slip_events=tuple(SlipEvent.of(e) for e in traj.slip_events()),
+    )
 
 
-def _pad(pad: Pad | DirectionalPad) -> dict:
-    """A pad's figures, with its kind."""
-    return {"kind": "isotropic" if isinstance(pad, Pad) else "directional", **vars(pad)}
-
-
-def summary(traj: Trajectory) -> dict:
-    """Figures of a walk: motion, approach angles, joint margins, clearance, contact sets, statics."""
+def summary(traj: Trajectory) -> RunSummary:
+    """Figures of a walk: motion, approach angles, joint margins, clearance, contact sets, statics (``.to_dict()``:
+    the JSON of ``summary.json``)."""
     model, plan = traj.model, traj.plan
     start, end = traj.pose[0, :3], traj.pose[-1, :3]
     support = traj.phase == Phase.SUPPORT.code
@@ -81,40 +79,40 @@ def summary(traj: Trajectory) -> dict:
         per_cycle.append(float(np.linalg.norm(traj.pose[i1, :3] - traj.pose[i0, :3])))
     expected = {frozenset(range(model.n_legs))} | {frozenset(set(range(model.n_legs)) - set(s)) for s in plan.schedule.slots}
     plane = isinstance(traj.surface, Plane)
-    return {
-        "gait": plan.schedule.name,
-        "gait_schedule": [[model.leg_names[k] for k in slot] for slot in plan.schedule.slots],
-        "n_legs": model.n_legs,
-        "surface": type(traj.surface).__name__,
-        "terrain": traj.surface.describe(),
-        "slope_deg": math.degrees(math.acos(max(-1.0, min(1.0, float(traj.surface.normal[2]))))) if plane else None,
-        "faces_under_feet_at_end": [int(f) for f in traj.surface_id[-1]],
-        "posture": _posture(traj),
-        "duration_s": traj.duration,
-        "ticks": int(len(traj.t)),
-        "distance_travelled_m": float(np.linalg.norm(end - start)),
-        "advance_per_cycle_m": per_cycle,
-        "mean_speed_m_s": traj.speed(),
-        "support_window_deg": [math.degrees(v) for v in plan.params.window],
-        "liftoff_deg": math.degrees(plan.params.liftoff_beta),
-        "support_approach_deg": [float(beta_support.min()), float(beta_support.max())] if beta_support.size else None,
-        "liftoff_approach_deg_min": float(min(lift)) if lift else None,
-        "min_joint_limit_margin_rad": float(model.limit_margin(traj.q).min()),
-        "min_leg_clearance_m": float(leg_clearance(traj).min()),
-        "max_foot_slip_m": slip,
-        "contact_sets_follow_the_schedule": all(frozenset(np.flatnonzero(row)) in expected for row in traj.contact),
-        "body_solver_status": {s: traj.solver_status.count(s) for s in sorted(set(traj.solver_status))},
-        "statics": _statics(traj),
-        "phase_codes": {p.name.lower(): p.code for p in Phase},
-    }
+    return RunSummary(
+        gait=plan.schedule.name,
+        gait_schedule=tuple(tuple(model.leg_names[k] for k in slot) for slot in plan.schedule.slots),
+        n_legs=model.n_legs,
+        surface=type(traj.surface).__name__,
+        terrain=traj.surface.describe(),
+        slope_deg=math.degrees(math.acos(max(-1.0, min(1.0, float(traj.surface.normal[2]))))) if plane else None,
+        faces_under_feet_at_end=tuple(int(f) for f in traj.surface_id[-1]),
+        posture=_posture(traj),
+        duration_s=traj.duration,
+        ticks=int(len(traj.t)),
+        distance_travelled_m=float(np.linalg.norm(end - start)),
+        advance_per_cycle_m=tuple(per_cycle),
+        mean_speed_m_s=traj.speed(),
+        support_window_deg=(math.degrees(plan.params.window[0]), math.degrees(plan.params.window[1])),
+        liftoff_deg=math.degrees(plan.params.liftoff_beta),
+        support_approach_deg=(float(beta_support.min()), float(beta_support.max())) if beta_support.size else None,
+        liftoff_approach_deg_min=float(min(lift)) if lift else None,
+        min_joint_limit_margin_rad=float(model.limit_margin(traj.q).min()),
+        min_leg_clearance_m=float(leg_clearance(traj).min()),
+        max_foot_slip_m=slip,
+        contact_sets_follow_the_schedule=all(frozenset(np.flatnonzero(row)) in expected for row in traj.contact),
+        body_solver_status={s: traj.solver_status.count(s) for s in sorted(set(traj.solver_status))},
+        statics=_statics(traj),
+        phase_codes={p.name.lower(): p.code for p in Phase},
+    )
 
 
-def _posture(traj: Trajectory) -> dict:
+def _posture(traj: Trajectory) -> PostureSummary:
     """The body's posture: nominal, or the one chosen to hold on with its probes' worst load factors."""
     p = traj.posture
     if p is None:
-        return {"kind": "nominal", "height_m": traj.plan.path.height, "offset_m": list(traj.plan.params.body_offset),
-                "tilt_deg": [math.degrees(v) for v in traj.plan.params.body_tilt]}
-    return {"kind": "hold", "height_m": p.height, "offset_m": list(p.offset), "tilt_deg": [math.degrees(v) for v in p.tilt],
-            "min_load_factor": p.min_load_factor, "nominal_min_load_factor": p.nominal_min_load_factor, "probes": p.probes,
-            "search_s": p.search_s}
+        return PostureSummary("nominal", traj.plan.path.height, tuple(traj.plan.params.body_offset),
+                              tuple(math.degrees(v) for v in traj.plan.params.body_tilt))
+    return PostureSummary("hold", p.height, tuple(p.offset), tuple(math.degrees(v) for v in p.tilt),
+                          min_load_factor=p.min_load_factor, nominal_min_load_factor=p.nominal_min_load_factor,
+                          probes=p.probes, search_s=p.search_s)
