@@ -17,6 +17,7 @@ from spidersym.gait.swing import true_runs
 from spidersym.gait.trajectory import Trajectory
 from spidersym.statics import DirectionalPad, Pad, StaticsOptions
 from spidersym.surfaces import Plane
+from spidersym.sweep.columns import METRICS, figures
 
 MODEL = SpiderModel.default()
 
@@ -55,6 +56,26 @@ def test_the_summary_cannot_be_changed(run):
         s.statics.holds = False
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.posture.height_m = 0.0
+
+
+def test_the_sweep_figures_are_the_summary_fields_the_rows_held_before(run):
+    """The figure columns read from the typed summary equal those the sweep read from the dict, key by key."""
+    s = _old_summary(run[1])
+    st, support, liftoff = s["statics"], s["support_approach_deg"], s["liftoff_approach_deg_min"]
+    load = math.inf if st["min_load_factor_unlimited"] else st["min_load_factor"]
+    before = {
+        "speed_mps": s["mean_speed_m_s"],
+        "min_joint_margin_deg": math.degrees(s["min_joint_limit_margin_rad"]),
+        "min_approach_deg": math.nan if support is None else support[0],
+        "min_liftoff_approach_deg": math.nan if liftoff is None else liftoff,
+        "min_leg_clearance_m": s["min_leg_clearance_m"],
+        "min_load_factor": math.nan if load is None else load,
+        "peak_torque_nm": st["peak_torque_nm"],
+        "max_torque_utilisation": st["max_torque_utilisation"],
+    }
+    now = figures(summary(run[1]))
+    assert list(now) == list(METRICS) == list(before)
+    np.testing.assert_array_equal(list(now.values()), list(before.values()))
 
 
 def _finite(x: float) -> float | None:
