@@ -12,6 +12,7 @@ from conftest import TOL_C, requires_cc
 
 from spidersym import CodegenError, SpiderModel, ValidationError
 from spidersym.backends import CBackend, NumpyBackend, default_backend
+from spidersym.backends.accelerators import accelerators
 from spidersym.backends.c.binding import Binding, load_binding
 from spidersym.backends.c.build import BUILDS, build
 from spidersym.backends.c.signatures import cdef
@@ -239,3 +240,23 @@ def test_a_backend_of_another_model_is_refused():
         solve_body_pose(model, np.eye(4), {0: [0.1, 0.0, 0.0]}, substrate=Plane.incline(0.0), backend=NumpyBackend(other))
     with pytest.raises(ValidationError, match="spidersym Backend"):
         ContactForceSolver(model, backend="c")
+
+
+@requires_cc
+def test_the_accelerators_are_found_through_one_seam(pair):
+    """The backends offer kinematics only; the seam gives the C backend its compiled algorithms and the NumPy backend
+    the references (no compiled held solve), one object per backend; both solve a QP whose answer is known."""
+    c, numpy, _ = pair
+    names = ("qp_identity", "qp_identity_warm", "qp_cone_batch", "held_kernel")
+    assert not any(hasattr(b, name) for b in (c, numpy) for name in names)
+    compiled, reference = accelerators(c), accelerators(numpy)
+    assert compiled is accelerators(c) and reference is accelerators(NumpyBackend(numpy.model))
+    assert compiled.qp_identity is not reference.qp_identity
+    assert reference.held_kernel(np.arange(8), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 4)), np.zeros(7),
+                                 max_jump=0.5, singular=1e-9, halvings=8, converged_step=1e-10) is None
+    C, b, d = np.array([[1.0, 0.0], [0.0, 1.0]]), np.array([1.0, -2.0]), np.array([0.5, -1.0])
+    for acc in (compiled, reference):  # min 1/2 |x|^2 - d.x, x0 >= 1, x1 >= -2: x = (1, -1)
+        np.testing.assert_allclose(acc.qp_identity(C, b, d, 0), [1.0, -1.0], atol=1e-12)
+        x, active, _ = acc.qp_identity_warm(C, b, d, 0, [])
+        np.testing.assert_allclose(x, [1.0, -1.0], atol=1e-12)
+        assert active == [0]

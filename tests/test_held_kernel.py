@@ -10,6 +10,7 @@ from conftest import requires_cc
 
 from spidersym import CodegenError, Plane, SpiderModel, ValidationError
 from spidersym.backends import NumpyBackend
+from spidersym.backends.accelerators import accelerators
 from spidersym.kinematics import nominal_stance
 from spidersym.optimize import BodyPoseProblem, BodyPoseTracker, Status, solve_body_pose
 from spidersym.optimize.held import HALVINGS, SINGULAR, held_state, solve_held
@@ -62,9 +63,10 @@ def python_limits(config):
 def kernel_of(problem):
     """The C backend's held solve of a held problem, with the tracker's constants."""
     st = problem.stance
-    return problem.backend.held_kernel(st.legs, st.points, st.normals, problem.swing_rest, problem.separable.packed(),
-                                       max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                       converged_step=CONVERGED_STEP)
+    return accelerators(problem.backend).held_kernel(st.legs, st.points, st.normals, problem.swing_rest,
+                                                     problem.separable.packed(), max_jump=WARM_JOINT_STEP,
+                                                     singular=SINGULAR, halvings=HALVINGS,
+                                                     converged_step=CONVERGED_STEP)
 
 
 def on_the_tetrapod(limits=None):
@@ -276,7 +278,7 @@ def test_only_separable_pieces_are_combined_and_only_the_c_backend_compiles():
     assert problem.separable is not None
     assert BodyPoseProblem.create(MODEL, T0, feet, substrate=plane, limits=[*default_limits(), Opaque()]).separable is None
     numpy = BodyPoseTracker(MODEL, feet, substrate=plane, backend=NumpyBackend(MODEL))
-    assert NumpyBackend(MODEL).held_kernel(np.arange(8), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 4)),
+    assert accelerators(NumpyBackend(MODEL)).held_kernel(np.arange(8), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 4)),
                                            Separable().packed(), max_jump=0.5, singular=1e-9, halvings=8,
                                            converged_step=1e-10) is None
     first = numpy.solve(T0)
@@ -370,7 +372,7 @@ def test_the_compiled_held_solve_refuses_what_python_refuses():
     beta = first.approach[st.legs]
     with pytest.raises(ValidationError):  # (a NaN angle is an input error in C as in Python, not an edge of the window)
         kernel(T0, first.q, np.where(np.arange(len(beta)) == 1, np.nan, beta), None, st.candidates, 50)
-    twice = problem.backend.held_kernel(np.repeat(st.legs[:2], 2), np.repeat(st.points[:2], 2, axis=0),
+    twice = accelerators(problem.backend).held_kernel(np.repeat(st.legs[:2], 2), np.repeat(st.points[:2], 2, axis=0),
                                         np.repeat(st.normals[:2], 2, axis=0), problem.swing_rest, problem.separable.packed(),
                                         max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
                                         converged_step=CONVERGED_STEP)

@@ -14,6 +14,7 @@ from scipy.optimize import linprog, lsq_linear
 
 from spidersym import ContactError, Plane, SolverError, SpiderModel, ValidationError
 from spidersym.backends import NumpyBackend
+from spidersym.backends.accelerators import accelerators
 from spidersym.cli import main
 from spidersym.kinematics import nominal_stance, robot_ik
 from spidersym.optimize import Status, solve_body_pose
@@ -565,8 +566,8 @@ def test_c_qp_identity_against_its_numpy_twin_and_kkt(model, rng):
     seen = {True: 0, False: 0}
     for i in range(300):
         C, b, meq, d = random_qp(rng, feasible=i % 4 != 3)
-        xc = model.backend.qp_identity(C, b, d, meq)
-        xn = twin.qp_identity(C, b, d, meq)
+        xc = accelerators(model.backend).qp_identity(C, b, d, meq)
+        xn = accelerators(twin).qp_identity(C, b, d, meq)
         lp = linprog(np.zeros(C.shape[1]), A_ub=-C[meq:] if len(C) > meq else None, b_ub=-b[meq:] if len(C) > meq else None,
                      A_eq=C[:meq], b_eq=b[:meq], bounds=[(None, None)] * C.shape[1], method="highs")
         feasible = lp.status == 0
@@ -583,16 +584,16 @@ def test_qp_identity_dependent_equalities_and_the_contact_qp(model, backend, rng
     """A repeated equality row is met (or, contradicting, infeasible); the statics' own QP gives a KKT point."""
     C = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     d = np.array([3.0, -2.0, 1.0])
-    x = backend.qp_identity(C, np.array([1.0, 1.0, 0.5]), d, 2)
+    x = accelerators(backend).qp_identity(C, np.array([1.0, 1.0, 0.5]), d, 2)
     np.testing.assert_allclose(x, [1.0, 0.5, 1.0], atol=1e-12)  # x0 = 1 (equality), x1 >= 0.5 active, x2 = d2
-    assert backend.qp_identity(C, np.array([1.0, 2.0, 0.5]), d, 2) is None
+    assert accelerators(backend).qp_identity(C, np.array([1.0, 2.0, 0.5]), d, 2) is None
     plane = Plane.incline(math.radians(120))
     T, feet = nominal_stance(model, plane)
     g = len(TETRAPOD)
     com = centre_of_mass(model, T, model.nominal_robot_q())
     rows = PadRows.of([Pad(2.0, 10.0, 0.3)] * g, np.tile(plane.rotation, (1, g, 1, 1)), None, None, "pyramid")
     qp = build_programs(feet[list(TETRAPOD)][None], com[None], model.mass * G, rows)
-    x = backend.qp_identity(qp.C[0], qp.b[0], qp.d(EPS), 6)
+    x = accelerators(backend).qp_identity(qp.C[0], qp.b[0], qp.d(EPS), 6)
     kkt_check(qp.C[0], qp.b[0], qp.d(EPS), 6, x, tol=1e-9)
 
 

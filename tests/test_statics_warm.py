@@ -10,6 +10,7 @@ from test_statics import G, kkt_check, random_cases, random_qp, random_stance
 
 from spidersym import Plane, ValidationError
 from spidersym.backends import NumpyBackend
+from spidersym.backends.accelerators import accelerators
 from spidersym.gait import simulate
 from spidersym.stance import Stance
 from spidersym.statics import EPS, ContactForceSolver, Pad, PadRows, StaticsOptions, build_programs
@@ -30,28 +31,28 @@ def test_qp_warm_start_equals_the_cold_start(model, cbackend, rng):
     accepted_random = feasible = 0
     for i in range(300):
         C, b, meq, d = random_qp(rng, feasible=i % 4 != 3)
-        cold = cbackend.qp_identity(C, b, d, meq)
-        xc, active, warm = cbackend.qp_identity_warm(C, b, d, meq, [])
+        cold = accelerators(cbackend).qp_identity(C, b, d, meq)
+        xc, active, warm = accelerators(cbackend).qp_identity_warm(C, b, d, meq, [])
         assert not warm and (xc is None) == (cold is None)
-        xn, active_n, warm_n = twin.qp_identity_warm(C, b, d, meq, [])
+        xn, active_n, warm_n = accelerators(twin).qp_identity_warm(C, b, d, meq, [])
         assert active_n == active and not warm_n
         if cold is None:
             assert xn is None and active == []
-            assert cbackend.qp_identity_warm(C, b, d, meq, list(range(min(meq, C.shape[1]))))[0] is None
+            assert accelerators(cbackend).qp_identity_warm(C, b, d, meq, list(range(min(meq, C.shape[1]))))[0] is None
             continue
         feasible += 1
         np.testing.assert_array_equal(xc, cold)  # no guess: the cold method itself
         scale = max(1.0, np.abs(cold).max())
-        x2, active2, warm2 = cbackend.qp_identity_warm(C, b, d, meq, active)
+        x2, active2, warm2 = accelerators(cbackend).qp_identity_warm(C, b, d, meq, active)
         assert warm2 and sorted(active2) == sorted(active)
         np.testing.assert_allclose(x2, cold, atol=1e-9 * scale)
         kkt_check(C, b, d, meq, x2)
-        y2, _, wy2 = twin.qp_identity_warm(C, b, d, meq, active)
+        y2, _, wy2 = accelerators(twin).qp_identity_warm(C, b, d, meq, active)
         assert wy2 and np.allclose(y2, x2, atol=1e-10 * scale)
         guess = [j for j in range(len(C)) if rng.random() < 0.5][: C.shape[1]]
-        x3, active3, warm3 = cbackend.qp_identity_warm(C, b, d, meq, guess)
+        x3, active3, warm3 = accelerators(cbackend).qp_identity_warm(C, b, d, meq, guess)
         np.testing.assert_allclose(x3, cold, atol=1e-9 * scale)
-        y3, active3n, wy3 = twin.qp_identity_warm(C, b, d, meq, guess)
+        y3, active3n, wy3 = accelerators(twin).qp_identity_warm(C, b, d, meq, guess)
         assert wy3 == warm3 and sorted(active3n) == sorted(active3)
         np.testing.assert_allclose(y3, x3, atol=1e-10 * scale)
         accepted_random += warm3
@@ -64,12 +65,12 @@ def test_qp_warm_start_bad_guesses(model, cbackend):
     d, b = np.array([3.0, -2.0, 1.0]), np.array([1.0, 1.0, 0.5])
     for backend in (cbackend, NumpyBackend(model)):
         for guess in ([7], [2, 2], [-1, 0]):
-            x, _, warm = backend.qp_identity_warm(C, b, d, 2, guess)
+            x, _, warm = accelerators(backend).qp_identity_warm(C, b, d, 2, guess)
             assert not warm
             np.testing.assert_allclose(x, [1.0, 0.5, 1.0], atol=1e-12)
     for backend in (cbackend, NumpyBackend(model)):  # (the same error from both)
         with pytest.raises(ValidationError, match="at most nv = 3"):
-            backend.qp_identity_warm(C, b, d, 2, [0, 1, 2, 0])
+            accelerators(backend).qp_identity_warm(C, b, d, 2, [0, 1, 2, 0])
 
 
 def test_a_guess_with_an_inactive_row_is_refused(model, cbackend):
@@ -78,7 +79,7 @@ def test_a_guess_with_an_inactive_row_is_refused(model, cbackend):
     C = np.array([[1.0, 0.0], [0.0, 1.0]])
     d, b = np.array([2.0, 0.0]), np.array([1.0, -1.0])  # min |x|^2/2 - d.x, x0 >= 1, x1 >= -1: x = (2, 0), none active
     for backend in (cbackend, NumpyBackend(model)):
-        x, active, warm = backend.qp_identity_warm(C, b, d, 0, [0])  # held, x0 = 1: multiplier 1 - 2 = -1
+        x, active, warm = accelerators(backend).qp_identity_warm(C, b, d, 0, [0])  # held, x0 = 1: multiplier 1 - 2 = -1
         assert not warm and list(active) == []
         np.testing.assert_allclose(x, [2.0, 0.0], atol=1e-12)
 
@@ -101,9 +102,9 @@ def test_contact_qp_warm_from_a_neighbouring_stance(model, cbackend, rng):
         qp1 = build_programs(pts[None], com[None], model.mass * G, rows)
         qp2 = build_programs(pts[None], (com + rng.normal(0.0, 1e-4, 3))[None], model.mass * G, rows)
         C1, b1, C2, b2, d = qp1.C[0], qp1.b[0], qp2.C[0], qp2.b[0], qp1.d(EPS)
-        _, active, _ = cbackend.qp_identity_warm(C1, b1, d, 6, [])
-        cold = cbackend.qp_identity(C2, b2, d, 6)
-        x, _, warm = cbackend.qp_identity_warm(C2, b2, d, 6, active)
+        _, active, _ = accelerators(cbackend).qp_identity_warm(C1, b1, d, 6, [])
+        cold = accelerators(cbackend).qp_identity(C2, b2, d, 6)
+        x, _, warm = accelerators(cbackend).qp_identity_warm(C2, b2, d, 6, active)
         if cold is None:
             assert x is None
             continue
@@ -217,17 +218,17 @@ def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
         cones = rows.cones(prog.W)
         d = prog.d(EPS)
         ref_warm, ref_dirs = [], np.zeros((cones.shape[1], 2))
-        ref = cone_refined(lambda C, b, d_, meq, guess: cbackend.qp_identity_warm(C, b, d_, meq, guess)[:2],
+        ref = cone_refined(lambda C, b, d_, meq, guess: accelerators(cbackend).qp_identity_warm(C, b, d_, meq, guess)[:2],
                            prog.C, prog.b, d, 6, cones, CUT_TOL, ref_warm, ref_dirs)
         c_warm, c_dirs = [], np.zeros((cones.shape[1], 2))
-        out = cbackend.qp_cone_batch(prog.C, prog.b, d, 6, cones, CUT_TOL, c_warm, c_dirs)
+        out = accelerators(cbackend).qp_cone_batch(prog.C, prog.b, d, 6, cones, CUT_TOL, c_warm, c_dirs)
         assert np.array_equal(out.ok, ref.ok) and np.array_equal(out.rounds, ref.rounds)
         np.testing.assert_allclose(out.x[out.ok], ref.x[ref.ok], atol=1e-10)
         np.testing.assert_allclose(c_dirs, ref_dirs, atol=1e-12)
         assert sorted(c_warm) == sorted(ref_warm)
         # a second call, warm from the first's active set and cuts, as a series' next set of ticks is
-        again = cbackend.qp_cone_batch(prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, c_warm, c_dirs)
-        ref2 = cone_refined(lambda C, b, d_, meq, guess: cbackend.qp_identity_warm(C, b, d_, meq, guess)[:2],
+        again = accelerators(cbackend).qp_cone_batch(prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, c_warm, c_dirs)
+        ref2 = cone_refined(lambda C, b, d_, meq, guess: accelerators(cbackend).qp_identity_warm(C, b, d_, meq, guess)[:2],
                             prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, ref_warm, ref_dirs)
         assert np.array_equal(again.rounds, ref2.rounds) and sorted(c_warm) == sorted(ref_warm)
         np.testing.assert_allclose(again.x[again.ok], ref2.x[ref2.ok], atol=1e-10)
@@ -236,4 +237,4 @@ def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
             break
     assert done == 20
     with pytest.raises(ValidationError, match="cones must have shape"):
-        cbackend.qp_cone_batch(prog.C, prog.b, d, 6, cones[:, :, :2], CUT_TOL, [], np.zeros((cones.shape[1], 2)))
+        accelerators(cbackend).qp_cone_batch(prog.C, prog.b, d, 6, cones[:, :, :2], CUT_TOL, [], np.zeros((cones.shape[1], 2)))

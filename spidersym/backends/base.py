@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ValidationError
-from .cone import ConeBatch, cone_refined
 
 __all__ = ["ModelLike", "Backend", "HeldSolve", "StanceLegs", "ContactIK", "ContactCandidates", "Status"]
 
@@ -74,9 +73,9 @@ class ModelLike(Protocol):
 
 
 class HeldSolve(Protocol):
-    """A compiled held solve of one stance (:meth:`Backend.held_kernel`): ``(Q (n, 4), approach (n,), QP count)`` at
-    body pose ``T_world_body`` from the last joints and stance approach angles ``(g,)`` (and those before, or
-    ``None``), or ``None`` where the caller takes the Python path."""
+    """A compiled held solve of one stance (:attr:`~spidersym.backends.accelerators.Accelerators.held_kernel`):
+    ``(Q (n, 4), approach (n,), QP count)`` at body pose ``T_world_body`` from the last joints and stance approach
+    angles ``(g,)`` (and those before, or ``None``), or ``None`` where the caller takes the Python path."""
 
     def __call__(self, T_world_body: Array, Q_last: Array, beta: Array, beta_before: Array | None,
                  candidates: NDArray[np.intc], max_iter: int) -> tuple[Array, Array, int] | None:
@@ -233,41 +232,6 @@ class Backend(ABC):
     def robot_gravity(self, Q: Array, gravity_body: Array) -> tuple[Array, Array]:
         """Gravity's generalised force on every leg ``(n, 4)`` [N m] and the robot's centre of mass ``(3,)``
         in the body frame [m], for one robot's joints ``(n, 4)``."""
-
-    @abstractmethod
-    def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
-        """The exact solution of ``min 1/2 |x|^2 - d^T x`` s.t. ``C[j] . x = b[j]`` (``j < meq <= 6``) and ``>= b[j]``
-        (the rest), rows of ``C (nc, nv)`` of unit length, or ``None`` where no ``x`` meets the constraints (the
-        statics' contact-force QP; Goldfarb and Idnani's dual active-set method)."""
-
-    def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
-        """:meth:`qp_identity` warm-started from a guess of the optimum's active set (row indices of ``C``, e.g. the
-        previous tick's; empty: none; at most ``nv`` rows): the solution (``None`` where none), the optimum's active
-        set and whether the guess was it. The same solution as :meth:`qp_identity` to rounding (the QP is strictly
-        convex). By default a cold solve that reports no active set (the C and NumPy backends use the guess).
-
-        Raises:
-            ValidationError: a guess of more than ``nv`` rows.
-        """
-        active_guess(guess, np.shape(C)[1])
-        return self.qp_identity(C, b, d, meq), [], False
-
-    def qp_cone_batch(self, C: Array, b: Array, d: Array, meq: int, cones: Array, tol: float, warm: list,
-                      dirs: Array) -> ConeBatch:
-        """QPs of :meth:`qp_identity`'s form ``C (m, nc, nv)``, ``b (m, nc)`` with two-dimensional second-order cones
-        ``(m, k, 3, nv)``, each refined by cuts and warm-started from the one before (``warm``: the last active set,
-        ``dirs (k, 2)``: each cone's last cut, both carried in and out): :func:`~spidersym.backends.cone.cone_refined`
-        over :meth:`qp_identity_warm` (the C backend runs the same steps in C)."""
-        return cone_refined(lambda C_, b_, d_, meq_, g: self.qp_identity_warm(C_, b_, d_, meq_, g)[:2],
-                            np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64),
-                            np.asarray(d, dtype=np.float64), meq, np.asarray(cones, dtype=np.float64), tol, warm, dirs)
-
-    def held_kernel(self, legs: NDArray[np.intc], points: Array, normals: Array, Q_rest: Array, held, *,
-                    max_jump: float, singular: float, halvings: int, converged_step: float) -> HeldSolve | None:
-        """A tracker's held solve compiled in one call for one stance (legs ``(g,)``, points and normals ``(g, 3)``,
-        world frame; the C API's ``spidersym_held_solve``), or ``None`` (the default): the caller runs it in Python
-        (:func:`~spidersym.optimize.start.at_target`, :func:`~spidersym.optimize.held.solve_held`)."""
-        return None
 
     def robots_statics(self, Q: Array, gravity_body: Array) -> tuple[Array, Array, Array]:
         """For ``m`` robots' joints ``Q (m, n, 4)`` and gravity in each body frame ``(m, 3)``: every foot's position

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..backends import Backend
+from ..backends.accelerators import accelerators
 from ..model import SpiderModel
 from ..pose import as_transform
 from ..stance import Stance
@@ -110,9 +111,9 @@ class BodyPoseTracker:
         if sep is None or not held.held_form:
             return None
         st = held.stance
-        return held.backend.held_kernel(st.legs, st.points, st.normals, held.swing_rest, sep.packed(),
-                                        max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
-                                        converged_step=CONVERGED_STEP)
+        return accelerators(held.backend).held_kernel(st.legs, st.points, st.normals, held.swing_rest, sep.packed(),
+                                                      max_jump=WARM_JOINT_STEP, singular=SINGULAR, halvings=HALVINGS,
+                                                      converged_step=CONVERGED_STEP)
 
     @property
     def problem(self) -> BodyPoseProblem:

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..backends.accelerators import accelerators
 from ..backends.cone import ConeBatch, cone_refined
 from ..defaults import TIE
 from ..errors import SolverError
@@ -49,10 +50,11 @@ class QpSeam:
         self.backend, self.solver, self.eps = backend, solver, eps
 
     def batch(self, C: Array, b: Array, d: Array, cones: Array, warm: list, dirs: Array) -> ConeBatch:
-        """The cone-refined QPs ``C (m, nc, nv) x >= b`` (six equalities first), cones ``(m, k, 3, nv)``: by the backend
-        (its compiled batch where it has one) or, for a qpsolvers backend, the reference loop over it."""
+        """The cone-refined QPs ``C (m, nc, nv) x >= b`` (six equalities first), cones ``(m, k, 3, nv)``: by the
+        backend's accelerators (its compiled batch where it has one) or, for a qpsolvers backend, the reference loop
+        over it."""
         if self.solver == "exact":
-            return self.backend.qp_cone_batch(C, b, d, 6, cones, CUT_TOL, warm, dirs)
+            return accelerators(self.backend).qp_cone_batch(C, b, d, 6, cones, CUT_TOL, warm, dirs)
         return cone_refined(lambda C_, b_, d_, meq, g: self(C_, b_, g), C, b, d, 6, cones, CUT_TOL, warm, dirs)
 
     def __call__(self, C: Array, b: Array, guess: list[int]) -> tuple[Array | None, list[int]]:

@@ -14,8 +14,8 @@ that count (``lambda``: the load factor, the largest multiple of gravity the rob
 Every limit scales with the load: the pads' capacities, the motors' torque and the gravity on the body and the legs'
 links alike (the program is homogeneous in ``(phi, s)``), so ``1 / s`` is the load factor. The rows are returned as
 ``C x >= b`` (the first six equalities), each of unit length, for the backend's exact dual active-set solver
-(:meth:`~spidersym.backends.Backend.qp_identity_warm`, objective times ``1 / eps``) or, as a ``qpsolvers.Problem``,
-for any qpsolvers backend. ``eps`` makes the solution unique (the least-norm optimum of the linear program, for
+(:attr:`~spidersym.backends.accelerators.Accelerators.qp_identity_warm`, objective times ``1 / eps``) or, as a
+``qpsolvers.Problem``, for any qpsolvers backend. ``eps`` makes the solution unique (the least-norm optimum of the linear program, for
 ``eps`` small enough).
 
 An isotropic pad's cone ``|T| <= S + mu N`` is a second-order cone: ``cone="exact"`` writes it as facets tangent to

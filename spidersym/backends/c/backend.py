@@ -9,12 +9,9 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
-from ...errors import CodegenError, SolverError, ValidationError
-from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, active_guess
-from ..cone import MAX_CUTS, MAX_ROUNDS, ConeBatch
+from ...errors import CodegenError
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs
 from .binding import Binding, check, contiguous, item, load_binding, make_params
-from .held import HeldKernel
-from .signatures import CODES
 
 __all__ = ["CBackend", "PARALLEL_MIN"]
 
@@ -23,8 +20,6 @@ PARALLEL_MIN = 20_000
 
 _DOUBLES = "double[]"
 _ND, _F64, _INTC, _tuple = np.ndarray, np.dtype(np.float64), np.dtype(np.intc), tuple.__new__
-_EINFEASIBLE = CODES["EINFEASIBLE"]
-_EINTERNAL = CODES["EINTERNAL"]
 
 
 def _c(a, lead: tuple[int, ...], tail: tuple[int, ...]) -> NDArray[np.float64]:
@@ -274,77 +269,6 @@ class CBackend(Backend):
         d = self._d
         self.check(self.lib.spidersym_robot_gravity(self.P, d("double[]", Q), d("double[]", g), d("double[]", tau), d("double[]", com)), "robot_gravity")
         return tau, com
-
-    def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
-        """See :meth:`Backend.qp_identity`."""
-        nv, nc, args, x = self._qp_args(C, b, d)
-        rc = self.lib.spidersym_qp_identity(nv, nc, meq, *args)
-        if rc == _EINFEASIBLE:
-            return None
-        self.check(rc, "qp_identity")
-        return x
-
-    def _qp_args(self, C: Array, b: Array, d: Array):
-        """``(nv, nc, (C, b, d, work, n_work, x) as C arguments, x)`` of a QP of :meth:`qp_identity`'s form."""
-        C = np.ascontiguousarray(C, dtype=np.float64)
-        nc, nv = C.shape
-        b = np.ascontiguousarray(b, dtype=np.float64)
-        d = np.ascontiguousarray(d, dtype=np.float64)
-        size = self.lib.spidersym_qp_identity_work(nv, nc)
-        work, x = np.empty(size), np.empty(nv)
-        dd = self._d
-        return nv, nc, (dd(_DOUBLES, C), dd(_DOUBLES, b), dd(_DOUBLES, d), dd(_DOUBLES, work), size, dd(_DOUBLES, x)), x
-
-    def held_kernel(self, legs, points, normals, Q_rest, held, *, max_jump: float, singular: float, halvings: int,
-                    converged_step: float) -> HeldKernel:
-        """See :meth:`Backend.held_kernel` (:class:`~spidersym.backends.c.held.HeldKernel`)."""
-        return HeldKernel(self.binding, self.P, self.model.n_legs, legs, points, normals, Q_rest, held, max_jump=max_jump,
-                          singular=singular, halvings=halvings, converged_step=converged_step)
-
-    def qp_cone_batch(self, C: Array, b: Array, d: Array, meq: int, cones: Array, tol: float, warm: list,
-                      dirs: Array) -> ConeBatch:
-        """See :meth:`Backend.qp_cone_batch` (``spidersym_qp_cone_batch``)."""
-        C = np.ascontiguousarray(C, dtype=np.float64)
-        m, nc, nv = C.shape
-        cones = np.ascontiguousarray(cones, dtype=np.float64)
-        k = cones.shape[1]
-        if cones.shape != (m, k, 3, nv) or dirs.shape != (k, 2):
-            raise ValidationError(f"cones must have shape ({m}, k, 3, {nv}) and dirs (k, 2), got {cones.shape}, {dirs.shape}")
-        b = np.ascontiguousarray(b, dtype=np.float64)
-        d = np.ascontiguousarray(d, dtype=np.float64)
-        size = self.lib.spidersym_qp_cone_work(nv, nc, MAX_CUTS)
-        work, x = np.empty(size), np.full((m, nv), np.nan)
-        guess = active_guess(warm, nv)  # (the C keeps, each round, the rows the QP has, as the reference does)
-        active = np.zeros(nv + 2, dtype=np.intc)
-        active[0], active[2:2 + len(guess)] = len(guess), guess
-        carried = np.ascontiguousarray(dirs, dtype=np.float64)
-        status, rounds = np.zeros(m, dtype=np.intc), np.zeros(m, dtype=np.intc)
-        dd = self._d
-        rc = self.lib.spidersym_qp_cone_batch(m, nv, nc, meq, dd(_DOUBLES, C), dd(_DOUBLES, b), dd(_DOUBLES, d), k,
-                                              dd(_DOUBLES, cones), float(tol), MAX_ROUNDS, MAX_CUTS, dd(_DOUBLES, work),
-                                              size, dd("int[]", active), dd(_DOUBLES, carried), dd(_DOUBLES, x),
-                                              dd("int[]", status), dd("int[]", rounds))
-        if rc == _EINTERNAL:
-            raise SolverError(f"the cone-refined QP failed: no convergence in {MAX_ROUNDS} solves or {MAX_CUTS} cuts, "
-                              "or the exact QP solver broke down")
-        self.check(rc, "qp_cone_batch")
-        ok = status == 0
-        x[~ok] = np.nan
-        warm[:] = active[2:2 + active[0]].tolist()
-        dirs[:] = carried
-        return ConeBatch(x, ok, rounds.astype(np.intp))
-
-    def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
-        """See :meth:`Backend.qp_identity_warm` (``spidersym_qp_identity_warm``)."""
-        nv, nc, args, x = self._qp_args(C, b, d)
-        guess = active_guess(guess, nv)
-        active = np.zeros(nv + 2, dtype=np.intc)
-        active[0], active[2:2 + len(guess)] = len(guess), guess
-        rc = self.lib.spidersym_qp_identity_warm(nv, nc, meq, *args, self._d("int[]", active))
-        if rc == _EINFEASIBLE:
-            return None, [], False
-        self.check(rc, "qp_identity_warm")
-        return x, active[2:2 + active[0]].tolist(), bool(active[1])
 
     def stance_legs(
         self, legs, candidates, T, p, beta, normals, q_ref=None, max_jump: float = np.inf, margin: float = 0.0,

@@ -7,8 +7,7 @@ from numpy.typing import NDArray
 
 from ...kernels import kernel
 from ...pose import angle_difference
-from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, active_guess, beta_room
-from .qp_identity import qp_identity, qp_identity_warm
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, beta_room
 
 __all__ = ["NumpyBackend"]
 
@@ -112,16 +111,6 @@ class NumpyBackend(Backend):
         out = kernel("leg_gravity")(self._theta0, Q, self._lengths, self._masses, gravity_body)
         mass = self.model.body_mass + self.model.n_legs * float(self._masses.sum())
         return out["tau"], out["moment"].sum(axis=-2) / mass
-
-    def qp_identity(self, C: Array, b: Array, d: Array, meq: int) -> Array | None:
-        """See :meth:`Backend.qp_identity`."""
-        return qp_identity(np.asarray(C, dtype=np.float64), np.asarray(b, dtype=np.float64), np.asarray(d, dtype=np.float64), meq)
-
-    def qp_identity_warm(self, C: Array, b: Array, d: Array, meq: int, guess) -> tuple[Array | None, list[int], bool]:
-        """See :meth:`Backend.qp_identity_warm`."""
-        C = np.asarray(C, dtype=np.float64)
-        return qp_identity_warm(C, np.asarray(b, dtype=np.float64), np.asarray(d, dtype=np.float64), meq,
-                                active_guess(guess, C.shape[1]))
 
     def stance_legs(
         self, legs, candidates, T, p, beta, normals, q_ref=None, max_jump: float = np.inf, margin: float = 0.0,
