@@ -141,6 +141,9 @@ class Backend(ABC):
 
     #: ``"c"`` or ``"numpy"``.
     kind: str = ""
+    #: Whether the single-item contact IK checks its own inputs as the kinematics functions do (NaN or inf, a
+    #: transform that is not rigid, a normal that is not a unit vector), so that a caller may skip its own checks.
+    checks_inputs: bool = False
 
     def __init__(self, model: ModelLike):
         self.model = model

@@ -112,10 +112,6 @@ _UP = np.array(UP)
 _UP.setflags(write=False)
 _BRANCHES, _PITCHES = tuple(Branch), tuple(Pitch)
 _ND, _F64 = np.ndarray, np.dtype(np.float64)
-#: Backends whose single-item contact IK checks its own inputs as :func:`_inputs` does (the C API's EINPUT:
-#: NaN or inf, a transform that is not rigid, a normal that is not a unit vector, to 1e-6; see
-#: :mod:`spidersym.backends.c.signatures`).
-_SELF_CHECKING = frozenset({"c"})
 
 
 def _facing_pitch(q: NDArray[np.float64], branch: int) -> float:
@@ -172,7 +168,7 @@ def preferred(model: ModelLike, leg, T_world_body, p_world, beta, normal) -> Con
     backend, T, p = model.backend, T_world_body, p_world
     n = _UP if type(normal) is tuple and normal == UP else normal
     b = beta if type(beta) is float else float(beta) if isinstance(beta, float) else None
-    if (b is not None and backend.kind in _SELF_CHECKING and type(T) is _ND and type(p) is _ND and type(n) is _ND
+    if (b is not None and backend.checks_inputs and type(T) is _ND and type(p) is _ND and type(n) is _ND
             and T.dtype is _F64 and p.dtype is _F64 and n.dtype is _F64 and T.shape == (4, 4) and p.shape == n.shape == (3,)):
         k = model.leg_index(leg)  # float64 arrays of the right shapes: the backend checks the values
         try:

@@ -44,6 +44,7 @@ class CBackend(Backend):
     """
 
     kind = "c"
+    checks_inputs = True  # (the C API's EINPUT, see spidersym.backends.c.signatures)
 
     def __init__(self, model: ModelLike, binding: Binding | None = None, *, parallel_min: int = PARALLEL_MIN,
                  workers: int | None = None):
