@@ -27,7 +27,7 @@ from .._validate import scalar
 from ..defaults import LIFTOFF_BETA, SUPPORT_BETA
 from ..errors import ValidationError
 
-__all__ = ["Pad", "DirectionalPad", "AnyPad", "approach_factor", "pads_for", "capacities_of", "OPTIMUM_BETA",
+__all__ = ["Pad", "DirectionalPad", "AnyPad", "approach_factor", "pads_for", "OPTIMUM_BETA",
            "DETACH_BETA"]
 
 #: The approach angle of the largest adhesion (Gao's 30°) and the one where it vanishes (detachment, 70°) [rad].
@@ -171,14 +171,3 @@ def pads_for(model, legs, pad: AnyPad | Mapping | None) -> list[AnyPad]:
                 raise ValidationError(f"pads must be spidersym.statics.Pad or DirectionalPad values, got {type(p).__name__}")
         return [by[int(k)] for k in legs]
     raise ValidationError(f"pad must be a Pad, a DirectionalPad, a mapping leg -> pad, or None, got {type(pad).__name__}")
-
-
-def capacities_of(pads: list[Pad], beta: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Pull-off and shear capacities [N] and friction coefficients of isotropic pads ``(g,)`` at approach angles
-    ``beta (..., g)`` [rad] (``None``: no angle, the factor off), each ``(..., g)`` (:meth:`Pad.capacities`)."""
-    b = None if beta is None else np.asarray(beta, dtype=np.float64)
-    shape = (() if b is None else b.shape[:-1]) + (len(pads),)
-    pull, shear = np.empty(shape), np.empty(shape)
-    for i, pad in enumerate(pads):
-        pull[..., i], shear[..., i] = pad.capacities(None if b is None else b[..., i])
-    return pull, shear, np.broadcast_to(np.array([p.friction for p in pads], dtype=np.float64), shape).copy()

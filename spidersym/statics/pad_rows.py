@@ -83,22 +83,22 @@ class PadRows:
         """g."""
         return len(self.iso)
 
-    def rows(self, W: float) -> tuple[Array, Array, NDArray[np.intp]]:
-        """The pads' rows ``C (m, r, 3 g + 1)`` and ``b (m, r)`` (unnormalised) and each isotropic foot's facet rows
-        ``(g_iso, K)`` (indices into the r rows; for ``cone="exact"`` the outer facets that cuts refine); computed once
-        per weight (a stance prepared once is solved pose after pose)."""
+    def rows(self, W: float) -> tuple[Array, Array]:
+        """The pads' rows ``C (m, r, 3 g + 1)`` and ``b (m, r)`` (unnormalised; for ``cone="exact"`` an isotropic
+        foot's facets are the outer polygon that cuts refine); computed once per weight (a stance prepared once is
+        solved pose after pose)."""
         cache = self.__dict__.setdefault("_cache", {})
         if ("rows", W) not in cache:
             cache["rows", W] = self._rows(W)
         return cache["rows", W]
 
-    def _rows(self, W: float) -> tuple[Array, Array, NDArray[np.intp]]:
+    def _rows(self, W: float) -> tuple[Array, Array]:
         m, g = self.frames.shape[:2]
         nv = 3 * g + 1
         K = self.facets if self.cone == "pyramid" else OUTER_FACETS
         scale = math.cos(math.pi / K) if self.cone == "pyramid" else 1.0
         u = facet_directions(K)
-        blocks, cone_rows, at = [], [], 0
+        blocks = []
         for i in range(g):
             t1, t2, n = self.frames[:, i, :, 0], self.frames[:, i, :, 1], self.frames[:, i, :, 2]
             if self.iso[i]:
@@ -108,7 +108,6 @@ class PadRows:
                 C[:, 1:, 3 * i:3 * i + 3] = (scale * mu[:, None, None] * n[:, None, :] - u[None, :, :1] * t1[:, None, :]
                                              - u[None, :, 1:] * t2[:, None, :])
                 C[:, 1:, -1] = (scale * S / W)[:, None]  # scale (mu N + s S) - u . T >= 0
-                cone_rows.append(at + 1 + np.arange(K))
             else:
                 F, ta, mu, mue = (self.caps[:, i, c] for c in range(4))
                 d = self.distal[:, i]
@@ -121,10 +120,8 @@ class PadRows:
                 C[:, 3, 3 * i:3 * i + 3] = mue[:, None] * adh - e  # |T_e| <= mu_e (N + tan(alpha) T_d)
                 C[:, 4, 3 * i:3 * i + 3] = mue[:, None] * adh + e
             blocks.append(C)
-            at += C.shape[1]
         C = np.concatenate(blocks, axis=1)
-        rows = np.stack(cone_rows) if cone_rows else np.zeros((0, K), dtype=np.intp)
-        return C, np.zeros((m, C.shape[1])), rows
+        return C, np.zeros((m, C.shape[1]))
 
     def gauges(self, f: Array, tol: Array) -> Array:
         """The utilisation ``(m, g)`` of each foot's force ``f (m, g, 3)`` [N, world] in its pad's set (the exact set;

@@ -68,7 +68,6 @@ class StaticsProgram:
         b: (m, nc) right-hand sides.
         W: the robot's weight [N]; L: (m,) each pose's unit of length [m].
         n_feet: g.
-        cone_rows: (g, k) each isotropic foot's facet rows (empty for directional pads and without the pads).
     """
 
     C: Array
@@ -76,7 +75,6 @@ class StaticsProgram:
     W: float
     L: Array
     n_feet: int
-    cone_rows: NDArray[np.intp]
 
     @property
     def n_vars(self) -> int:
@@ -125,8 +123,7 @@ def build_programs(points: Array, com: Array, weight: Array, pads: PadRows | Non
     L = np.maximum(np.sqrt(np.einsum("mij,mij->mi", r, r).max(axis=1)), 1e-12)
     r = r / L[:, None, None]
     nv = 3 * g + 1
-    C_pad, b_pad, cone_rows = pads.rows(W) if pads is not None else (np.zeros((m, 0, nv)), np.zeros((m, 0)),
-                                                                        np.zeros((g, 0), dtype=np.intp))
+    C_pad, b_pad = pads.rows(W) if pads is not None else (np.zeros((m, 0, nv)), np.zeros((m, 0)))
     n_motor = 8 * g if J is not None else 0
     C = np.zeros((m, 6 + C_pad.shape[1] + n_motor + 1, nv))
     b = np.zeros(C.shape[:2])
@@ -140,7 +137,7 @@ def build_programs(points: Array, com: Array, weight: Array, pads: PadRows | Non
     norms[norms == 0] = 1.0
     C /= norms[..., None]
     b /= norms
-    return StaticsProgram(C, b, W, L, g, cone_rows + 6)
+    return StaticsProgram(C, b, W, L, g)
 
 
 def _balance(r: Array, unit_weight: Array, C: Array, b: Array) -> None:

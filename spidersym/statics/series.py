@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..surfaces import contact_rotation
-from .pad import Pad, pads_for
+from .pad import DirectionalPad, Pad, pads_for
 from .pad_rows import PadRows
 from .pipeline import JOINTS, rounding, solve_set
 
@@ -76,7 +76,7 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
     if frames is None:
         frames = np.zeros((m, n, 3, 3))
         frames[contact] = contact_rotation(normals[contact])
-    hips = hips_world(model, T)
+    hips = None  # (every hip, world: only where a pad is directed by its leg)
     weight = solver.mass * solver.gravity
     sets, which = np.unique(contact, axis=0, return_inverse=True)
     for s, legs_mask in enumerate(sets):
@@ -87,7 +87,10 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
         pads = pads_for(model, legs, solver.pad)
         fr = frames[rows][:, legs]
         beta = _approach(solver, pads, legs, Q[rows], R[rows], normals[rows][:, legs])
-        distal = points[rows][:, legs] - hips[rows][:, legs]
+        distal = None
+        if any(isinstance(p, DirectionalPad) and p.direction is None for p in pads):
+            hips = hips_world(model, T) if hips is None else hips
+            distal = points[rows][:, legs] - hips[rows][:, legs]
         rows_of = PadRows.of(pads, fr, beta, distal, solver.cone, solver.facets)
         res = solve_set(solver, solver.seam, legs, rows_of, J[rows], tau_g[rows], com[rows], points[rows][:, legs],
                         weight, solver.torque_limits, solver.stiffness, solver.warm_start(tuple(legs.tolist())))
