@@ -183,9 +183,10 @@ def run(args) -> int:
     limits = " and ".join(st.limits)
     other = "unlimited" if st.other_min_load_factor is None else f"{st.other_min_load_factor:#.3g}"
     lo, hi = s.support_approach_deg
+    cone = f", {st.cone} cone" if "pads" in st.limits else ""  # (a cone only where the pads count)
     print(
         f"wrote {args.out}: {s.gait}, {s.ticks} ticks over {s.duration_s:.2f} s, travelled {s.distance_travelled_m:.4f} m "
         f"({s.mean_speed_m_s * 100:.2f} cm/s); support approach {lo:.2f}..{hi:.2f} deg; "
-        f"min load factor {lf} ({bind}{limits}, {st.cone} cone); {st.other_distribution} split {other}; peak torque {abs(peak.torque_nm):.3f} N m ({peak.leg}); slip events {len(st.slip_events)}"
+        f"min load factor {lf} ({bind}{limits}{cone}); {st.other_distribution} split {other}; peak torque {abs(peak.torque_nm):.3f} N m ({peak.leg}); slip events {len(st.slip_events)}"
     )
     return 0
