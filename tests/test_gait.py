@@ -146,9 +146,15 @@ def test_swing_runs_follow_the_nearest_branch_tick_by_tick(rng):
 def test_a_swing_out_of_reach_runs_in_joint_space_clear_of_the_surface():
     """A lift the legs cannot follow (20 cm for 6 cm legs): the swing runs in joint space, announced once, and
     every knee, P4 and foot of a swing leg stays on the free side of the substrate."""
-    with pytest.warns(SpiderSymWarning, match="ran in joint space"):
+    with pytest.warns(SpiderSymWarning) as caught:
         traj = simulate(MODEL, slope=0.3, cycles=1, dt=0.02, params=GaitParams(lift=0.2))
+    said = [str(w.message) for w in caught]
+    assert any("ran in joint space" in m for m in said)
     check_kinematics(traj)
+    # where its approach angle steps (the nearest reachable one, tick by tick), the walk says so, once, and where
+    steps = traj.angle_steps
+    assert steps.any() and not steps[traj.phase == Phase.SUPPORT.code].any()  # (swings and detaches only)
+    assert sum(f"at {int(steps.sum())} tick(s) a leg's approach angle fell back" in m for m in said) == 1
     swing = traj.phase >= Phase.RETURN.code
     pts = np.einsum("tij,tkpj->tkpi", traj.T_world_body[:, :3, :3], traj.model.backend.robot_points(traj.q)[:, :, 1:])
     pts += traj.T_world_body[:, None, None, :3, 3]

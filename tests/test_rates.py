@@ -85,6 +85,22 @@ def test_rates_match_central_differences_to_second_order(pair):
     assert np.quantile(ratio, 0.9) > 3.0
 
 
+def test_joints_move_as_their_rates_say_on_every_tick(pair):
+    # no step anywhere inside a phase (a swing angle past its reach, a detach from a joint held at its limit): the
+    # joints' own central differences agree with qd at every such tick, the disagreement shrinks with the tick, and
+    # their second differences stay within the acceleration limits
+    worst = []
+    for tr in pair:
+        dt = tr.t[1] - tr.t[0]
+        same = (tr.phase[:-2] == tr.phase[2:]) & (tr.phase[1:-1] == tr.phase[:-2])
+        cd = (tr.q[2:] - tr.q[:-2]) / (2 * dt)
+        sd = (tr.q[2:] - 2 * tr.q[1:-1] + tr.q[:-2]) / dt**2
+        worst.append(np.abs(cd - tr.qd[1:-1]).max(axis=2)[same].max())
+        assert (np.abs(sd) <= 1.1 * MODEL.acceleration_limits_per_leg)[same].all()
+    assert worst[0] < 0.5  # rad/s (a one-tick angle step gave 1.7)
+    assert worst[1] < 0.5 * worst[0]
+
+
 def test_rates_are_within_their_limits_on_every_tick(pair):
     assert pair[0].stretch.stretched  # the default slot is too quick for a micro servo's detach
     assert pair[0].plan.params.transition > 0.2 and pair[0].plan.params.slot_time > 1.0
@@ -151,3 +167,46 @@ def test_saved_and_loaded(tmp_path, pair):
     np.testing.assert_array_equal(back.qd, tr.qd)
     np.testing.assert_array_equal(back.qdd, tr.qdd)
     assert back.stretch == tr.stretch
+
+
+def test_soft_excess_is_a_c2_upper_bound_of_the_plain_excess():
+    from spidersym.gait.swing_angle import soft_excess
+
+    BAND = np.radians(0.25)
+    g = np.linspace(-3 * BAND, 3 * BAND, 60001)
+    f, d1, d2 = soft_excess(g, BAND)
+    assert (f >= np.maximum(g, 0.0) - 1e-18).all()
+    assert (f[g <= -BAND] == 0.0).all() and np.array_equal(f[g >= BAND], g[g >= BAND])
+    h = g[1] - g[0]  # its derivatives are the finite differences of its values, and continuous
+    np.testing.assert_allclose(np.gradient(f, h)[1:-1], d1[1:-1], atol=1e-6)
+    np.testing.assert_allclose(np.gradient(d1, h)[2:-2], d2[2:-2], atol=2e-3 / BAND)
+    assert np.abs(np.diff(d2)).max() < 1e-3 / BAND
+
+
+def test_a_detach_from_a_joint_at_its_limit_keeps_it_there():
+    from spidersym.gait.held_angle import _joints, candidate_of, pinned_beta
+
+    rng = np.random.default_rng(3)
+    be = MODEL.backend
+    q = np.array([0.1, 0.7, -1.7, 0.45])
+    p = be.leg_fk(0, q[None])[0, :3, 3]
+    n = np.array([0.0, 0.0, 1.0])
+    beta0 = be.leg_approach(0, q[None], n[None])[0][0]
+    cand = candidate_of(be, 0, p, beta0, n, q)
+    np.testing.assert_allclose(_joints(be, 0, p[None], np.array([beta0]), n[None], cand)[0], q, atol=1e-9)
+    for limit in (0.40, 0.50):  # the angle that puts theta4 at a value near it, found from a guess beside it
+        b = pinned_beta(be, 0, p[None], n[None], np.array([beta0 + rng.normal(0, 0.01)]), cand, 3, limit)[0]
+        assert _joints(be, 0, p[None], np.array([b]), n[None], cand)[0, 3] == pytest.approx(limit, abs=1e-12)
+
+
+def test_a_walk_left_over_its_rate_limits_says_so(monkeypatch):
+    import importlib
+
+    walk = importlib.import_module("spidersym.gait.walk")  # (the module: spidersym.gait.walk is the function)
+    from spidersym import SpiderSymWarning
+    from spidersym.gait.outputs import summary
+
+    monkeypatch.setattr(walk, "MAX_STRETCHES", 0)  # (no stretch: the default slot is too quick for the detach)
+    with pytest.warns(SpiderSymWarning, match=r"exceed their rate limits at \d+ tick\(s\) \(the most \d\.\d\d times"):
+        tr = simulate(MODEL, slope=np.radians(30), cycles=1, dt=0.02)
+    assert not summary(tr).rates.within_limits

@@ -244,4 +244,5 @@ def _rates_line(r) -> str:
     stretched = [f"{name} x{v:.2f}" for name, v in (("detach", st["transition"]), ("swing", st["swing"])) if v > 1.0]
     how = f"slots stretched for them ({', '.join(stretched)})" if stretched else "no stretch needed"
     static = "" if r.static_min_load_factor is None else f"; static min load factor {r.static_min_load_factor:#.3g}"
-    return f"; joint rates {'within' if r.within_limits else 'OVER'} their limits (peak {100 * r.max_share:.0f}%, {how}){static}"
+    steps = f", angle steps at {r.angle_steps} tick(s)" if r.angle_steps else ""
+    return f"; joint rates {'within' if r.within_limits else 'OVER'} their limits (peak {100 * r.max_share:.0f}%, {how}{steps}){static}"

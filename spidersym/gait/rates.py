@@ -21,8 +21,10 @@ from numpy.typing import NDArray
 
 from ..backends import Backend
 from ..model import SpiderModel
+from .held_angle import PINNED, pinned_beta
 from .plan import GaitPlan, PlanSamples
 from .schedule import Phase
+from .swing_angle import offsets
 
 __all__ = ["OFFSETS", "STEP", "JointRates", "PlanJets", "joint_rates", "PINNED"]
 
@@ -30,8 +32,8 @@ Array = NDArray[np.float64]
 
 #: The stencil's step on the plan's time laws [s].
 STEP = 1e-5
-#: A supporting joint this close to its limit [rad] is held there by the body solver (the tightened limit).
-PINNED = 1e-6
+#: The largest change [rad] of a moved swing angle across the stencil (2e-5 s) taken as a smooth motion's.
+_ROUGH = 1e-3
 #: The stencil's shifts, in steps.
 OFFSETS = np.arange(-2, 3)
 #: Three-point weights of the first and second derivative: central (points -1..1), forward (0..2).
@@ -42,11 +44,13 @@ _F1, _F2 = np.array([-1.5, 2.0, -0.5]), np.array([1.0, -2.0, 1.0])
 @dataclass(frozen=True)
 class JointRates:
     """``qd (T, n, 4)`` [rad/s], ``qdd (T, n, 4)`` [rad/s^2]; ``off_plan (T,)``: ticks where the body is not where
-    the plan put it (its rates there are the plan's)."""
+    the plan put it (its rates there are the plan's); ``rough (T, n)``: a swing angle moved past its reach that jumps
+    within the stencil (its rates there take the move as still)."""
 
     qd: Array
     qdd: Array
     off_plan: NDArray[np.bool_]
+    rough: NDArray[np.bool_]
 
 
 class PlanJets:
@@ -101,13 +105,19 @@ def _solve(A: Array, b: Array) -> Array:
 
 
 def joint_rates(model: SpiderModel, backend: Backend, plan: GaitPlan, jets: PlanJets, q: Array, T_world_body: Array,
-                beta: Array, flights: dict) -> JointRates:
+                beta: Array, flights: dict, swing: tuple[NDArray[np.int8], Array] | None = None,
+                pins: dict | None = None) -> JointRates:
     """The rates and accelerations of a solved walk (see the module docstring): joints ``q (T, n, 4)``, bodies,
     approach angles ``beta (T, n)``; ``flights`` maps ``(leg, first tick, last tick)`` of each joint-space flight to
-    its closed form (``jets(t) -> (q, qd, qdd)``) or a straight descent's (``target(t) -> (p, v, a)``)."""
+    its closed form (``jets(t) -> (q, qd, qdd)``) or a straight descent's (``target(t) -> (p, v, a)``); a swing
+    foot's angle with a sign in ``swing = (sign (T, n), law (T, n, 4))`` is the plan's moved past its reachable
+    boundary (:func:`~spidersym.gait.swing_angle.offsets`, at each shift of the stencil); a detach in ``pins`` (by
+    ``(leg, first tick)``: the contact-IK candidate, joint and limit it started held at) ramps from the angle that
+    keeps that joint there (:mod:`~spidersym.gait.held_angle`)."""
     s = jets.samples
     ticks, n = q.shape[:2]
     qd, qdd = np.zeros_like(q), np.zeros_like(q)
+    rough = np.zeros((ticks, n), dtype=bool)
     Tb = jets.body()  # (5, T, 4, 4)
     off_plan = ~np.isclose(T_world_body, s.body, rtol=0.0, atol=1e-12).all(axis=(1, 2))
     closed = np.zeros((ticks, n), dtype=bool)
@@ -136,20 +146,80 @@ def joint_rates(model: SpiderModel, backend: Backend, plan: GaitPlan, jets: Plan
             ramp = np.stack([x.detach_ramp[rows] for x in jets.shifted])
             start = _detach_start(s.phase[:, k], beta[:, k])[rows]
             bw = np.where(detaching[None], start[None] + (p.detach_beta - start[None]) * ramp, bw)
+        descending = np.zeros(len(rows), dtype=bool)
         for i, j, f in descent.get(k, []):  # a joint-space swing's straight descent: its own closed-form target
             sel = (rows >= i) & (rows <= j)
+            descending |= sel
             for a, x in enumerate(OFFSETS):
                 pw[a, sel] = f.target(s.t[rows[sel]] + x * STEP)[0]
             nw[:, sel], bw[:, sel] = f.normal, bw[2, sel]  # (at the landing angle, along the normal there)
         pb = np.einsum("ktji,ktj->kti", R, pw - c)
         nb = np.einsum("ktji,ktj->kti", R, nw)
+        if swing is not None:
+            rough[rows, k] = _moved_angles(model, backend, k, swing[0][rows, k], swing[1][rows, k], ~touching & ~descending,
+                                           s.t[rows], pb, nb, bw)
+        if detaching.any() and pins:
+            _pinned_ramps(backend, k, pins, s.phase[:, k], rows, pb, nb, bw, ramp, start, p.detach_beta)
         dp, ddp = jets.derive(pb, kind)
         dn, ddn = jets.derive(nb, kind)
         db, ddb = jets.derive(bw, kind)
         support = s.phase[rows, k] == Phase.SUPPORT.code
         db[support] = ddb[support] = 0.0
         qd[rows, k], qdd[rows, k] = _leg(model, backend, k, q[rows, k], pb[2], nb[2], dp, ddp, dn, ddn, db, ddb, support)
-    return JointRates(qd, qdd, off_plan)
+    return JointRates(qd, qdd, off_plan, rough)
+
+
+def _moved_angles(model, backend, k, sign, law, off, t, pb, nb, bw) -> NDArray[np.bool_]:
+    """``bw (5, m)`` of leg ``k``'s swing angles moved past their reach (``sign != 0``, ``off``: the leg off its
+    foothold, outside a descent) at every shift of the stencil, in one call
+    (:func:`~spidersym.gait.swing_angle.offsets`). Where a shift's change is no smooth motion's (NaN, or more than
+    :data:`_ROUGH` from the tick's: the reachable angles jump), the tick's change at every shift, and True."""
+    rows = np.flatnonzero((sign != 0) & off)
+    rough = np.zeros(len(sign), dtype=bool)
+    if not len(rows):
+        return rough
+    shifts = len(OFFSETS)
+    idx = np.tile(rows, shifts)
+    a = np.repeat(np.arange(shifts), len(rows))
+    p, b = pb[a, idx], bw[a, idx]
+    valid = np.isfinite(b) & np.isfinite(p).all(axis=1)  # (the shifts outside the phase are not used)
+    o = np.full(len(idx), np.nan)
+    o[valid] = offsets(model, backend, k, p[valid], b[valid], nb[a, idx][valid], sign[idx][valid], law[idx][valid],
+                       t[idx][valid] + OFFSETS[a][valid] * STEP)
+    o = o.reshape(shifts, len(rows))
+    tick = o[2]
+    bad = (np.abs(o - tick) > _ROUGH).any(axis=0) | ~np.isfinite(tick)
+    o = np.where(np.isfinite(o) & ~bad, o, np.nan_to_num(tick))
+    bw[:, rows] += np.where(valid.reshape(shifts, len(rows)), o, 0.0)
+    rough[rows[bad]] = True
+    return rough
+
+
+def _pinned_ramps(backend, k, pins, phase, rows, pb, nb, bw, ramp, start, detach_beta) -> None:
+    """``bw (5, m)`` of leg ``k``'s pinned detaches at every shift, in one call: ``B + (detach_beta - B) ramp``, ``B``
+    the angle holding the joint at its limit (:func:`~spidersym.gait.held_angle.pinned_beta`)."""
+    first = _detach_first(phase)[rows]
+    sel = [(i, r) for r, i in enumerate(first.tolist()) if i >= 0 and (k, i) in pins]
+    if not sel:
+        return
+    items = np.array([r for _, r in sel])
+    pin = np.array([pins[(k, i)] for i, _ in sel])  # (candidate, joint, limit) per item
+    shifts = len(OFFSETS)
+    idx, a = np.tile(items, shifts), np.repeat(np.arange(shifts), len(items))
+    held = pinned_beta(backend, k, pb[a, idx], nb[a, idx], start[idx], np.tile(pin[:, 0].astype(int), shifts),
+                       np.tile(pin[:, 1].astype(int), shifts), np.tile(pin[:, 2], shifts))
+    ramped = held + (detach_beta - held) * ramp[a, idx]
+    bw[a, idx] = np.where(np.isfinite(held), ramped, bw[a, idx])
+
+
+def _detach_first(phase: NDArray[np.int64]) -> NDArray[np.int64]:
+    """For each tick of a detach, its first tick (-1 elsewhere)."""
+    det = phase == Phase.DETACH.code
+    out = np.full(len(phase), -1)
+    starts = det & ~np.concatenate([[False], det[:-1]])
+    idx = np.maximum.accumulate(np.where(starts, np.arange(len(phase)), -1))
+    out[det] = idx[det]
+    return out
 
 
 def _detach_start(phase: NDArray[np.int64], beta: Array) -> Array:

@@ -26,11 +26,13 @@ from ..optimize.terms import ApproachAngle, ApproachWindow, Limit, Term, default
 from ..pose import angle_difference
 from ..stance import Stance
 from .footholds import gentler
+from .held_angle import candidate_of, leaving_joint, pinned_beta, pinned_joint
 from .joint_swing import Descent, joint_swing
 from .params import GaitParams
 from .plan import GaitError, GaitPlan, PlanSamples
 from .schedule import Phase
 from .swing import branches, follow_branches, swing_candidates, true_runs
+from .swing_angle import offsets
 
 __all__ = ["run_plan", "Joints"]
 
@@ -44,13 +46,20 @@ _SUPPORT, _DETACH, _RETURN = Phase.SUPPORT.code, Phase.DETACH.code, Phase.RETURN
 
 @dataclass
 class Joints:
-    """The solved walk: ``T_world_body (T, 4, 4)``, ``q (T, n, 4)`` [rad], the body solver's status per tick, and the
-    closed forms of its joint-space flights by ``(leg, first tick, last tick)`` (:mod:`~spidersym.gait.rates`)."""
+    """The solved walk: ``T_world_body (T, 4, 4)``, ``q (T, n, 4)`` [rad], the body solver's status per tick, the
+    closed forms of its joint-space flights by ``(leg, first tick, last tick)`` (:mod:`~spidersym.gait.rates`), the
+    sign ``(T, n)`` along which a swing foot's angle was moved past its reachable boundary and that swing's law
+    ``(T, n, 4)`` (:class:`~spidersym.gait.swing.SwingCandidates`), the ``(tick, leg)`` whose angle
+    stepped instead, and the pinned detaches (:mod:`~spidersym.gait.held_angle`)."""
 
     T_world_body: Array
     q: Array
     status: list[str]
     flights: dict = field(default_factory=dict)
+    swing_sign: NDArray[np.int8] | None = None
+    swing_band: Array | None = None
+    steps: list[tuple[int, int]] = field(default_factory=list)
+    pins: dict = field(default_factory=dict)
 
 
 def tracker_terms(params: GaitParams) -> tuple[tuple[Term, ...], tuple[Limit, ...]]:
@@ -70,7 +79,9 @@ class _Walker:
         self.params = plan.params
         self.terms, self.limits = tracker_terms(plan.params)
         self.workspace = QPWorkspace()
-        self.swing_q, self.swing_ok = swing_candidates(model, backend, samples)
+        self.swings = swing_candidates(model, backend, samples)
+        self.steps: set[tuple[int, int]] = set(self.swings.steps)  # (tick, leg) whose approach angle stepped
+        self.swing_q, self.swing_ok = self.swings.q, self.swings.ok
         self.tracker: BodyPoseTracker | None = None
         self.key = None
         self.prev_T = self.prev_q = None
@@ -79,6 +90,10 @@ class _Walker:
         self.candidate = np.zeros(n, dtype=np.intc)
         self.detach_start: dict[int, tuple[int, float]] = {}
         self.last_beta: dict[int, float] = {}
+        self.pins: dict[tuple[int, int], tuple[int, int, float]] = {}  # (leg, first detach tick) -> (candidate, joint, limit)
+        self.detach_first: dict[int, int] = {}
+        self.last_held: dict[int, float] = {}
+        self.held_plan: dict[int, Array] = {}  # leg -> the held angle at each tick of its pinned detach, bodies as planned
         self.landing = samples.landing.tolist()
         self.run_end = {(a, k): b for k in range(n) for a, b in true_runs(samples.phase[:, k] >= Phase.RETURN.code)}
         self.resolved: dict[int, tuple[int, Array]] = {}
@@ -104,8 +119,9 @@ class _Walker:
         self.candidate[res.problem.stance.rows] = res.candidates
         return res, res.T_world_body is body or np.array_equal(res.T_world_body, body)
 
-    def detach(self, i: int, codes: list[int], T: Array, Q: Array, beta_now: Array) -> None:
-        """The detaching legs at tick ``i``: their approach-angle ramp, feet on their points."""
+    def detach(self, i: int, codes: list[int], T: Array, Q: Array, beta_now: Array, planned: bool) -> None:
+        """The detaching legs at tick ``i`` (``planned``: the body where planned): their approach-angle ramp, feet on
+        their points."""
         s, p = self.s, self.params
         legs = [k for k, c in enumerate(codes) if c == _DETACH]
         if not legs:
@@ -116,12 +132,24 @@ class _Walker:
                 self.last_beta.pop(k, None)
                 start = self.prev_beta[k] if not np.isnan(self.prev_beta[k]) else p.support_beta
                 self.detach_start[k] = (slot, float(start))
-        # the planned ramp, never below the angle already reached; where the joints would leave their limits (the
-        # body keeps moving), the metatarsus turns further, as detaching does anyway
+                self._pin(i, k, float(start))
+        # the planned ramp, from the angle the leg detached at (or, for a joint held at its limit, the angle that keeps
+        # it there: held_angle), never below the angle already reached; where the joints would leave their limits
+        # (the body keeps moving), the metatarsus turns further, as detaching does anyway
         ramp = float(s.detach_ramp[i])
-        betas = np.array([max(b0 + (p.detach_beta - b0) * ramp, self.last_beta.get(k, -np.inf)) for k, (_, b0) in
-                          ((k, self.detach_start[k]) for k in legs)])
+        betas = []
+        for k in legs:
+            b0 = self.detach_start[k][1]
+            held = self._held(i, k, T, planned)
+            if held is not None:
+                betas.append(held + (p.detach_beta - held) * ramp)
+            else:
+                betas.append(max(b0 + (p.detach_beta - b0) * ramp, self.last_beta.get(k, -np.inf)))
+        betas = np.array(betas)
         qd, ok = self._contact(legs, T, i, betas)
+        # (the extras below are steps, but on a walk's first tick, and restart the ramp where a detach begins)
+        self.steps.update((i, k) for k, good in zip(legs, ok.tolist()) if not good and i)
+        first = [not good and self.detach_first[k] == i and (k, i) not in self.pins for k, good in zip(legs, ok.tolist())]
         for extra in _DETACH_EXTRA:
             if ok.all():
                 break
@@ -129,14 +157,61 @@ class _Walker:
             qt, okt = self._contact(legs, T, i, trial)
             take = ~ok & okt
             betas, qd, ok = np.where(take, trial, betas), np.where(take[:, None], qt, qd), ok | okt
-        for k, b in zip(legs, betas.tolist()):
+        for k, b, restart in zip(legs, betas.tolist(), first):
             self.last_beta[k] = b
+            if restart:
+                self.detach_start[k] = (slot, b)
         bad = [self.model.leg_names[k] for k, good in zip(legs, ok) if not good]
         if bad:
             raise GaitError(f"t = {s.t[i]:.3f} s: detaching leg(s) {bad} cannot reach their approach-angle ramp within the "
                             f"joint limits; {gentler(p.stride, self.plan.path.height, self.model.nominal_height)}")
         Q[legs] = qd
         beta_now[legs] = betas
+
+    def _pin(self, i: int, k: int, beta: float) -> None:
+        """At the first detach tick ``i`` of leg ``k``: where the support held one of its joints at a limit (or would
+        have to, at this tick), that joint and its contact-IK candidate (:mod:`~spidersym.gait.held_angle`), and the
+        angle holding it there at every tick of the detach for the planned body poses."""
+        self.detach_first[k] = i
+        self.last_held.pop(k, None)
+        if self.prev_q is None or not i:
+            return
+        s, T, q = self.s, self.prev_T, self.prev_q[k]
+        cand = candidate_of(self.backend, k, (s.contact[i, k] - T[:3, 3]) @ T[:3, :3], beta, s.normal[i, k] @ T[:3, :3], q)
+        j = i
+        while j + 1 < len(s.t) and s.phase[j + 1, k] == _DETACH:
+            j += 1
+        R, c = s.body[i : j + 1, :3, :3], s.body[i : j + 1, :3, 3]
+        p_body = np.einsum("tji,tj->ti", R, s.contact[i : j + 1, k] - c)
+        n_body = np.einsum("tji,tj->ti", R, s.normal[i : j + 1, k])
+        pin = pinned_joint(self.model, q)
+        if pin is not None:
+            pin = (pin[0], float(q[pin[0]]))  # (held where the support held it)
+        else:  # the ramp's first angle past a limit at this tick: held at that limit
+            pin = leaving_joint(self.model, self.backend, k, p_body[0], beta, n_body[0], cand)
+            if pin is None:
+                return
+        self.pins[(k, i)] = pin = (cand, *pin)
+        self.held_plan[k] = pinned_beta(self.backend, k, p_body, n_body, np.full(j + 1 - i, beta), *pin)
+
+    def _held(self, i: int, k: int, T: Array, planned: bool) -> float | None:
+        """The angle holding a pinned detaching leg's joint at its limit at tick ``i`` (``None``: not pinned, or the
+        angle is lost, from then on the ramp's from where it began)."""
+        first = self.detach_first[k]
+        pin = self.pins.get((k, first))
+        if pin is None:
+            return None
+        if planned:
+            held = float(self.held_plan[k][i - first])
+        else:
+            s, R, c = self.s, T[:3, :3], T[:3, 3]
+            held = float(pinned_beta(self.backend, k, ((s.contact[i, k] - c) @ R)[None], (s.normal[i, k] @ R)[None],
+                                     np.array([self.last_held.get(k, self.detach_start[k][1])]), *pin)[0])
+        if not np.isfinite(held):
+            del self.pins[(k, first)]
+            return None
+        self.last_held[k] = held
+        return held
 
     def _contact(self, legs: list[int], T: Array, i: int, betas: Array) -> tuple[Array, NDArray[np.bool_]]:
         out = self.backend.stance_legs(np.array(legs), self.candidate[legs], T, self.s.contact[i, legs], betas,
@@ -183,7 +258,7 @@ class _Walker:
         R, p = T[:3, :3], T[:3, 3]
         on = s.phase[land, k] >= Phase.RETURN.code
         point = s.swing[land, k] if on else s.contact[land, k]
-        beta = s.swing_beta[land, k] if on else self.plan.landing_beta(k, int(s.landing[land, k]))
+        beta = self.swings.beta[land, k] if on else self.plan.landing_beta(k, int(s.landing[land, k]))
         q, ok = branches(self.model, self.backend, k, ((point - p) @ R)[None], np.array([beta]), (s.normal[land, k] @ R)[None])
         if not ok[0].any():
             return run
@@ -194,6 +269,7 @@ class _Walker:
             return run
         out = run.copy()
         out[:m] = flight
+        self.steps -= {(x, k) for x in range(i, i + m)}  # (the flight, in joint space: no angle)
         if m < len(out):  # on the surface: its branches from the touch-down joints
             out[m:] = follow_branches(self.swing_q[land : b + 1, k], self.swing_ok[land : b + 1, k], end)
         self.jointwise.add(k)
@@ -235,8 +311,12 @@ class _Walker:
         """One swing leg at one tick for the body where it is: the valid branch nearest the previous joints."""
         s = self.s
         R, p = T[:3, :3], T[:3, 3]
-        p_body = ((s.swing[i, k] - p) @ R)[None]
-        q, ok = branches(self.model, self.backend, k, p_body, s.swing_beta[i, k : k + 1], (s.normal[i, k] @ R)[None])
+        p_body, n_body, beta = ((s.swing[i, k] - p) @ R)[None], (s.normal[i, k] @ R)[None], s.swing_beta[i, k : k + 1]
+        sign = self.swings.sign[i, k : k + 1]
+        if sign[0]:  # (the plan's angle moved past the reachable ones, for the body where it is)
+            law = self.swings.band[i, k][None]
+            beta = beta + np.nan_to_num(offsets(self.model, self.backend, k, p_body, beta, n_body, sign, law, s.t[i : i + 1]))
+        q, ok = branches(self.model, self.backend, k, p_body, beta, n_body)
         return follow_branches(q, ok, previous[k])[0]
 
 
@@ -256,7 +336,7 @@ def run_plan(model: SpiderModel, plan: GaitPlan, times: Array, *, backend: Backe
         res, planned = walker.support(i, codes)
         statuses.append(res.status.value)
         T, Q, beta_now = res.T_world_body, res.q.copy(), res.approach.copy()
-        walker.detach(i, codes, T, Q, beta_now)
+        walker.detach(i, codes, T, Q, beta_now, planned)
         walker.swing(i, codes, T, Q, planned)
         out_T[i], out_q[i] = T, Q
         walker.prev_T, walker.prev_q = T, Q
@@ -269,4 +349,6 @@ def run_plan(model: SpiderModel, plan: GaitPlan, times: Array, *, backend: Backe
         warnings.warn(f"{len(walker.joint_runs)} swing(s) of {', '.join(legs)} (the first of {model.leg_names[k0]} at "
                       f"t = {t0:.2f} s) left the reach along their planned foot path: they ran in joint space from "
                       f"lift-off to touch-down instead, clear of the surface", SpiderSymWarning, stacklevel=3)
-    return samples, Joints(out_T, out_q, statuses, walker.flights)
+    return samples, Joints(out_T, out_q, statuses, walker.flights, walker.swings.sign, walker.swings.band,
+                            sorted(walker.steps),
+                            walker.pins)

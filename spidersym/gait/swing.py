@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -10,8 +12,18 @@ from ..model import SpiderModel
 from ..pose import angle_difference
 from .plan import PlanSamples
 from .schedule import Phase
+from .swing_angle import (
+    BETA_OFFSETS,
+    JUMP,
+    SEARCH,
+    boundary_excess,
+    ik_candidates,
+    landing_blend,
+    soft_excess,
+    swing_band,
+)
 
-__all__ = ["branches", "follow_branches", "swing_candidates", "true_runs"]
+__all__ = ["SwingCandidates", "branches", "follow_branches", "swing_candidates", "true_runs"]
 
 Array = NDArray[np.float64]
 TWO_PI = 2.0 * np.pi
@@ -25,35 +37,21 @@ def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(starts.tolist(), ends.tolist()))
 
 
-#: Approach-angle changes [rad] tried, smallest first, where a swing foot's planned angle cannot be reached.
-BETA_OFFSETS = np.radians(np.concatenate([[d, -d] for d in (1, 2, 3, 5, 7, 10, 14, 20, 28, 40)]))
-
-
 def branches(model: SpiderModel, backend: Backend, leg: int, p_body: Array, betas: Array, n_body: Array) -> tuple[Array, NDArray[np.bool_]]:
     """Every free-flight IK candidate of ``leg`` for body-frame foot targets ``p_body (n, 3)`` at approach angles
     ``betas (n,)`` to surface normals ``n_body (n, 3)``: ``q (n, 8, 4)`` (item, candidate ``4 pitch + branch``
     with the pitch 0 out, 1 in, joint) and ``ok (n, 8)`` (the pitch exists, the target is reached, the joints
     are inside the limits). An approach angle of a swing foot is a plan, not a constraint: where no candidate
-    reaches it, the nearest angle of :data:`BETA_OFFSETS` around it that one reaches is taken."""
-    q, ok = _candidates(model, backend, leg, p_body, betas, n_body)
+    reaches it, the nearest angle of :data:`~spidersym.gait.swing_angle.BETA_OFFSETS` around it that one reaches is
+    taken (a step, where it varies along a swing)."""
+    q, ok = ik_candidates(model, backend, leg, p_body, betas, n_body)
     for offset in BETA_OFFSETS:
         bad = np.flatnonzero(~ok.any(axis=1))
         if len(bad) == 0:
             break
-        qb, okb = _candidates(model, backend, leg, p_body[bad], betas[bad] + offset, n_body[bad])
+        qb, okb = ik_candidates(model, backend, leg, p_body[bad], betas[bad] + offset, n_body[bad])
         fixed = okb.any(axis=1)
         q[bad[fixed]], ok[bad[fixed]] = qb[fixed], okb[fixed]
-    return q, ok
-
-
-def _candidates(model, backend, leg, p_body, betas, n_body):
-    phi, reached = backend.pitch(leg, p_body, betas, n_body)
-    q = np.empty((len(p_body), 8, 4))
-    ok = np.empty((len(p_body), 8), dtype=bool)
-    for pitch in range(2):
-        qp, valid = backend.leg_ik(leg, p_body, phi[:, pitch])
-        q[:, 4 * pitch : 4 * pitch + 4] = qp
-        ok[:, 4 * pitch : 4 * pitch + 4] = valid & model.within_limits(qp, checked=False) & reached[:, None]
     return q, ok
 
 
@@ -92,21 +90,86 @@ def follow_branches(cand: Array, ok: NDArray[np.bool_], start: Array) -> Array:
     return out
 
 
-def swing_candidates(model: SpiderModel, backend: Backend, samples: PlanSamples) -> tuple[Array, NDArray[np.bool_]]:
-    """Every IK candidate of every leg off its foothold at every tick, for the planned body poses (:func:`branches`):
-    ``q (T, n, 8, 4)`` (tick, leg, candidate, joint) and ``ok (T, n, 8)`` (reached and inside the limits)."""
-    T = len(samples.t)
-    n = model.n_legs
+def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):
+    """One swing's angles moved past the reachable ones (:mod:`~spidersym.gait.swing_angle`), its tick ``first`` the
+    first unreached: the offsets, the law ``(half-width, start, landing, correction)``, the sign and the candidates
+    there; ``None`` where the boundary is out of the search, the reach's (not a joint's limit), or jumps between ticks
+    by more than :data:`~spidersym.gait.swing_angle.JUMP`."""
+    one = slice(first, first + 1)
+    for offset in BETA_OFFSETS:
+        if ik_candidates(model, backend, leg, p_body[one], beta[one] + offset, n_body[one])[1].any():
+            break
+    sg = np.full(len(t), 1.0 if offset > 0 else -1.0)
+    g, reach = boundary_excess(model, backend, leg, p_body, beta, n_body, sg, kinds=True)
+    if np.isnan(g).any() or (reach & (g > -SEARCH)).any():  # (a stretched leg's boundary is singular: not followed)
+        return None
+    if (np.abs(np.diff(np.maximum(g, -SEARCH))) > JUMP).any():  # (the reachable angles jump: another region)
+        return None
+    eps = swing_band(g, t, float(model.acceleration_limits_per_leg[leg].min()))
+    c = float(soft_excess(g[-1:], eps)[0][0] - max(g[-1], 0.0))  # (lands where the body solver holds it)
+    for corr in (c, 0.0):  # (without the landing correction where it would leave the reach: a landing step)
+        law = (eps, *times, corr)
+        off = sg * (soft_excess(g, eps)[0] - landing_blend(t, *times) * corr)
+        cand = ik_candidates(model, backend, leg, p_body, beta + off, n_body)
+        if cand[1].any(axis=1).all():
+            break
+    return off, law, int(sg[0]), cand
+
+
+@dataclass(frozen=True)
+class SwingCandidates:
+    """Every IK candidate of every leg off its foothold at every tick: ``q (T, n, 8, 4)`` (tick, leg, candidate, joint),
+    ``ok (T, n, 8)`` (reached and inside the limits) and the approach angles ``beta (T, n)`` [rad] they are at. Where
+    a swing's planned angle is moved past its reachable boundary (:mod:`~spidersym.gait.swing_angle`), ``sign
+    (T, n)`` is its sign (+1/-1; 0 where the angle is the plan's), ``band (T, n, 4)`` the swing's law: half-width
+    [rad], start and landing times [s], landing correction [rad] (:func:`~spidersym.gait.swing_angle.offsets`). ``steps`` lists the ``(tick, leg)`` whose angle fell back to a nearest offset of
+    :data:`~spidersym.gait.swing_angle.BETA_OFFSETS` instead (a step in the joints)."""
+
+    q: Array
+    ok: NDArray[np.bool_]
+    beta: Array
+    sign: NDArray[np.int8]
+    band: Array
+    steps: list[tuple[int, int]]
+
+
+def swing_candidates(model: SpiderModel, backend: Backend, samples: PlanSamples) -> SwingCandidates:
+    """Every leg's IK candidates off its foothold at every tick, for the planned body poses: at the plan's approach
+    angles, or where a swing cannot reach them, moved past the reachable ones smoothly (along the sign of the
+    nearest reaching offset of the swing's first such tick)."""
+    T, n = len(samples.t), model.n_legs
     q = np.zeros((T, n, 8, 4))
     ok = np.zeros((T, n, 8), dtype=bool)
-    ti, legs = np.nonzero(samples.phase >= Phase.RETURN.code)
-    if len(ti) == 0:
-        return q, ok
-    R = samples.body[ti, :3, :3]
-    p_body = np.einsum("nji,nj->ni", R, samples.swing[ti, legs] - samples.body[ti, :3, 3])
-    n_body = np.einsum("nji,nj->ni", R, samples.normal[ti, legs])
-    betas = samples.swing_beta[ti, legs]
-    for leg in np.unique(legs).tolist():
-        sel = np.flatnonzero(legs == leg)
-        q[ti[sel], leg], ok[ti[sel], leg] = branches(model, backend, leg, p_body[sel], betas[sel], n_body[sel])
-    return q, ok
+    beta = samples.swing_beta.copy()
+    sign = np.zeros((T, n), dtype=np.int8)
+    band = np.full((T, n, 4), np.nan)
+    steps: list[tuple[int, int]] = []
+    for leg in range(n):
+        ti = np.flatnonzero(samples.phase[:, leg] >= Phase.RETURN.code)
+        if not len(ti):
+            continue
+        R = samples.body[ti, :3, :3]
+        p_body = np.einsum("nji,nj->ni", R, samples.swing[ti, leg] - samples.body[ti, :3, 3])
+        n_body = np.einsum("nji,nj->ni", R, samples.normal[ti, leg])
+        qs, oks = ik_candidates(model, backend, leg, p_body, beta[ti, leg], n_body)
+        for a, b in true_runs(samples.phase[:, leg] >= Phase.RETURN.code):
+            run = np.flatnonzero((ti >= a) & (ti <= b))
+            bad = run[~oks[run].any(axis=1)]
+            if not len(bad):
+                continue
+            moved = _moved_run(model, backend, leg, samples.t[ti[run]], p_body[run], beta[ti[run], leg], n_body[run],
+                               int(np.searchsorted(run, bad[0])),
+                               (samples.t[a], samples.t[min(b + 1, T - 1)]))
+            if moved is None:
+                continue  # (left to the per-tick offsets below)
+            off, law, sg, (qs[run], oks[run]) = moved
+            beta[ti[run], leg] += off
+            at = ti[run[off != 0.0]]  # (where the offset is 0 it is so at the stencil's shifts)
+            sign[at, leg], band[at, leg] = sg, law
+        bad = np.flatnonzero(~oks.any(axis=1))
+        if len(bad):  # the rest: the nearest offset that reaches, tick by tick
+            qs[bad], oks[bad] = branches(model, backend, leg, p_body[bad], beta[ti[bad], leg], n_body[bad])
+            steps.extend((int(i), leg) for i in ti[bad])
+            sign[ti[bad], leg] = 0
+        q[ti, leg], ok[ti, leg] = qs, oks
+    return SwingCandidates(q, ok, beta, sign, band, steps)

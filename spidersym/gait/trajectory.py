@@ -87,6 +87,9 @@ class Trajectory:
         inertia: the motion's d'Alembert loads (:mod:`~spidersym.gait.inertia`), with which ``load_factor`` and
             ``other_load_factor`` are the dynamic ones; static_load_factor: (T,) the first distribution's load factor
             under gravity alone (``None`` for a run read back: its folder keeps the dynamic figures).
+        angle_steps: (T, n) where a leg's joints step instead of following a time law (a swing's approach angle
+            fallen back to the nearest reachable one, a detach's extra angle: their rates there are the plan's), from
+            the walk's solve (``None`` for a run read back).
     """
 
     t: Array
@@ -118,6 +121,7 @@ class Trajectory:
     stretch: Stretch = field(default_factory=Stretch)
     inertia: InertialLoads | None = field(default=None, repr=False)
     static_load_factor: Array | None = None
+    angle_steps: NDArray[np.bool_] | None = None
 
     @classmethod
     def load(cls, folder: str | os.PathLike[str]) -> Trajectory:

@@ -9,6 +9,7 @@ import warnings
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..backends import Backend
 from ..errors import SpiderSymWarning, ValidationError
@@ -25,7 +26,7 @@ from .rates import JointRates, PlanJets, joint_rates
 from .route import MAX_AUTO_CYCLES, route
 from .run_plan import run_plan
 from .schedule import Phase, default_gait, schedule
-from .timing import Stretch, stretch
+from .timing import Stretch, demand, stretch
 from .trajectory import Trajectory
 from .walk_spec import WalkSpec
 
@@ -152,8 +153,21 @@ def walk_spec(model: SpiderModel, spec: WalkSpec, *, progress: Callable[[int, in
     elif spec.rate_limited and progress is not None:
         progress(len(walked[1].t), len(walked[1].t))
     plan, samples, joints, rates, jets, approach = walked
+    if spec.rate_limited:
+        _over_limits(model, samples.t, rates)
     loads = inertial_loads(model, backend, jets, joints.q, rates)
     return _trajectory(model, plan, samples, joints, rates, approach, done, loads, spec.pad, spec.statics, backend)
+
+
+def _over_limits(model: SpiderModel, t, rates: JointRates) -> None:
+    """The one warning of a rate-limited walk whose joints still exceed their rate limits at its own tick."""
+    need = demand(model, rates.qd, rates.qdd)
+    if need.max() <= 1.0 + 1e-9:
+        return
+    i, k = np.unravel_index(int(np.argmax(need)), need.shape)
+    warnings.warn(f"the walk's joints exceed their rate limits at {int((need > 1.0 + 1e-9).any(axis=1).sum())} tick(s) "
+                  f"(the most {need[i, k]:.2f} times the time they would need, {model.leg_names[k]} at t = {t[i]:.2f} s): "
+                  f"the stretch was found on probe walks (the summary's rates)", SpiderSymWarning, stacklevel=4)
 
 
 def _not_slowed(error: GaitError) -> None:
@@ -220,7 +234,8 @@ def _run(model, plan: GaitPlan, step: float, backend, progress):
     samples, joints = run_plan(model, plan, times, backend=backend, progress=progress)
     jets = PlanJets(plan, samples)
     approach = _approach(backend, joints.T_world_body, joints.q, samples.normal)
-    rates = joint_rates(model, backend, plan, jets, joints.q, joints.T_world_body, approach, joints.flights)
+    rates = joint_rates(model, backend, plan, jets, joints.q, joints.T_world_body, approach, joints.flights,
+                        (joints.swing_sign, joints.swing_band), joints.pins)
     return plan, samples, joints, rates, jets, approach
 
 
@@ -275,8 +290,21 @@ def _trajectory(model: SpiderModel, plan: GaitPlan, samples, joints, rates: Join
         samples.t, T, pose, Q, contact, feet, approach, samples.phase.copy(), normal, samples.surface.copy(),
         joints.status, *statics, plan.surface, model, pad if pad is not None else Pad.default(), plan,
         statics=options, other_load_factor=other, qd=rates.qd, qdd=rates.qdd, stretch=stretched,
-        inertia=loads, static_load_factor=static,
+        inertia=loads, static_load_factor=static, angle_steps=_angle_steps(model, samples.t, joints, rates),
     )
+
+
+def _angle_steps(model: SpiderModel, t, joints, rates: JointRates) -> NDArray[np.bool_]:
+    """(T, n) the ticks where a leg's joints step (:attr:`Trajectory.angle_steps`), announced once."""
+    steps = rates.rough.copy()
+    for i, k in joints.steps:
+        steps[i, k] = True
+    if steps.any():
+        i0, k0 = np.argwhere(steps)[0]
+        warnings.warn(f"at {int(steps.sum())} tick(s) a leg's approach angle fell back to the nearest reachable one, a step "
+                      f"in its joints (the first of {model.leg_names[k0]} at t = {t[i0]:.2f} s): its joint rates there "
+                      f"are the plan's (Trajectory.angle_steps)", SpiderSymWarning, stacklevel=4)
+    return steps
 
 
 def _statics(model, T, Q, contact, samples, pad, options: StaticsOptions, backend, loads: InertialLoads) -> tuple:
