@@ -193,7 +193,8 @@ def _rates(traj: Trajectory) -> dict:
     out.update(max_share=max(shares), within_limits=max(shares) <= 1.0,
                stretch={"transition": traj.stretch.transition, "swing": traj.stretch.swing},
                dynamic_min_load_factor=finite(dyn), static_min_load_factor=finite(static),
-               dynamic_minus_static=None if finite(dyn) is None or finite(static) is None else dyn - static)
+               dynamic_minus_static=None if finite(dyn) is None or finite(static) is None else dyn - static,
+               angle_steps=int(np.count_nonzero(traj.angle_steps.any(axis=1))))  # (a field added since)
     return out
 
 
