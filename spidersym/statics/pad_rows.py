@@ -137,6 +137,26 @@ class PadRows:
             cache["rows", W] = self._rows(W)
         return cache["rows", W]
 
+    @property
+    def uniform(self) -> bool:
+        """Whether every pose has the same pads (frames, capacities, distal directions): a support phase on a plane."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if "uniform" not in cache:
+            cache["uniform"] = all(bool((a == a[:1]).all()) for a in (self.frames, self.caps, self.distal))
+        return cache["uniform"]
+
+    def first_rows(self, W: float) -> tuple[Array, Array]:
+        """The first pose's rows ``(1, r, 3 g + 1)``, ``(1, r)``, each divided by its length (a zero row kept): the
+        rows of every pose where they are :attr:`uniform`."""
+        cache = self.__dict__.setdefault("_cache", {})
+        if ("first", W) not in cache:
+            one = PadRows(self.iso, self.frames[:1], self.caps[:1], self.distal[:1], self.cone, self.facets)
+            C, b = (x.copy() for x in one._rows(W))
+            norms = np.sqrt(np.einsum("mij,mij->mi", C, C))
+            norms[norms == 0] = 1.0
+            cache["first", W] = C / norms[..., None], b / norms
+        return cache["first", W]
+
     def _rows(self, W: float) -> tuple[Array, Array]:
         m, g = self.frames.shape[:2]
         K = self.facets if self.cone == "pyramid" else OUTER_FACETS

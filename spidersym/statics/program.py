@@ -157,7 +157,8 @@ class ProgramBuilder:
         if self.motors:
             self.legs = np.asarray(legs, dtype=np.intp)
             self.motor_rows = at + motor_rows
-            C0[at:at + n_motor, -1] = np.repeat(tau_max[self.legs] / W, 2, axis=0).reshape(-1)
+            self.cap = tau_max[self.legs] / W  # (g, 4): each motor's capacity in units of W [N m]
+            C0[at:at + n_motor, -1] = np.repeat(self.cap, 2, axis=0).reshape(-1)
             swing = np.ones(len(tau_max), dtype=bool)
             swing[self.legs] = False
             self.swing = np.flatnonzero(swing)
@@ -189,14 +190,20 @@ class ProgramBuilder:
             b[:, 3:6] = -moment / (W * L[:, None])
         _normalise(C[:, 3:6], b[:, 3:6])
         if self.pads is not None and not self.pads_fixed:
-            C[:, 6:self.at], b[:, 6:self.at] = self.pads.rows(W)
-            _normalise(C[:, 6:self.at], b[:, 6:self.at])
-        if self.motors:
-            JT = J.transpose(0, 1, 3, 2)  # (m, g, 4, 3): J^T phi, in units of W [N m]
-            C[:, self.motor_rows, self.motor_cols] = np.concatenate([-JT, JT], axis=2).reshape(m, -1)
-            tg = tau_g[:, self.legs] / W
+            if self.pads.uniform:  # (the same pads at every pose: their rows once)
+                C[:, 6:self.at], b[:, 6:self.at] = self.pads.first_rows(W)
+            else:
+                C[:, 6:self.at], b[:, 6:self.at] = self.pads.rows(W)
+                _normalise(C[:, 6:self.at], b[:, 6:self.at])
+        if self.motors:  # each motor's two rows, -J^T phi + cap s >= tau_g / W and +J^T phi + cap s >= -tau_g / W,
+            JT = J.transpose(0, 1, 3, 2)  # normalised by their common length; (m, g, 4, 3): J^T phi in units of W [N m]
+            norm = np.sqrt(np.einsum("mgjc,mgjc->mgj", JT, JT) + self.cap**2)  # (m, g, 4), > 0 (cap > 0)
+            JTn = JT / norm[..., None]
+            C[:, self.motor_rows, self.motor_cols] = np.concatenate([-JTn, JTn], axis=2).reshape(m, -1)
+            capn = self.cap / norm
+            C[:, self.at:-1, -1] = np.concatenate([capn, capn], axis=2).reshape(m, -1)
+            tg = tau_g[:, self.legs] / (W * norm)
             b[:, self.at:-1] = np.concatenate([tg, -tg], axis=2).reshape(m, -1)
-            _normalise(C[:, self.at:-1], b[:, self.at:-1])
             if len(self.swing):  # (the swing legs hold their links' weight alone: max |tau_g| / tau_max)
                 b[:, -1] = (np.abs(tau_g[:, self.swing]) / self.tau_max_swing).max(axis=(1, 2))
         return StaticsProgram(C, b, W, L, g)

@@ -72,7 +72,7 @@ def solve_series(solver: ContactForceSolver, T: Array, Q: Array, contact: NDArra
     m, n = contact.shape
     R, p = T[:, :3, :3], T[:, :3, 3]
     Jb, tau_g, com_body = backend.robots_statics(Q, np.einsum("mji,j->mi", R, solver.gravity))
-    J = np.einsum("mab,mkbj->mkaj", R, Jb)  # world-frame foot Jacobians
+    J = np.matmul(R[:, None], Jb)  # world-frame foot Jacobians (m, n, 3, 4)
     com = np.einsum("mij,mj->mi", R, com_body) + p
     weight = solver.mass * solver.gravity
     force = moment = None  # (the loads beside the weight: a motion's)
