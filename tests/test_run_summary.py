@@ -88,8 +88,8 @@ def _statics(traj: Trajectory) -> dict:
     lf, i = traj.min_load_factor
     peak = {}
     for j in range(4):
-        tau = np.abs(traj.torque[:, :, j])
-        t, k = np.unravel_index(int(np.argmax(tau)), tau.shape)
+        tau = np.abs(traj.torque[:, :, j])  # (ties within 1e-9: the first tick, then leg)
+        t, k = np.unravel_index(int(np.argmax(tau >= tau.max() * (1.0 - 1e-9))), tau.shape)
         peak[f"theta{j + 1}"] = {"torque_nm": float(traj.torque[t, k, j]), "leg": model.leg_names[k], "tick": int(t),
                                  "t_s": float(traj.t[t]), "limit_nm": float(model.torque_limits_per_leg[k, j])}
     u = traj.utilisation

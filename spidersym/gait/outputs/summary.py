@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ...defaults import TIE
 from ...statics import DirectionalPad, Pad
 from ...surfaces import Plane
 from ..schedule import Phase
@@ -36,8 +37,8 @@ def _statics(traj: Trajectory) -> StaticsSummary:
     lf, i = traj.min_load_factor
     peak = {}
     for j in range(4):
-        tau = np.abs(traj.torque[:, :, j])
-        t, k = np.unravel_index(int(np.argmax(tau)), tau.shape)
+        tau = np.abs(traj.torque[:, :, j])  # (the first tick, then leg, within TIE of the largest: a symmetric tie
+        t, k = np.unravel_index(int(np.argmax(tau >= tau.max(initial=0.0) * (1.0 - TIE))), tau.shape)  # is no rounding's)
         peak[f"theta{j + 1}"] = PeakTorque(torque_nm=float(traj.torque[t, k, j]), leg=model.leg_names[k], tick=int(t),
                                            t_s=float(traj.t[t]), limit_nm=float(model.torque_limits_per_leg[k, j]))
     u = traj.utilisation
