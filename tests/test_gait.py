@@ -154,7 +154,7 @@ def test_a_swing_out_of_reach_runs_in_joint_space_clear_of_the_surface():
     # where its approach angle steps (the nearest reachable one, tick by tick), the walk says so, once, and where
     steps = traj.angle_steps
     assert steps.any() and not steps[traj.phase == Phase.SUPPORT.code].any()  # (swings and detaches only)
-    assert sum(f"at {int(steps.sum())} tick(s) a leg's approach angle fell back" in m for m in said) == 1
+    assert sum(f"at {int(steps.any(axis=1).sum())} tick(s) a leg's joints step" in m for m in said) == 1
     swing = traj.phase >= Phase.RETURN.code
     pts = np.einsum("tij,tkpj->tkpi", traj.T_world_body[:, :3, :3], traj.model.backend.robot_points(traj.q)[:, :, 1:])
     pts += traj.T_world_body[:, None, None, :3, 3]

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from spidersym import SpiderModel, ValidationError
+from spidersym import SpiderModel, SpiderSymWarning, ValidationError
 from spidersym.gait import simulate
 from spidersym.gait.paths.base import TimeLaw
 from spidersym.gait.plan import bump, smooth
@@ -203,10 +203,39 @@ def test_a_walk_left_over_its_rate_limits_says_so(monkeypatch):
     import importlib
 
     walk = importlib.import_module("spidersym.gait.walk")  # (the module: spidersym.gait.walk is the function)
-    from spidersym import SpiderSymWarning
     from spidersym.gait.outputs import summary
 
     monkeypatch.setattr(walk, "MAX_STRETCHES", 0)  # (no stretch: the default slot is too quick for the detach)
     with pytest.warns(SpiderSymWarning, match=r"exceed their rate limits at \d+ tick\(s\) \(the most \d\.\d\d times"):
         tr = simulate(MODEL, slope=np.radians(30), cycles=1, dt=0.02)
     assert not summary(tr).rates.within_limits
+
+
+def test_a_coarse_walk_detaches_from_a_joint_past_its_limit_without_a_step():
+    # at a 0.1 s tick the body moves far enough in one tick that a detach's first angle would put theta4 past its
+    # limit: the detach is held at that limit instead of turning by an extra angle (a step)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category=SpiderSymWarning)
+        tr = simulate(MODEL, cycles=1, dt=0.1)
+    assert tr.angle_steps is not None and not tr.angle_steps.any()
+
+
+def test_a_held_detach_whose_angle_is_lost_says_where_it_steps(monkeypatch):
+    import spidersym.gait.run_plan as walker
+
+    real, lost = walker.held_path, []
+
+    def lossy(*args):  # (the first held detach loses its angle from its fourth tick on)
+        held = real(*args)
+        if not lost:
+            lost.append(len(held))
+            held[3:] = np.nan
+        return held
+
+    monkeypatch.setattr(walker, "held_path", lossy)
+    with pytest.warns(SpiderSymWarning, match="joints step instead of following a time law"):
+        tr = simulate(MODEL, slope=np.radians(30), cycles=1, dt=0.01, rate_limited=False)
+    assert lost and lost[0] > 3
+    detach = tr.phase == 1
+    assert tr.angle_steps[detach].sum() >= lost[0] - 3  # (every tick of it from the loss on)
+    assert not tr.angle_steps[~detach].any()

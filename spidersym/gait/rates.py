@@ -45,7 +45,8 @@ _F1, _F2 = np.array([-1.5, 2.0, -0.5]), np.array([1.0, -2.0, 1.0])
 class JointRates:
     """``qd (T, n, 4)`` [rad/s], ``qdd (T, n, 4)`` [rad/s^2]; ``off_plan (T,)``: ticks where the body is not where
     the plan put it (its rates there are the plan's); ``rough (T, n)``: a swing angle moved past its reach that jumps
-    within the stencil (its rates there take the move as still)."""
+    within the stencil (its rates there take the move as still), or a held detach's angle lost there (its rates the
+    plain ramp's)."""
 
     qd: Array
     qdd: Array
@@ -159,7 +160,7 @@ def joint_rates(model: SpiderModel, backend: Backend, plan: GaitPlan, jets: Plan
             rough[rows, k] = _moved_angles(model, backend, k, swing[0][rows, k], swing[1][rows, k], ~touching & ~descending,
                                            s.t[rows], pb, nb, bw)
         if detaching.any() and pins:
-            _pinned_ramps(backend, k, pins, s.phase[:, k], rows, pb, nb, bw, ramp, start, p.detach_beta)
+            rough[rows, k] |= _pinned_ramps(backend, k, pins, s.phase[:, k], rows, pb, nb, bw, ramp, start, p.detach_beta)
         dp, ddp = jets.derive(pb, kind)
         dn, ddn = jets.derive(nb, kind)
         db, ddb = jets.derive(bw, kind)
@@ -195,21 +196,29 @@ def _moved_angles(model, backend, k, sign, law, off, t, pb, nb, bw) -> NDArray[n
     return rough
 
 
-def _pinned_ramps(backend, k, pins, phase, rows, pb, nb, bw, ramp, start, detach_beta) -> None:
-    """``bw (5, m)`` of leg ``k``'s pinned detaches at every shift, in one call: ``B + (detach_beta - B) ramp``, ``B``
-    the angle holding the joint at its limit (:func:`~spidersym.gait.held_angle.pinned_beta`)."""
+def _pinned_ramps(backend, k, pins, phase, rows, pb, nb, bw, ramp, start, detach_beta) -> NDArray[np.bool_]:
+    """``bw (5, m)`` of leg ``k``'s pinned detaches (up to each pin's ``until``) at every shift, in one call: ``B +
+    (detach_beta - B) ramp``, ``B`` the angle holding the joint at its limit
+    (:func:`~spidersym.gait.held_angle.pinned_beta`). Where that angle is lost at a shift, the plain ramp at every
+    shift, and True."""
+    rough = np.zeros(len(rows), dtype=bool)
     first = _detach_first(phase)[rows]
-    sel = [(i, r) for r, i in enumerate(first.tolist()) if i >= 0 and (k, i) in pins]
+    sel = [(i, r) for r, i in enumerate(first.tolist())
+           if i >= 0 and (k, i) in pins and rows[r] <= pins[(k, i)].until]
     if not sel:
-        return
+        return rough
     items = np.array([r for _, r in sel])
-    pin = np.array([pins[(k, i)] for i, _ in sel])  # (candidate, joint, limit) per item
+    pin = [pins[(k, i)] for i, _ in sel]
     shifts = len(OFFSETS)
     idx, a = np.tile(items, shifts), np.repeat(np.arange(shifts), len(items))
-    held = pinned_beta(backend, k, pb[a, idx], nb[a, idx], start[idx], np.tile(pin[:, 0].astype(int), shifts),
-                       np.tile(pin[:, 1].astype(int), shifts), np.tile(pin[:, 2], shifts))
-    ramped = held + (detach_beta - held) * ramp[a, idx]
-    bw[a, idx] = np.where(np.isfinite(held), ramped, bw[a, idx])
+    held = pinned_beta(backend, k, pb[a, idx], nb[a, idx], start[idx], np.tile([p.candidate for p in pin], shifts),
+                       np.tile([p.joint for p in pin], shifts), np.tile([p.limit for p in pin], shifts))
+    held = held.reshape(shifts, len(items))
+    whole = np.isfinite(held).all(axis=0)  # (an item held at every shift, or at none)
+    ramped = held + (detach_beta - held) * ramp[:, items]
+    bw[:, items] = np.where(whole, ramped, bw[:, items])
+    rough[items[~whole]] = True
+    return rough
 
 
 def _detach_first(phase: NDArray[np.int64]) -> NDArray[np.int64]:

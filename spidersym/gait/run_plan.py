@@ -26,7 +26,7 @@ from ..optimize.terms import ApproachAngle, ApproachWindow, Limit, Term, default
 from ..pose import angle_difference
 from ..stance import Stance
 from .footholds import gentler
-from .held_angle import candidate_of, leaving_joint, pinned_beta, pinned_joint
+from .held_angle import Pin, candidate_of, held_path, leaving_joint, pinned_beta, pinned_joint
 from .joint_swing import Descent, joint_swing
 from .params import GaitParams
 from .plan import GaitError, GaitPlan, PlanSamples
@@ -57,7 +57,7 @@ class Joints:
     status: list[str]
     flights: dict = field(default_factory=dict)
     swing_sign: NDArray[np.int8] | None = None
-    swing_band: Array | None = None
+    swing_law: Array | None = None
     steps: list[tuple[int, int]] = field(default_factory=list)
     pins: dict = field(default_factory=dict)
 
@@ -90,7 +90,7 @@ class _Walker:
         self.candidate = np.zeros(n, dtype=np.intc)
         self.detach_start: dict[int, tuple[int, float]] = {}
         self.last_beta: dict[int, float] = {}
-        self.pins: dict[tuple[int, int], tuple[int, int, float]] = {}  # (leg, first detach tick) -> (candidate, joint, limit)
+        self.pins: dict[tuple[int, int], Pin] = {}  # (leg, first detach tick) -> the joint held, to which tick
         self.detach_first: dict[int, int] = {}
         self.last_held: dict[int, float] = {}
         self.held_plan: dict[int, Array] = {}  # leg -> the held angle at each tick of its pinned detach, bodies as planned
@@ -147,7 +147,8 @@ class _Walker:
                 betas.append(max(b0 + (p.detach_beta - b0) * ramp, self.last_beta.get(k, -np.inf)))
         betas = np.array(betas)
         qd, ok = self._contact(legs, T, i, betas)
-        # (the extras below are steps, but on a walk's first tick, and restart the ramp where a detach begins)
+        # where the ramp leaves the limits, the extra angles below: a step (but on a walk's first tick); at a detach's
+        # first tick the ramp then starts from the angle taken
         self.steps.update((i, k) for k, good in zip(legs, ok.tolist()) if not good and i)
         first = [not good and self.detach_first[k] == i and (k, i) not in self.pins for k, good in zip(legs, ok.tolist())]
         for extra in _DETACH_EXTRA:
@@ -191,24 +192,25 @@ class _Walker:
             pin = leaving_joint(self.model, self.backend, k, p_body[0], beta, n_body[0], cand)
             if pin is None:
                 return
-        self.pins[(k, i)] = pin = (cand, *pin)
-        self.held_plan[k] = pinned_beta(self.backend, k, p_body, n_body, np.full(j + 1 - i, beta), *pin)
+        self.pins[(k, i)] = pin = Pin(cand, *pin, j)
+        self.held_plan[k] = held_path(self.backend, k, p_body, n_body, beta, *pin[:3])
 
     def _held(self, i: int, k: int, T: Array, planned: bool) -> float | None:
         """The angle holding a pinned detaching leg's joint at its limit at tick ``i`` (``None``: not pinned, or the
-        angle is lost, from then on the ramp's from where it began)."""
+        angle is lost: from then on the ramp's from where it began, every tick of it a step)."""
         first = self.detach_first[k]
         pin = self.pins.get((k, first))
-        if pin is None:
+        if pin is None or i > pin.until:
             return None
         if planned:
             held = float(self.held_plan[k][i - first])
         else:
             s, R, c = self.s, T[:3, :3], T[:3, 3]
             held = float(pinned_beta(self.backend, k, ((s.contact[i, k] - c) @ R)[None], (s.normal[i, k] @ R)[None],
-                                     np.array([self.last_held.get(k, self.detach_start[k][1])]), *pin)[0])
+                                     np.array([self.last_held.get(k, self.detach_start[k][1])]), *pin[:3])[0])
         if not np.isfinite(held):
-            del self.pins[(k, first)]
+            self.pins[(k, first)] = pin._replace(until=i - 1)
+            self.steps.update((x, k) for x in range(i, pin.until + 1))
             return None
         self.last_held[k] = held
         return held
@@ -314,8 +316,11 @@ class _Walker:
         p_body, n_body, beta = ((s.swing[i, k] - p) @ R)[None], (s.normal[i, k] @ R)[None], s.swing_beta[i, k : k + 1]
         sign = self.swings.sign[i, k : k + 1]
         if sign[0]:  # (the plan's angle moved past the reachable ones, for the body where it is)
-            law = self.swings.band[i, k][None]
-            beta = beta + np.nan_to_num(offsets(self.model, self.backend, k, p_body, beta, n_body, sign, law, s.t[i : i + 1]))
+            law = self.swings.law[i, k][None]
+            moved = offsets(self.model, self.backend, k, p_body, beta, n_body, sign, law, s.t[i : i + 1])
+            if not np.isfinite(moved[0]):  # (not reachable along its sign here: the nearest angle, a step)
+                self.steps.add((i, k))
+            beta = beta + np.nan_to_num(moved)
         q, ok = branches(self.model, self.backend, k, p_body, beta, n_body)
         return follow_branches(q, ok, previous[k])[0]
 
@@ -349,6 +354,6 @@ def run_plan(model: SpiderModel, plan: GaitPlan, times: Array, *, backend: Backe
         warnings.warn(f"{len(walker.joint_runs)} swing(s) of {', '.join(legs)} (the first of {model.leg_names[k0]} at "
                       f"t = {t0:.2f} s) left the reach along their planned foot path: they ran in joint space from "
                       f"lift-off to touch-down instead, clear of the surface", SpiderSymWarning, stacklevel=3)
-    return samples, Joints(out_T, out_q, statuses, walker.flights, walker.swings.sign, walker.swings.band,
+    return samples, Joints(out_T, out_q, statuses, walker.flights, walker.swings.sign, walker.swings.law,
                             sorted(walker.steps),
                             walker.pins)

@@ -103,9 +103,10 @@ def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):
     g, reach = boundary_excess(model, backend, leg, p_body, beta, n_body, sg, kinds=True)
     if np.isnan(g).any() or (reach & (g > -SEARCH)).any():  # (a stretched leg's boundary is singular: not followed)
         return None
-    if (np.abs(np.diff(np.maximum(g, -SEARCH))) > JUMP).any():  # (the reachable angles jump: another region)
+    acc = float(model.acceleration_limits_per_leg[leg].min())
+    eps = swing_band(g, t, acc)
+    if _jumps(np.maximum(g, -eps), t, acc):  # (the reachable angles jump: another region)
         return None
-    eps = swing_band(g, t, float(model.acceleration_limits_per_leg[leg].min()))
     c = float(soft_excess(g[-1:], eps)[0][0] - max(g[-1], 0.0))  # (lands where the body solver holds it)
     for corr in (c, 0.0):  # (without the landing correction where it would leave the reach: a landing step)
         law = (eps, *times, corr)
@@ -116,20 +117,31 @@ def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):
     return off, law, int(sg[0]), cand
 
 
+def _jumps(h: Array, t: Array, acceleration: float) -> bool:
+    """Whether the part ``h (m,)`` [rad] of a swing's boundary distance that moves its angle jumps between ticks ``t``:
+    a change of more than :data:`~spidersym.gait.swing_angle.JUMP`, or a second difference beyond what the
+    acceleration limit [rad/s^2] allows over the tick."""
+    if len(h) < 3:
+        return bool((np.abs(np.diff(h)) > JUMP).any())
+    dt = float(np.diff(t).max())
+    return bool((np.abs(np.diff(h)) > JUMP).any() or (np.abs(np.diff(h, 2)) > acceleration * dt**2 + 1e-9).any())
+
+
 @dataclass(frozen=True)
 class SwingCandidates:
     """Every IK candidate of every leg off its foothold at every tick: ``q (T, n, 8, 4)`` (tick, leg, candidate, joint),
     ``ok (T, n, 8)`` (reached and inside the limits) and the approach angles ``beta (T, n)`` [rad] they are at. Where
     a swing's planned angle is moved past its reachable boundary (:mod:`~spidersym.gait.swing_angle`), ``sign
-    (T, n)`` is its sign (+1/-1; 0 where the angle is the plan's), ``band (T, n, 4)`` the swing's law: half-width
-    [rad], start and landing times [s], landing correction [rad] (:func:`~spidersym.gait.swing_angle.offsets`). ``steps`` lists the ``(tick, leg)`` whose angle fell back to a nearest offset of
+    (T, n)`` is its sign (+1/-1; 0 where the angle is the plan's), ``law (T, n, 4)`` the swing's law: half-width
+    [rad], start and landing times [s], landing correction [rad] (:func:`~spidersym.gait.swing_angle.offsets`).
+    ``steps`` lists the ``(tick, leg)`` whose angle fell back to a nearest offset of
     :data:`~spidersym.gait.swing_angle.BETA_OFFSETS` instead (a step in the joints)."""
 
     q: Array
     ok: NDArray[np.bool_]
     beta: Array
     sign: NDArray[np.int8]
-    band: Array
+    law: Array
     steps: list[tuple[int, int]]
 
 
@@ -142,7 +154,7 @@ def swing_candidates(model: SpiderModel, backend: Backend, samples: PlanSamples)
     ok = np.zeros((T, n, 8), dtype=bool)
     beta = samples.swing_beta.copy()
     sign = np.zeros((T, n), dtype=np.int8)
-    band = np.full((T, n, 4), np.nan)
+    law_of = np.full((T, n, 4), np.nan)
     steps: list[tuple[int, int]] = []
     for leg in range(n):
         ti = np.flatnonzero(samples.phase[:, leg] >= Phase.RETURN.code)
@@ -165,11 +177,11 @@ def swing_candidates(model: SpiderModel, backend: Backend, samples: PlanSamples)
             off, law, sg, (qs[run], oks[run]) = moved
             beta[ti[run], leg] += off
             at = ti[run[off != 0.0]]  # (where the offset is 0 it is so at the stencil's shifts)
-            sign[at, leg], band[at, leg] = sg, law
+            sign[at, leg], law_of[at, leg] = sg, law
         bad = np.flatnonzero(~oks.any(axis=1))
         if len(bad):  # the rest: the nearest offset that reaches, tick by tick
             qs[bad], oks[bad] = branches(model, backend, leg, p_body[bad], beta[ti[bad], leg], n_body[bad])
             steps.extend((int(i), leg) for i in ti[bad])
             sign[ti[bad], leg] = 0
         q[ti, leg], ok[ti, leg] = qs, oks
-    return SwingCandidates(q, ok, beta, sign, band, steps)
+    return SwingCandidates(q, ok, beta, sign, law_of, steps)

@@ -39,7 +39,7 @@ JUMP = np.radians(3.0)
 _SHARE = 0.5
 #: The time [s] over which the landing correction is blended in before a swing lands (at most half the swing).
 _NARROWING = 0.2
-#: Bisections of the boundary before Newton's method takes over (from 1 deg: to 0.004 deg), and in all.
+#: Bisections of the boundary before Newton's method takes over (a 3 deg bracket to 0.012 deg), and in all.
 _COARSE, _BISECTIONS = 8, 42
 
 
@@ -97,6 +97,7 @@ def offsets(model: SpiderModel, backend: Backend, leg: int, p_body: Array, betas
 
 
 def _reached(model, backend, leg, p_body, betas, n_body) -> NDArray[np.bool_]:
+    """Whether any free-flight IK candidate reaches each item inside the limits."""
     return ik_candidates(model, backend, leg, p_body, betas, n_body)[1].any(axis=1)
 
 
@@ -131,10 +132,11 @@ def boundary_excess(model: SpiderModel, backend: Backend, leg: int, p_body: Arra
 
 def _boundary(model, backend, leg, p_body, betas, n_body, sign, a, b, ra) -> tuple[Array, NDArray[np.bool_]]:
     """The offsets along ``sign`` (from ``betas``) of the reachable boundary between ``a`` and ``b`` (``ra``: ``a`` is
-    reached; larger offsets are): bisected to 0.004 deg, then exact by Newton's method on the joint that reaches its
-    limit there (:func:`~spidersym.gait.held_angle.pinned_beta`); bisected to rounding where the boundary is no
-    joint's limit (the reach's: marked True)."""
-    def bisect(a, b, ra, times, rows=slice(None)):
+    reached; larger offsets are): bisected eight times, then exact by Newton's method on the joint that leaves its
+    limit there (:func:`~spidersym.gait.held_angle.pinned_beta`), the root checked (reached just past it, not just
+    before); bisected to rounding elsewhere (a boundary no joint's limit makes, the reach's, or a root that fails the
+    check: marked True)."""
+    def bisect(a, b, ra, times, rows=slice(None)):  # (a keeps the side ra is on, b the other)
         for _ in range(times):
             m = 0.5 * (a + b)
             same = _reached(model, backend, leg, p_body[rows], betas[rows] + sign[rows] * m, n_body[rows]) == ra
@@ -148,12 +150,22 @@ def _boundary(model, backend, leg, p_body, betas, n_body, sign, a, b, ra) -> tup
     rows = np.arange(len(r))
     cand = np.argmax(okr & ~oku, axis=1)
     q = qu[rows, cand]  # the candidate that leaves its limits, and by how much each joint is out
-    out = np.maximum(model.lower - q, q - model.upper)
-    joint = np.argmax(np.nan_to_num(out, nan=-np.inf), axis=1)
+    out = np.nan_to_num(np.maximum(model.lower - q, q - model.upper), nan=-np.inf)
+    joint = np.argmax(out, axis=1)
     limit = np.where(q[rows, joint] < model.lower[joint], model.lower[joint], model.upper[joint])
-    exact = sign * (pinned_beta(backend, leg, p_body, n_body, betas + sign * r, cand, joint, limit) - betas)
-    good = np.isfinite(exact) & np.isfinite(q).all(axis=1) & (exact >= np.minimum(r, u) - 1e-9) & (exact <= np.maximum(r, u) + 1e-9)
-    g = exact + 1e-12  # (on the reached side of the limit)
+    g = np.full(len(r), np.nan)
+    at = np.flatnonzero(out[rows, joint] > 0.0)  # (where a joint's limit is the boundary: Newton's method on it)
+    if len(at):
+        root = pinned_beta(backend, leg, p_body[at], n_body[at], (betas + sign * r)[at], cand[at], joint[at], limit[at])
+        g[at] = sign[at] * (root - betas[at]) + 1e-12  # (on the reached side of the limit)
+    lo, hi = np.minimum(r, u) - 1e-9, np.maximum(r, u) + 1e-9
+    good = np.isfinite(g) & (g >= lo) & (g <= hi)
+    if good.any():  # the boundary it is: reached just past it, not just before
+        sel = np.flatnonzero(good)
+        x = np.concatenate([g[sel] + 1e-9, g[sel] - 2e-9])
+        both = np.concatenate([sel, sel])
+        hit = _reached(model, backend, leg, p_body[both], betas[both] + sign[both] * x, n_body[both]).reshape(2, -1)
+        good[sel] = hit[0] & ~hit[1]
     rest = np.flatnonzero(~good)
     if len(rest):
         a2, b2 = bisect(a[rest], b[rest], ra[rest], _BISECTIONS - _COARSE, rest)

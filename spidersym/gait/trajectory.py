@@ -89,7 +89,7 @@ class Trajectory:
             under gravity alone (``None`` for a run read back: its folder keeps the dynamic figures).
         angle_steps: (T, n) where a leg's joints step instead of following a time law (a swing's approach angle
             fallen back to the nearest reachable one, a detach's extra angle: their rates there are the plan's), from
-            the walk's solve (``None`` for a run read back).
+            the walk's solve (``None`` for a run read back); a swing's switch to another IK branch is not counted.
     """
 
     t: Array

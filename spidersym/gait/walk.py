@@ -235,7 +235,7 @@ def _run(model, plan: GaitPlan, step: float, backend, progress):
     jets = PlanJets(plan, samples)
     approach = _approach(backend, joints.T_world_body, joints.q, samples.normal)
     rates = joint_rates(model, backend, plan, jets, joints.q, joints.T_world_body, approach, joints.flights,
-                        (joints.swing_sign, joints.swing_band), joints.pins)
+                        (joints.swing_sign, joints.swing_law), joints.pins)
     return plan, samples, joints, rates, jets, approach
 
 
@@ -301,9 +301,10 @@ def _angle_steps(model: SpiderModel, t, joints, rates: JointRates) -> NDArray[np
         steps[i, k] = True
     if steps.any():
         i0, k0 = np.argwhere(steps)[0]
-        warnings.warn(f"at {int(steps.sum())} tick(s) a leg's approach angle fell back to the nearest reachable one, a step "
-                      f"in its joints (the first of {model.leg_names[k0]} at t = {t[i0]:.2f} s): its joint rates there "
-                      f"are the plan's (Trajectory.angle_steps)", SpiderSymWarning, stacklevel=4)
+        warnings.warn(f"at {int(steps.any(axis=1).sum())} tick(s) a leg's joints step instead of following a time law (an "
+                      f"approach angle fallen back to the nearest reachable one, or a detach's extra angle; the first of "
+                      f"{model.leg_names[k0]} at t = {t[i0]:.2f} s): their rates there are the plan's "
+                      f"(Trajectory.angle_steps)", SpiderSymWarning, stacklevel=4)
     return steps
 
 

@@ -96,8 +96,8 @@ class RatesSummary(_Part):
     share of a limit (``max_share``: at most 1 where every joint is within its limits), and how much the slots'
     parts were stretched for them (``stretch``: ``transition`` (the detach), ``swing``; 1 where not); the dynamic
     and static smallest load factors (with and without the motion's inertial loads) and their difference; the
-    ticks where a leg's joints step instead (``angle_steps``: :attr:`~spidersym.gait.Trajectory.angle_steps`, 0 on
-    a run read back)."""
+    ticks where a leg's joints step instead (``angle_steps``: :attr:`~spidersym.gait.Trajectory.angle_steps`, ``None``
+    on a run read back)."""
 
     peak_rate_rad_s: dict[str, PeakRate]
     peak_acceleration_rad_s2: dict[str, PeakRate]
@@ -107,7 +107,7 @@ class RatesSummary(_Part):
     dynamic_min_load_factor: float | None
     static_min_load_factor: float | None
     dynamic_minus_static: float | None
-    angle_steps: int = 0
+    angle_steps: int | None = None
 
 
 @dataclass(frozen=True)

@@ -143,7 +143,7 @@ def _rates(traj: Trajectory) -> RatesSummary | None:
     static = None if traj.static_load_factor is None else _finite(float(traj.static_load_factor.min()))
     return RatesSummary(rate, acc, share, share <= 1.0, {"transition": traj.stretch.transition, "swing": traj.stretch.swing},
                         dyn, static, None if dyn is None or static is None else dyn - static,
-                        0 if traj.angle_steps is None else int(traj.angle_steps.any(axis=1).sum()))
+                        None if traj.angle_steps is None else int(traj.angle_steps.any(axis=1).sum()))
 
 
 def _posture(traj: Trajectory) -> PostureSummary:
