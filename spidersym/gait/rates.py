@@ -158,9 +158,10 @@ def joint_rates(model: SpiderModel, backend: Backend, plan: GaitPlan, jets: Plan
         nb = np.einsum("ktji,ktj->kti", R, nw)
         if swing is not None:
             rough[rows, k] = _moved_angles(model, backend, k, swing[0][rows, k], swing[1][rows, k], ~touching & ~descending,
-                                           s.t[rows], pb, nb, bw)
+                                           s.t[rows], pb, nb, bw, _used(kind))
         if detaching.any() and pins:
-            rough[rows, k] |= _pinned_ramps(backend, k, pins, s.phase[:, k], rows, pb, nb, bw, ramp, start, p.detach_beta)
+            rough[rows, k] |= _pinned_ramps(backend, k, pins, s.phase[:, k], rows, pb, nb, bw, ramp, start, p.detach_beta,
+                                            _used(kind))
         dp, ddp = jets.derive(pb, kind)
         dn, ddn = jets.derive(nb, kind)
         db, ddb = jets.derive(bw, kind)
@@ -170,7 +171,13 @@ def joint_rates(model: SpiderModel, backend: Backend, plan: GaitPlan, jets: Plan
     return JointRates(qd, qdd, off_plan, rough)
 
 
-def _moved_angles(model, backend, k, sign, law, off, t, pb, nb, bw) -> NDArray[np.bool_]:
+def _used(kind: NDArray[np.int64]) -> NDArray[np.bool_]:
+    """``(5, m)`` the shifts each stencil ``kind (m,)`` reads: central 1..3, forward 2..4, backward 0..2."""
+    a = np.arange(len(OFFSETS))[:, None]
+    return np.where(kind == 0, (a >= 1) & (a <= 3), np.where(kind > 0, a >= 2, a <= 2))
+
+
+def _moved_angles(model, backend, k, sign, law, off, t, pb, nb, bw, used) -> NDArray[np.bool_]:
     """``bw (5, m)`` of leg ``k``'s swing angles moved past their reach (``sign != 0``, ``off``: the leg off its
     foothold, outside a descent) at every shift of the stencil, in one call
     (:func:`~spidersym.gait.swing_angle.offsets`). Where a shift's change is no smooth motion's (NaN, or more than
@@ -183,7 +190,7 @@ def _moved_angles(model, backend, k, sign, law, off, t, pb, nb, bw) -> NDArray[n
     idx = np.tile(rows, shifts)
     a = np.repeat(np.arange(shifts), len(rows))
     p, b = pb[a, idx], bw[a, idx]
-    valid = np.isfinite(b) & np.isfinite(p).all(axis=1)  # (the shifts outside the phase are not used)
+    valid = used[a, idx] & np.isfinite(b) & np.isfinite(p).all(axis=1)  # (the shifts the stencil reads)
     o = np.full(len(idx), np.nan)
     o[valid] = offsets(model, backend, k, p[valid], b[valid], nb[a, idx][valid], sign[idx][valid], law[idx][valid],
                        t[idx][valid] + OFFSETS[a][valid] * STEP)
@@ -196,7 +203,7 @@ def _moved_angles(model, backend, k, sign, law, off, t, pb, nb, bw) -> NDArray[n
     return rough
 
 
-def _pinned_ramps(backend, k, pins, phase, rows, pb, nb, bw, ramp, start, detach_beta) -> NDArray[np.bool_]:
+def _pinned_ramps(backend, k, pins, phase, rows, pb, nb, bw, ramp, start, detach_beta, used) -> NDArray[np.bool_]:
     """``bw (5, m)`` of leg ``k``'s pinned detaches (up to each pin's ``until``) at every shift, in one call: ``B +
     (detach_beta - B) ramp``, ``B`` the angle holding the joint at its limit
     (:func:`~spidersym.gait.held_angle.pinned_beta`). Where that angle is lost at a shift, the plain ramp at every
@@ -211,12 +218,15 @@ def _pinned_ramps(backend, k, pins, phase, rows, pb, nb, bw, ramp, start, detach
     pin = [pins[(k, i)] for i, _ in sel]
     shifts = len(OFFSETS)
     idx, a = np.tile(items, shifts), np.repeat(np.arange(shifts), len(items))
-    held = pinned_beta(backend, k, pb[a, idx], nb[a, idx], start[idx], np.tile([p.candidate for p in pin], shifts),
-                       np.tile([p.joint for p in pin], shifts), np.tile([p.limit for p in pin], shifts))
+    read = used[a, idx]  # (the shifts the stencil reads)
+    held = np.full(len(idx), np.nan)
+    held[read] = pinned_beta(backend, k, pb[a, idx][read], nb[a, idx][read], start[idx][read],
+                             np.tile([p.candidate for p in pin], shifts)[read], np.tile([p.joint for p in pin], shifts)[read],
+                             np.tile([p.limit for p in pin], shifts)[read])
     held = held.reshape(shifts, len(items))
-    whole = np.isfinite(held).all(axis=0)  # (an item held at every shift, or at none)
+    whole = (np.isfinite(held) | ~read.reshape(shifts, len(items))).all(axis=0)  # (held at every shift read, or none)
     ramped = held + (detach_beta - held) * ramp[:, items]
-    bw[:, items] = np.where(whole, ramped, bw[:, items])
+    bw[:, items] = np.where(whole & np.isfinite(held), ramped, bw[:, items])
     rough[items[~whole]] = True
     return rough
 
