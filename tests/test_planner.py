@@ -15,6 +15,7 @@ from spidersym.gait import GaitParams, simulate
 from spidersym.gait.contact_plan import Checker, PlanningError, plan_contacts
 from spidersym.gait.contact_plan.check import CLEARANCE
 from spidersym.gait.run_plan import run_plan
+from spidersym.pose import angle_difference
 from spidersym.surfaces import Terrain
 
 MODEL = SpiderModel.default()
@@ -47,6 +48,13 @@ def test_a_corner_the_tetrapod_cannot_cross_is_walked_as_a_free_gait(corner_run)
     assert traj.stretch.stretched
     assert (np.abs(traj.qd) <= MODEL.velocity_limits_per_leg * (1 + 1e-9)).all()
     assert (np.abs(traj.qdd) <= MODEL.acceleration_limits_per_leg * (1 + 1e-9)).all()
+    # and the joints themselves move within those rates from tick to tick (no step onto another IK branch), but
+    # where the walk says they step (Trajectory.angle_steps)
+    dt = traj.t[1] - traj.t[0]
+    move = np.abs(angle_difference(traj.q[1:], traj.q[:-1]))
+    fast = (move > 1.5 * MODEL.velocity_limits_per_leg * dt).any(axis=2)
+    assert not (fast & ~traj.angle_steps[1:]).any()
+    assert traj.angle_steps.sum() <= 0.002 * traj.angle_steps.size
 
 
 def test_a_convex_drop_the_tetrapod_cannot_pass_is_walked_as_a_free_gait():

@@ -32,7 +32,7 @@ from .params import GaitParams
 from .plan import GaitError, GaitPlan, PlanSamples
 from .schedule import Phase
 from .swing import branches, follow_branches, swing_candidates, true_runs
-from .swing_angle import offsets
+from .swing_angle import ik_candidates, offsets
 
 __all__ = ["run_plan", "Joints"]
 
@@ -231,10 +231,17 @@ class _Walker:
         for k in legs:
             if (i, k) in self.run_end:  # a run starts: follow its nearest branches from the lift-off joints
                 b = self.run_end[(i, k)]
-                run = follow_branches(self.swing_q[i : b + 1, k], self.swing_ok[i : b + 1, k], previous[k])
+                jumps: list[int] = []
+                run = follow_branches(self.swing_q[i : b + 1, k], self.swing_ok[i : b + 1, k], previous[k], jumps)
                 self.jointwise.discard(k)
-                if np.isnan(run).any():
-                    run = self._joint_run(i, b, k, previous[k], run)
+                if np.isnan(run).any() or jumps:  # (out of reach, or onto another IK branch: in joint space)
+                    cut = run.copy()
+                    cut[jumps[0] if jumps else len(cut):] = np.nan
+                    flown = self._joint_run(i, b, k, previous[k], cut)
+                    if jumps and np.isnan(flown).any():  # (no flight either: the branches' steps, said)
+                        self.steps.update((i + x, k) for x in jumps)
+                        flown = run
+                    run = flown
                 self.resolved[k] = (i, run)
                 self.dirty.discard(k)
             if not planned and k not in self.jointwise:
@@ -247,7 +254,7 @@ class _Walker:
             Q[k] = qk
 
     def _joint_run(self, i: int, b: int, k: int, start: Array, run: Array) -> Array:
-        """A swing run ``i..b`` whose planned foot path leaves the reach: its flight in joint space
+        """A swing run ``i..b`` whose planned foot path leaves the reach (or its IK branch): its flight in joint space
         (:func:`~spidersym.gait.joint_swing.joint_swing`) to the touch-down joints nearest ``start``; the part on
         the surface (preload, drag) as planned."""
         s = self.s
@@ -273,7 +280,9 @@ class _Walker:
         out[:m] = flight
         self.steps -= {(x, k) for x in range(i, i + m)}  # (the flight, in joint space: no angle)
         if m < len(out):  # on the surface: its branches from the touch-down joints
-            out[m:] = follow_branches(self.swing_q[land : b + 1, k], self.swing_ok[land : b + 1, k], end)
+            jumps: list[int] = []
+            out[m:] = follow_branches(self.swing_q[land : b + 1, k], self.swing_ok[land : b + 1, k], end, jumps)
+            self.steps.update((land + x, k) for x in jumps)
         self.jointwise.add(k)
         self.joint_runs.append((float(s.t[i]), k))
         return out
@@ -294,9 +303,10 @@ class _Walker:
             T = s.body[ticks]
             p_body = np.einsum("tji,tj->ti", T[:, :3, :3], pts - T[:, :3, 3])
             n_body = np.einsum("tji,j->ti", T[:, :3, :3], normal)
-            q, ok = branches(self.model, self.backend, k, p_body, np.full(n_down, beta), n_body)
-            down = follow_branches(q[::-1], ok[::-1], end)[::-1]
-            if not np.isnan(down).any():
+            q, ok = ik_candidates(self.model, self.backend, k, p_body, np.full(n_down, beta), n_body)
+            jumps: list[int] = []
+            down = follow_branches(q[::-1], ok[::-1], end, jumps)[::-1]
+            if not np.isnan(down).any() and not jumps:  # (at the landing angle on one branch; else all in joint space)
                 head = joint_swing(self.model, self.backend, self.plan.surface, k, s.body[i : i + m - n_down], start, down[0],
                                    t[i - 1 : i + m - n_down + 1])
                 if head is not None:
@@ -317,11 +327,11 @@ class _Walker:
         sign = self.swings.sign[i, k : k + 1]
         if sign[0]:  # (the plan's angle moved past the reachable ones, for the body where it is)
             law = self.swings.law[i, k][None]
-            moved = offsets(self.model, self.backend, k, p_body, beta, n_body, sign, law, s.t[i : i + 1])
-            if not np.isfinite(moved[0]):  # (not reachable along its sign here: the nearest angle, a step)
-                self.steps.add((i, k))
-            beta = beta + np.nan_to_num(moved)
-        q, ok = branches(self.model, self.backend, k, p_body, beta, n_body)
+            beta = beta + np.nan_to_num(offsets(self.model, self.backend, k, p_body, beta, n_body, sign, law, s.t[i : i + 1]))
+        q, ok = ik_candidates(self.model, self.backend, k, p_body, beta, n_body)
+        if not ok.any():  # (not reachable here: the nearest angle that is, a step)
+            self.steps.add((i, k))
+            q, ok = branches(self.model, self.backend, k, p_body, beta, n_body)
         return follow_branches(q, ok, previous[k])[0]
 
 
@@ -352,8 +362,9 @@ def run_plan(model: SpiderModel, plan: GaitPlan, times: Array, *, backend: Backe
         t0, k0 = walker.joint_runs[0]
         legs = sorted({model.leg_names[k] for _, k in walker.joint_runs})
         warnings.warn(f"{len(walker.joint_runs)} swing(s) of {', '.join(legs)} (the first of {model.leg_names[k0]} at "
-                      f"t = {t0:.2f} s) left the reach along their planned foot path: they ran in joint space from "
-                      f"lift-off to touch-down instead, clear of the surface", SpiderSymWarning, stacklevel=3)
+                      f"t = {t0:.2f} s) left the reach along their planned foot path, or its IK branch (a step onto "
+                      f"another): they ran in joint space from lift-off to touch-down instead, clear of the surface",
+                      SpiderSymWarning, stacklevel=3)
     return samples, Joints(out_T, out_q, statuses, walker.flights, walker.swings.sign, walker.swings.law,
                             sorted(walker.steps),
                             walker.pins)

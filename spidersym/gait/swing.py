@@ -27,6 +27,8 @@ __all__ = ["SwingCandidates", "branches", "follow_branches", "swing_candidates",
 
 Array = NDArray[np.float64]
 TWO_PI = 2.0 * np.pi
+#: Two IK candidates within this of each other [rad] at a tick are where a swing moves from one to the other smoothly.
+BRANCH_GAP = 0.02
 
 
 def true_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -55,25 +57,20 @@ def branches(model: SpiderModel, backend: Backend, leg: int, p_body: Array, beta
     return q, ok
 
 
-def follow_branches(cand: Array, ok: NDArray[np.bool_], start: Array) -> Array:
+def follow_branches(cand: Array, ok: NDArray[np.bool_], start: Array, jumps: list[int] | None = None) -> Array:
     """The joints of a swing run along its nearest IK candidates: at each tick the valid candidate closest (largest
     joint difference, wrapped) to the previous tick's choice, the first tick's closest to ``start``.
     ``cand (n, c, 4)`` (tick, candidate, joint), ``ok (n, c)`` -> ``(n, 4)``, NaN from the first tick without a
-    valid candidate on."""
+    valid candidate on. ``jumps`` collects the ticks where the choice moves to another candidate that is not where
+    the last one is (a step: the last one left the limits or the reach there, more than :data:`BRANCH_GAP` away)."""
     n, width = cand.shape[:2]
     out = np.full((n, 4), np.nan)
-
-    def gap(a, b):  # the largest joint difference, wrapped: min(|d|, 2 pi - |d|) where no |d| exceeds 2 pi
-        d = np.abs(a - b)
-        if d.size and np.maximum.reduce(d, axis=None) > TWO_PI:
-            return np.abs(angle_difference(a, b)).max(axis=-1)
-        return np.maximum.reduce(np.minimum(d, TWO_PI - d), axis=-1)
-
-    first = gap(cand[0], start).tolist()  # (c,)
-    steps = gap(cand[1:, :, None, :], cand[:-1, None, :, :]).tolist()  # (n - 1, c, c): [t][i][j], i at t + 1
+    first = _gap(cand[0], start).tolist()  # (c,)
+    steps = _gap(cand[1:, :, None, :], cand[:-1, None, :, :]).tolist()  # (n - 1, c, c): [t][i][j], i at t + 1
+    here = _gap(cand[:, :, None, :], cand[:, None, :, :]).tolist()  # (n, c, c): the candidates' gaps at each tick
     valid = ok.tolist()
     choice: list[int] = []
-    dist = first
+    dist, last = first, BRANCH_GAP
     for t in range(n):
         if t:
             j = choice[-1]
@@ -84,10 +81,29 @@ def follow_branches(cand: Array, ok: NDArray[np.bool_], start: Array) -> Array:
                 best = b
         if best < 0:
             break
+        if jumps is not None and t and best != choice[-1] and _jumps_to(here[t][best][choice[-1]], dist[best], last):
+            jumps.append(t)
+        last = dist[best]
         choice.append(best)
     m = len(choice)
     out[:m] = cand[np.arange(m), choice]
     return out
+
+
+def _jumps_to(apart: float, moved: float, last: float) -> bool:
+    """Whether moving to another candidate ``apart`` [rad] from the last one at this tick (NaN where the last one is
+    gone: then by how far the joints ``moved`` against the ``last`` tick's move) is a step."""
+    if apart == apart:  # (not NaN)
+        return apart > BRANCH_GAP
+    return moved > 2.0 * last + BRANCH_GAP
+
+
+def _gap(a: Array, b: Array) -> Array:
+    """The largest joint difference, wrapped: ``min(|d|, 2 pi - |d|)`` where no ``|d|`` exceeds 2 pi."""
+    d = np.abs(a - b)
+    if d.size and np.maximum.reduce(d, axis=None) > TWO_PI:
+        return np.abs(angle_difference(a, b)).max(axis=-1)
+    return np.maximum.reduce(np.minimum(d, TWO_PI - d), axis=-1)
 
 
 def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):

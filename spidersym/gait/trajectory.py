@@ -88,8 +88,9 @@ class Trajectory:
             ``other_load_factor`` are the dynamic ones; static_load_factor: (T,) the first distribution's load factor
             under gravity alone (``None`` for a run read back: its folder keeps the dynamic figures).
         angle_steps: (T, n) where a leg's joints step instead of following a time law (a swing's approach angle
-            fallen back to the nearest reachable one, a detach's extra angle: their rates there are the plan's), from
-            the walk's solve (``None`` for a run read back); a swing's switch to another IK branch is not counted.
+            fallen back to the nearest reachable one, a detach's extra angle, a step onto another IK branch no
+            joint-space flight replaced: their rates there are the plan's), from the walk's solve (``None`` for a run
+            read back).
     """
 
     t: Array

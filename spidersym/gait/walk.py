@@ -301,10 +301,10 @@ def _angle_steps(model: SpiderModel, t, joints, rates: JointRates) -> NDArray[np
         steps[i, k] = True
     if steps.any():
         i0, k0 = np.argwhere(steps)[0]
-        warnings.warn(f"at {int(steps.any(axis=1).sum())} tick(s) a leg's joints step instead of following a time law (an "
-                      f"approach angle fallen back to the nearest reachable one, or a detach's extra angle; the first of "
-                      f"{model.leg_names[k0]} at t = {t[i0]:.2f} s): their rates there are the plan's "
-                      f"(Trajectory.angle_steps)", SpiderSymWarning, stacklevel=4)
+        warnings.warn(f"at {int(steps.any(axis=1).sum())} tick(s) a leg's joints step instead of following a time law "
+                      f"(an approach angle fallen back to the nearest reachable one, a detach's extra angle, or a step onto "
+                      f"another IK branch; the first of {model.leg_names[k0]} at t = {t[i0]:.2f} s): their rates there "
+                      f"are the plan's (Trajectory.angle_steps)", SpiderSymWarning, stacklevel=4)
     return steps
 
 
