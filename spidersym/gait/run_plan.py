@@ -41,7 +41,7 @@ Array = NDArray[np.float64]
 #: Extra approach angle [rad] tried, in turn, for a detaching leg whose ramp would leave its limits.
 _DETACH_EXTRA = np.radians([0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0])
 #: The phases' codes, as plain ints for the per-tick loop.
-_SUPPORT, _DETACH, _RETURN = Phase.SUPPORT.code, Phase.DETACH.code, Phase.RETURN.code
+_SUPPORT, _DETACH, _RETURN, _ATTACH = Phase.SUPPORT.code, Phase.DETACH.code, Phase.RETURN.code, Phase.ATTACH.code
 
 
 @dataclass
@@ -80,7 +80,8 @@ class _Walker:
         self.terms, self.limits = tracker_terms(plan.params)
         self.workspace = QPWorkspace()
         self.swings = swing_candidates(model, backend, samples)
-        self.steps: set[tuple[int, int]] = set(self.swings.steps)  # (tick, leg) whose approach angle stepped
+        self.fallback = frozenset(self.swings.steps)  # (tick, leg) whose swing angle falls back tick by tick
+        self.steps: set[tuple[int, int]] = set(self.fallback)  # (tick, leg) whose joints step
         self.swing_q, self.swing_ok = self.swings.q, self.swings.ok
         self.tracker: BodyPoseTracker | None = None
         self.key = None
@@ -234,11 +235,12 @@ class _Walker:
                 jumps: list[int] = []
                 run = follow_branches(self.swing_q[i : b + 1, k], self.swing_ok[i : b + 1, k], previous[k], jumps)
                 self.jointwise.discard(k)
-                if np.isnan(run).any() or jumps:  # (out of reach, or onto another IK branch: in joint space)
-                    cut = run.copy()
-                    cut[jumps[0] if jumps else len(cut):] = np.nan
+                stepped = [x for x in range(b + 1 - i) if (i + x, k) in self.fallback and s.phase[i + x, k] <= _ATTACH]
+                if np.isnan(run).any() or jumps or stepped:  # (out of reach, onto another IK branch, or its angle
+                    cut = run.copy()  # falling back tick by tick in the air: in joint space)
+                    cut[min(jumps[:1] + stepped[:1], default=len(cut)):] = np.nan
                     flown = self._joint_run(i, b, k, previous[k], cut)
-                    if jumps and np.isnan(flown).any():  # (no flight either: the branches' steps, said)
+                    if (jumps or stepped) and np.isnan(flown).any():  # (no flight either: the steps, said)
                         self.steps.update((i + x, k) for x in jumps)
                         flown = run
                     run = flown
