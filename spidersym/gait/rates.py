@@ -243,15 +243,8 @@ def _detach_first(phase: NDArray[np.int64]) -> NDArray[np.int64]:
 
 def _detach_start(phase: NDArray[np.int64], beta: Array) -> Array:
     """For each tick of a detach, the approach angle at its first tick (NaN elsewhere)."""
-    out = np.full(len(phase), np.nan)
-    det = phase == Phase.DETACH.code
-    starts = np.flatnonzero(det & ~np.concatenate([[False], det[:-1]]))
-    for i in starts.tolist():
-        j = i
-        while j < len(phase) and det[j]:
-            j += 1
-        out[i:j] = beta[i]
-    return out
+    first = _detach_first(phase)
+    return np.where(first >= 0, beta[np.maximum(first, 0)], np.nan)
 
 
 def _leg(model, backend, k, q, pb, nb, dp, ddp, dn, ddn, db, ddb, support):

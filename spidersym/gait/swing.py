@@ -67,7 +67,7 @@ def follow_branches(cand: Array, ok: NDArray[np.bool_], start: Array, jumps: lis
     out = np.full((n, 4), np.nan)
     first = _gap(cand[0], start).tolist()  # (c,)
     steps = _gap(cand[1:, :, None, :], cand[:-1, None, :, :]).tolist()  # (n - 1, c, c): [t][i][j], i at t + 1
-    here = _gap(cand[:, :, None, :], cand[:, None, :, :]).tolist()  # (n, c, c): the candidates' gaps at each tick
+    here = _gap(cand[:, :, None, :], cand[:, None, :, :]).tolist() if jumps is not None else None  # (n, c, c): at each tick
     valid = ok.tolist()
     choice: list[int] = []
     dist, last = first, BRANCH_GAP
