@@ -131,18 +131,30 @@ static void add_active(double *J, double *R, double *dv, int nv, int q) {
 /* The dual active-set QP: minimise 1/2 |x|^2 - d^T x subject to C[:, j]^T x = b_j (j < meq) and >= b_j (the rest),
  * C column-major nv x nc with unit columns. Returns OK with x, or SPIDERSYM_EINFEASIBLE. */
 static int qp_identity(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *x,
-                       double *work, int *active, int *n_active) {
+                       double *work, int *active, int *n_active, const int *start, int n_start) {
   double *J = work, *R = J + (long)nv * nv, *dv = R + (long)nv * nv, *z = dv + nv, *r = z + nv, *u = r + nv;
   double *sgn = u + nv, *done = sgn + nc;
   int q = 0, next_eq = 0, i, j, it, max_it = 10 * (nc + nv) + 100;
   const double tol = 1e-11;
+  for (i = 0; i < n_start; ++i) u[i] = dv[i]; /* (a dual start's multipliers, left by qp_guess where dv is) */
   for (i = 0; i < nv; ++i) {
-    x[i] = d[i];
+    if (!start) x[i] = d[i];
     for (j = 0; j < nv; ++j) J[i + nv * j] = i == j ? 1.0 : 0.0;
   }
   for (j = 0; j < nc; ++j) {
     sgn[j] = 1.0;
     done[j] = 0.0; /* 1 for active constraints and for equalities met without being independent */
+  }
+  if (start) { /* a dual start: x the optimum with the rows start[0..n) held, their multipliers u (qp_guess) */
+    for (i = 0; i < n_start; ++i) {
+      int k;
+      for (k = 0; k < nv; ++k) dv[k] = dot_col(J, nv, k, C + (long)nv * start[i]);
+      add_active(J, R, dv, nv, q);
+      active[q++] = start[i];
+      done[start[i]] = 1.0;
+    }
+    for (j = 0; j < meq; ++j) done[j] = 1.0; /* (the equalities not held are met: qp_guess checked them) */
+    next_eq = meq;
   }
   for (it = 0; it < max_it; ++it) {
     int p = -1;
@@ -239,16 +251,17 @@ static void polish(int nv, int m, const double *C, const double *b, double *x, d
     for (i = 0; i < m; ++i) x[k] += A[i + 6L * k] * y[i];
 }
 
-/* The warm start: x, the optimum of the QP with the guessed active set guess[0..q) held as equalities, where it is the
- * QP's optimum -- every constraint met and every held row active to the dual method's tolerance, every multiplier of a
- * held inequality >= 0 -- and
- * so the point the dual method reaches from any start (the QP is strictly convex). The normal equations of the held rows
- * by Cholesky, then one step of refinement. Returns 1 with x, else 0 (x then unspecified). */
+/* The warm start: x, the optimum of the QP with the guessed active set guess[0..q) held as equalities, and its
+ * multipliers (at work + 2 nv^2). Returns 1 where it is the QP's optimum -- every constraint met and every held row
+ * active to the dual method's tolerance, every multiplier of a held inequality >= 0 -- and so the point the dual
+ * method reaches from any start (the QP is strictly convex); 2 where it is a start of the dual method (held rows
+ * active, multipliers >= 0, the equalities met) that some inequality violates; else 0 (x then unspecified). The normal
+ * equations of the held rows by Cholesky, then one step of refinement. */
 static int qp_guess(int nv, int nc, int meq, const double *C, const double *b, const double *d, const int *guess, int q,
                     double *x, double *work) {
   double *M = work, *lam = work + 2L * nv * nv, *res = lam + nv, *del = res + nv, xnorm = 0.0;
   const double tol = 1e-11;
-  int i, j, k, pass;
+  int i, j, k, pass, violated = 0;
   if (q < 1 || q > nv) return 0;
   for (i = 0; i < q; ++i)
     if (guess[i] < 0 || guess[i] >= nc) return 0;
@@ -290,9 +303,12 @@ static int qp_guess(int nv, int nc, int meq, const double *C, const double *b, c
   }
   for (j = 0; j < nc; ++j) {
     double s = dot_col(C, nv, j, x) - b[j];
-    if (!((j < meq ? fabs(s) : -s) <= tol * fmax(1.0, xnorm))) return 0; /* (NaN fails too) */
+    if (!((j < meq ? fabs(s) : -s) <= tol * fmax(1.0, xnorm))) {
+      if (j < meq || !(s == s)) return 0; /* (an equality not met, or NaN) */
+      violated = 1;
+    }
   }
-  return 1;
+  return violated ? 2 : 1;
 }
 
 static int qp_check(int nv, int nc, int meq, const double *C, const double *b, const double *d, const double *work,
@@ -317,10 +333,11 @@ static int qp_solve(int nv, int nc, int meq, const double *C, const double *b, c
                     int *active) {
   double *A = work + qp_work_size(nv, nc) + nv;
   int *set = (int *)(work + qp_work_size(nv, nc)), rc, q = 0, i;
-  if (active && qp_guess(nv, nc, meq, C, b, d, active + 2, active[0], x, work)) {
+  int guess = active ? qp_guess(nv, nc, meq, C, b, d, active + 2, active[0], x, work) : 0;
+  if (guess == 1) {
     active[1] = 1;
-  } else {
-    rc = qp_identity(nv, nc, meq, C, b, d, x, work, set, &q);
+  } else { /* the dual method, from the guess where it is a dual start (2), else from the unconstrained minimum */
+    rc = qp_identity(nv, nc, meq, C, b, d, x, work, set, &q, guess == 2 ? active + 2 : NULL, guess == 2 ? active[0] : 0);
     if (active) {
       active[0] = rc == SPIDERSYM_OK ? q : 0;
       active[1] = 0;

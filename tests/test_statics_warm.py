@@ -59,6 +59,35 @@ def test_qp_warm_start_equals_the_cold_start(model, cbackend, rng):
     assert 0 < accepted_random < feasible  # (the random guesses are sometimes the optimum's, mostly reach the fallback)
 
 
+def test_a_guess_that_a_new_row_violates_starts_the_dual_method(model, cbackend, rng):
+    """The optimum's active set of a QP, then the same QP with one more row that the optimum violates (a cone's cut):
+    the guess is no longer the optimum (not ``warm``) but the dual method starts from it; the answer is the cold one
+    (1e-9) and a KKT point, on C and on the NumPy twin alike, and infeasibility is still found."""
+    twin = NumpyBackend(model)
+    started = infeasible = 0
+    for i in range(200):
+        C, b, meq, d = random_qp(rng)
+        x, active, _ = accelerators(cbackend).qp_identity_warm(C, b, d, meq, [])
+        if x is None or not active:
+            continue
+        row = rng.normal(size=C.shape[1])
+        row /= np.linalg.norm(row)
+        C2 = np.vstack([C, row])
+        b2 = np.append(b, row @ x + (rng.uniform(0.1, 1.0) if i % 5 else 1e3))  # (x violates it; 1e3 may be infeasible)
+        cold = accelerators(cbackend).qp_identity(C2, b2, d, meq)
+        for backend in (cbackend, twin):
+            x2, active2, warm = accelerators(backend).qp_identity_warm(C2, b2, d, meq, active)
+            assert not warm
+            if cold is None:
+                assert x2 is None and active2 == []
+                continue
+            np.testing.assert_allclose(x2, cold, atol=1e-9 * max(1.0, np.abs(cold).max()))
+            kkt_check(C2, b2, d, meq, x2)
+        started += cold is not None
+        infeasible += cold is None
+    assert started > 50 and infeasible > 0
+
+
 def test_qp_warm_start_bad_guesses(model, cbackend):
     """A guess with a row out of range or repeated falls back to the cold start; one longer than nv is an error."""
     C = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -231,7 +260,9 @@ def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
         again = accelerators(cbackend).qp_cone_batch(prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, c_warm, c_dirs)
         ref2 = cone_refined(lambda C, b, d_, meq, guess: accelerators(cbackend).qp_identity_warm(C, b, d_, meq, guess)[:2],
                             prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, ref_warm, ref_dirs)
-        assert np.array_equal(again.rounds, ref2.rounds) and sorted(c_warm) == sorted(ref_warm)
+        assert np.array_equal(again.rounds, ref2.rounds)
+        # (two cuts of one cone whose directions agree to rounding may swap places in a degenerate optimum's set)
+        assert len(set(c_warm) ^ set(ref_warm)) <= 2 and len(c_warm) == len(ref_warm)
         np.testing.assert_allclose(again.x[again.ok], ref2.x[ref2.ok], atol=1e-10)
         done += 1
         if done == 20:

@@ -39,14 +39,36 @@ def _drop(J: Array, R: Array, u: list, active: list, q: int, k: int) -> None:
         _rotate(J, j, j + 1, c, s)
 
 
-def _solve(C: Array, b: Array, d: Array, meq: int) -> tuple[Array | None, list[int]]:
+def _add(J: Array, R: Array, dv: Array, q: int) -> None:
+    """The row of ``dv = J^T n`` joins the ``q`` active ones (the C's ``add_active``; ``dv`` is changed)."""
+    nv = len(dv)
+    for i in range(nv - 1, q, -1):
+        c, s = _givens(dv[i - 1], dv[i])
+        dv[i - 1], dv[i] = c * dv[i - 1] + s * dv[i], 0.0
+        _rotate(J, i - 1, i, c, s)
+    R[:, q] = 0.0
+    R[: q + 1, q] = dv[: q + 1]
+
+
+def _solve(C: Array, b: Array, d: Array, meq: int, start: tuple[list[int], Array, Array] | None = None
+           ) -> tuple[Array | None, list[int]]:
+    """The dual method from the unconstrained minimum, or from ``start = (held rows, their optimum x, multipliers)``
+    (a dual start of :func:`_guess`: the C's ``qp_identity`` with a start)."""
     nc, nv = C.shape
-    x = d.astype(np.float64).copy()
+    x = d.astype(np.float64).copy() if start is None else start[1].copy()
     J, R = np.eye(nv), np.zeros((nv, nv))
     sgn, done = np.ones(nc), np.zeros(nc, dtype=bool)
     active: list[int] = []
     u: list[float] = []
     next_eq = 0
+    if start is not None:  # the held rows join in order, their multipliers the start's
+        for p in start[0]:
+            _add(J, R, J.T @ C[p], len(active))
+            active.append(p)
+            done[p] = True
+        u = [float(v) for v in start[2]]
+        done[:meq] = True  # (the equalities not held are met: _guess checked them)
+        next_eq = meq
     for _ in range(10 * (nc + nv) + 100):
         q = len(active)
         xnorm = float(np.abs(x).max())
@@ -91,12 +113,7 @@ def _solve(C: Array, b: Array, d: Array, meq: int) -> tuple[Array | None, list[i
                 x += t * z
                 sp += t * zn
             if t == t2:
-                for i in range(nv - 1, q, -1):
-                    c, s = _givens(dv[i - 1], dv[i])
-                    dv[i - 1], dv[i] = c * dv[i - 1] + s * dv[i], 0.0
-                    _rotate(J, i - 1, i, c, s)
-                R[:, q] = 0.0
-                R[: q + 1, q] = dv[: q + 1]
+                _add(J, R, dv, q)
                 active.append(p)
                 u.append(uplus)
                 done[p] = True
@@ -106,21 +123,23 @@ def _solve(C: Array, b: Array, d: Array, meq: int) -> tuple[Array | None, list[i
     raise RuntimeError("the dual active-set method did not terminate")  # pragma: no cover - a finite QP terminates
 
 
-def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> Array | None:
-    """The optimum of the QP with the rows ``guess`` held as equalities where it is the QP's optimum (every row met and
-    every held row active to the dual method's tolerance, every multiplier of a held inequality >= 0), else ``None``: the normal equations by
-    Cholesky and one step of refinement, as the C's ``qp_guess``."""
+def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> tuple[int, Array | None, Array | None]:
+    """The optimum ``x`` of the QP with the rows ``guess`` held as equalities and its multipliers, as the C's
+    ``qp_guess``: ``(1, x, lam)`` where it is the QP's optimum (every row met and every held row active to the dual
+    method's tolerance, every multiplier of a held inequality >= 0); ``(2, x, lam)`` where it is a dual start that
+    some inequality violates (held rows active, multipliers >= 0, the equalities met); else ``(0, None, None)``. The
+    normal equations by Cholesky and one step of refinement."""
     nc, nv = C.shape
     q = len(guess)
     if not 1 <= q <= nv or min(guess) < 0 or max(guess) >= nc:
-        return None
+        return 0, None, None
     A = C[guess]
     M = A @ A.T
     L = np.zeros((q, q))
     for j in range(q):  # (the C's loop: a pivot at most 1e-10 means dependent held rows)
         s = M[j, j] - L[j, :j] @ L[j, :j]
         if s <= 1e-10:
-            return None
+            return 0, None, None
         L[j, j] = math.sqrt(s)
         L[j + 1 :, j] = (M[j + 1 :, j] - L[j + 1 :, :j] @ L[j, :j]) / L[j, j]
     x, lam = d.astype(np.float64).copy(), np.zeros(q)
@@ -130,13 +149,14 @@ def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> Array | 
         lam += delta
         x += A.T @ delta
     if not (lam[np.asarray(guess) >= meq] >= 0.0).all() or not np.isfinite(x).all():
-        return None
+        return 0, None, None
     slack = C @ x - b
     tol = _TOL * max(1.0, float(np.abs(x).max()))
     if not (np.abs(slack[guess]) <= tol).all():  # the held rows active (as the C: the solve's rounding bounded)
-        return None
-    slack[:meq] = -np.abs(slack[:meq])
-    return x if slack.min() >= -tol else None
+        return 0, None, None
+    if not (np.abs(slack[:meq]) <= tol).all():
+        return 0, None, None
+    return (1 if slack[meq:].min(initial=0.0) >= -tol else 2), x, lam
 
 
 def _polish(C: Array, b: Array, x: Array, meq: int) -> Array:
@@ -163,8 +183,8 @@ def qp_identity(C: Array, b: Array, d: Array, meq: int) -> Array | None:
 def qp_identity_warm(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> tuple[Array | None, list[int], bool]:
     """:func:`qp_identity` warm-started from a guess of the optimum's active set (row indices; empty: none): the
     solution (``None`` where none), the optimum's active set and whether the guess was it."""
-    x = _guess(C, b, d, meq, list(guess)) if len(guess) else None
-    if x is not None:
+    held, x, lam = _guess(C, b, d, meq, list(guess)) if len(guess) else (0, None, None)
+    if held == 1:
         return _polish(C, b, x, meq), list(guess), True
-    x, active = _solve(C, b, d, meq)
+    x, active = _solve(C, b, d, meq, (list(guess), x, lam) if held == 2 else None)  # (from the guess: a dual start)
     return (None, [], False) if x is None else (_polish(C, b, x, meq), list(active), False)
