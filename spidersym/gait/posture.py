@@ -8,7 +8,8 @@ maximise the smallest load factor of the walk, with the limits that count (the p
 
 The search is a bounded Nelder–Mead simplex (:func:`scipy.optimize.minimize`), a continuous method, over probe walks
 of the same gait on the same surface (up to two cycles at a tick of at least 20 ms, the run's distribution alone,
-without the other one's load factor beside it). Every probe
+without the other one's load factor beside it). The first probe, at the start, finds the walk's stretched timing
+(:mod:`~spidersym.gait.timing`); the others walk at that timing as given, not stretched again. Every probe
 is a full walk (:func:`~spidersym.gait.walk`), so the posture is within reach, inside the approach window and the
 joint limits at every tick; a posture the gait cannot walk, or whose body plate would come within its half-thickness
 of the surface, scores minus infinity. The search's final posture, its three next best probes and the nominal posture
@@ -75,17 +76,20 @@ def best_posture(model: SpiderModel, *, slope: float = 0.0, terrain: Surface | N
     surface = terrain if terrain is not None else Plane.incline(slope)
     quick = replace(statics or StaticsOptions(), other=False)
 
-    def probe(p: GaitParams) -> Trajectory:
-        return walk(model, cycles=min(2, cycles), dt=max(dt, PROBE_DT), params=p, **{**kw, "statics": quick})
+    def probe(p: GaitParams, rate_limited: bool) -> Trajectory:
+        return walk(model, cycles=min(2, cycles), dt=max(dt, PROBE_DT), params=p, rate_limited=rate_limited,
+                    **{**kw, "statics": quick})
 
     return search_posture(model, run, probe, params, isinstance(surface, Plane), min_height, progress)[0]
 
 
-def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], probe: Callable[[GaitParams], Trajectory],
-                   params: GaitParams | None, tilt: bool, min_height: float | None = None,
+def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory],
+                   probe: Callable[[GaitParams, bool], Trajectory], params: GaitParams | None, tilt: bool,
+                   min_height: float | None = None,
                    progress: Callable[[int, int], None] | None = None) -> tuple[Posture, Trajectory]:
-    """The search of :func:`best_posture` over ``probe`` walks, then ``run`` of the nominal and the found posture:
-    the chosen :class:`Posture` and its run's trajectory (``tilt``: whether pitch and roll are searched)."""
+    """The search of :func:`best_posture` over ``probe(params, rate_limited)`` walks (the first rate-limited, the
+    others at its stretched timing), then ``run`` of the nominal and the found posture: the chosen :class:`Posture`
+    and its run's trajectory (``tilt``: whether pitch and roll are searched)."""
     from scipy.optimize import minimize
 
     start = time.perf_counter()
@@ -98,10 +102,20 @@ def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], 
         raise ValidationError(f"min_height must be in (0, {h0:.4g}] m (the starting height), got {low!r}")
     probes = 0
     seen: list[tuple[float, tuple]] = []  # (the probe's score, its posture)
+    timed: list[GaitParams] = []  # (the first probe's stretched timing, which the others keep)
 
     def at(x) -> GaitParams:
         return replace(base, height=float(x[0]), body_offset=(float(x[1]), float(x[2])),
                        body_tilt=(float(x[3]), float(x[4])) if tilt else base.body_tilt)
+
+    def walked(x) -> Trajectory:
+        if not timed:
+            traj = probe(at(x), True)
+            timed.append(traj.plan.params)
+            return traj
+        t = timed[0]
+        return probe(replace(at(x), transition=t.transition, slot_time=t.slot_time, preload_time=t.preload_time,
+                             drag_time=t.drag_time), False)
 
     n_steps = MAX_PROBES + VERIFIED + 1  # (the probes, then the run's own walks of the best postures and the nominal one)
 
@@ -115,7 +129,7 @@ def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory], 
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (a probe's joint-space swings are the real run's to announce)
-                lf = float(probe(at(x)).load_factor.min())
+                lf = float(walked(x).load_factor.min())
         except SpiderSymError:
             return math.inf  # (a posture the gait cannot walk)
         seen.append((-min(lf, 1e6), tuple(float(v) for v in x)))

@@ -93,6 +93,7 @@ def simulate(
                     statics=replace(spec.statics, other=False))
     chosen, traj = search_posture(model, lambda p: walk_spec(model, replace(spec, params=p), backend=backend,
                                                                      plan_progress=plan_progress),
-                                  lambda p: walk_spec(model, replace(probe, params=p), backend=backend), spec.params,
+                                  lambda p, limited: walk_spec(model, replace(probe, params=p, rate_limited=limited and spec.rate_limited),
+                                                               backend=backend), spec.params,
                                   isinstance(spec.surface, Plane), progress=search_progress)
     return replace(traj, posture=chosen)

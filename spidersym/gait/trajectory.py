@@ -86,7 +86,8 @@ class Trajectory:
             stretched to keep the joints within their rate limits (:class:`~spidersym.gait.timing.Stretch`).
         inertia: the motion's d'Alembert loads (:mod:`~spidersym.gait.inertia`), with which ``load_factor`` and
             ``other_load_factor`` are the dynamic ones; static_load_factor: (T,) the first distribution's load factor
-            under gravity alone (``None`` for a run read back: its folder keeps the dynamic figures).
+            under gravity alone (``None`` for a run read back: its folder keeps the dynamic figures; and for a probe walk,
+            ``StaticsOptions(other=False)``).
         angle_steps: (T, n) where a leg's joints step instead of following a time law (a swing's approach angle
             fallen back to the nearest reachable one, a detach's extra angle, a step onto another IK branch no
             joint-space flight replaced: their rates there are the plan's), from the walk's solve (``None`` for a run

@@ -312,14 +312,14 @@ def _statics(model, T, Q, contact, samples, pad, options: StaticsOptions, backen
     """Every tick's contact forces, torques, utilisation, load factor, centre of mass and binding limit of the
     distribution the options name first, with the motion's inertial loads (the dynamic load factor); every tick's
     load factor of the other distribution (dynamic too); and the first distribution's static load factor (gravity
-    alone)."""
+    alone). The last two are ``None`` where the options ask for neither (``other=False``: a probe walk)."""
     points = np.nan_to_num(samples.contact)
     solver = options.solver(model, pad, backend)
     r = solver.solve_series(T, Q, contact, points, samples.normal, inertia=loads)
-    static = solver.solve_series(T, Q, contact, points, samples.normal).load_factor
     first = (r.forces, r.torques, r.utilisation, r.load_factor, r.com, r.binding)
     if not options.other:
-        return first, None, static
+        return first, None, None
+    static = solver.solve_series(T, Q, contact, points, samples.normal).load_factor
     other = "passive" if options.distribution == "minimax" else "minimax"
     o = options.solver(model, pad, backend, other).solve_series(T, Q, contact, points, samples.normal, inertia=loads)
     return first, o.load_factor, static

@@ -24,7 +24,8 @@ class StaticsOptions:
         distribution: the distribution a run reports first, ``"minimax"`` (force control, the default) or
             ``"passive"`` (stiff position-controlled joints); a gait reports the other's load factor beside it.
         facets: the pyramid's facets.
-        other: whether a gait also reports the other distribution's load factor (a probe walk skips it).
+        other: whether a gait also reports the figures beside its first distribution's dynamic ones: the other
+            distribution's load factor and the static one of gravity alone (a probe walk skips both).
     """
 
     limits: tuple[str, ...] = LIMITS
