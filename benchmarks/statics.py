@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from spidersym import Plane, SpiderModel
-from spidersym.gait import simulate
+from spidersym.gait import GaitParams, simulate
 from spidersym.kinematics import nominal_stance
 from spidersym.stance import Stance
 from spidersym.statics import ContactForceSolver, DirectionalPad, Pad, StaticsOptions, solve_contact_forces
@@ -142,6 +142,11 @@ def postures() -> None:
         print(f"{f'{slope} deg{label}':>14} {nominal.load_factor.min():20.3f} {hold.load_factor.min():17.3f} "
               f"{p.height * 1e3:6.1f} mm ({p.offset[0] * 1e3:+.1f}, {p.offset[1] * 1e3:+.1f}) mm "
               f"({math.degrees(p.tilt[0]):.1f}, {math.degrees(p.tilt[1]):.1f}) deg {wall:6.1f} s")
+    # the best posture issue 22 measured by hand on the walk of its day, walked today (the pads alone at 90 deg)
+    hand = simulate(MODEL, slope=math.radians(90), cycles=3, statics=pads,
+                    params=GaitParams(height=0.0205, body_offset=(-0.010, 0.0)))
+    print(f"{'90 deg, pads alone, issue 22 posture (20.5 mm, (-10, 0) mm, no tilt)':>14}: worst tick "
+          f"{hand.load_factor.min():.3f}")
 
 
 def main() -> int:
