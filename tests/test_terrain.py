@@ -88,12 +88,54 @@ def test_terrain_files(tmp_path):
         load_surface(tmp_path / "none.json")
 
 
-def test_the_body_pitches_across_a_corner_along_its_arc():
+@pytest.mark.parametrize("angle", [90.0, 30.0, -25.0], ids=["wall", "incline", "drop"])
+def test_the_body_pitches_across_an_edge_along_a_curvature_continuous_blend(angle):
+    """Across an edge the body's pitch is ``phi F(u / L)`` of the distance ``u`` into the blend, ``F`` the integral of
+    a curvature that ramps up over the first tenth (as ``3 y^2 - 2 y^3``), stays, and ramps down over the last; the
+    blend's length ``L`` puts its ends where the arc of the fillet (or, at a convex edge, of the height) would touch
+    the offsets: checked against that geometry integrated here by ``scipy.integrate.quad``; its pitch rate and pitch
+    acceleration continuous across its ends; never nearer than the height to the faces."""
+    from scipy.integrate import quad
+
+    phi, h = math.radians(angle), 0.04
+    ter = Terrain(((-2.0, 0.0), (0.5, 0.0), (0.5 + 3.0 * math.cos(phi), 3.0 * math.sin(phi))))
+    r = 0.09 if angle > 0 else h
+    path = ProfilePath(ter, 0.01, h, 100.0, fillet=0.09)
+    (s0, s1), = path.edges()
+
+    def curvature(x):  # (in units of its plateau)
+        y = min(x, 1.0 - x) / 0.1
+        return 1.0 if y >= 1.0 else 3 * y**2 - 2 * y**3
+
+    total = quad(curvature, 0.0, 1.0, points=[0.1, 0.9], epsabs=1e-15)[0]
+    smooth = lambda x: quad(curvature, 0.0, x, points=[p for p in (0.1, 0.9) if p < x], epsabs=1e-15)[0] / total  # noqa: E731
+    along = quad(lambda x: math.cos(phi * smooth(x)), 0.0, 1.0, points=[0.1, 0.9], epsabs=1e-14)[0]
+    across = quad(lambda x: math.sin(phi * smooth(x)), 0.0, 1.0, points=[0.1, 0.9], epsabs=1e-14)[0]
+    # the blend's chord (along, across) x L joins the offsets' tangent points, each r tan(|phi| / 2) from their corner
+    L = r * math.tan(abs(phi) / 2) * (1 + math.cos(phi)) / along
+    assert s1 - s0 == pytest.approx(L, rel=1e-12)
+    assert across * L == pytest.approx(r * math.tan(abs(phi) / 2) * math.sin(phi), rel=1e-12, abs=1e-15)
+    u = np.linspace(s0, s1, 101)
+    T = path.poses((u - path.start) / path.speed)
+    pitch = np.arctan2(T[:, 2, 0], T[:, 0, 0])
+    np.testing.assert_allclose(pitch, [phi * smooth(x) for x in (u - s0) / L], atol=1e-12)
+    # pitch rate and acceleration in time (central differences) continuous across both ends: no step at the blend
+    dt = 1e-3
+    for end in (s0, s1):
+        tc = (end - path.start) / path.speed + np.array([-2, -1, 0, 1, 2]) * dt
+        Tt = path.poses(tc)
+        p = np.unwrap(np.arctan2(Tt[:, 2, 0], Tt[:, 0, 0]))
+        rate = np.diff(p) / dt  # (4,): two either side of the end (an arc's pitch rate steps by 0.11-0.25 rad/s here)
+        assert abs(rate[1] - rate[2]) < 1e-4 and np.abs(np.diff(rate) / dt).max() < 0.1  # (rad/s, rad/s^2)
+    d = ter.signed_distance(path.poses((np.linspace(s0 - 0.05, s1 + 0.05, 2001) - path.start) / path.speed)[:, :3, 3])
+    assert d.min() >= h - 1e-12
+
+
+def test_the_body_pitches_across_a_corner_along_its_blend():
     t = Terrain.corner(0.5)
     h = 0.04
     path = ProfilePath(t, 0.01, h, 100.0, fillet=0.09)
     (s0, s1), = path.edges()
-    assert s1 - s0 == pytest.approx(0.09 * math.pi / 2)  # the documented pitch interval: fillet x turn
     s = np.linspace(0.0, s1 + 0.3, 400)
     T = path.poses((s - path.start) / path.speed)
     pitch = np.degrees(np.arctan2(T[:, 2, 0], T[:, 0, 0]))  # the body's x axis from the floor towards the wall

@@ -177,7 +177,7 @@ def _not_slowed(error: GaitError) -> None:
 
 
 #: How many times a walk is stretched, at most, to bring its joints within their rate limits.
-MAX_STRETCHES = 4
+MAX_STRETCHES = 6
 #: The shortest tick of the probe walks that find the joints' peak rates and the stretch [s].
 RATE_PROBE_DT = 0.02
 

@@ -31,7 +31,7 @@ TIMING = ("slot_time", "transition", "preload_time", "drag_time")
 #: The body heights tried, as offsets from the gait's height [m], in turn.
 HEIGHTS = (-0.008, 0.0, 0.008)
 #: The radii of the body's path across a concave edge tried, as multiples of the gait's ``corner_radius``.
-FILLETS = (1.5, 1.0)
+FILLETS = (1.5, 1.75, 1.0)
 
 
 @dataclass(frozen=True)

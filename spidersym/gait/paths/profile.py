@@ -1,13 +1,19 @@
 """The body's path along a terrain profile, pitching across its edges.
 
 The body origin follows the profile's *offset curve*, at ``height`` from the faces along their normals, in the
-plane ``y = y0``. Across an edge the offset curve is rounded by a circular arc tangent to the offsets of the two
-faces: of radius ``fillet`` at a concave edge (floor -> wall), of radius ``height`` at a convex one (the exact
-offset of the edge). Along the arc the body pitches from the first face's attitude to the second's, linearly in
-the distance walked: the *pitch interval* of an edge is its arc, ``fillet x turn`` long (a 90° corner with the
-default fillet of 0.12 m: 0.19 m of path), and the body is at least ``height`` from both faces all along it.
-The body's x axis is the path's tangent (the direction of motion along the profile), z its normal (outward), y
-along y_W.
+plane ``y = y0``. Across an edge the offset curve is rounded by a *blend* tangent to the offsets of the two faces
+where a circular arc of radius ``fillet`` (a concave edge: floor -> wall) or ``height`` (a convex one: the exact
+offset of the edge) would touch them: the arc, but curvature-continuous. Its curvature rises from 0 to
+``kappa0 = phi / ((1 - RAMP) L)`` over the first :data:`RAMP` of its length ``L`` (as the cubic smoothstep
+``3 x^2 - 2 x^3``, so with a continuous slope), stays there, and falls back to 0 over the last :data:`RAMP`; the
+body's pitch, the tangent's angle, turns by the edge's angle ``phi`` (:func:`pitch_fraction`). So the body's pitch
+rate and pitch acceleration are continuous in time wherever it moves (along a circular arc the pitch rate steps by
+``speed / radius`` where it begins and ends). The *pitch interval* of an edge is the blend:
+``L = r tan(phi / 2) (1 + cos phi) / int_0^1 cos(phi F(x)) dx`` for the arc's radius ``r`` (``F``: the pitch
+fraction), ``r phi`` to within 2.2 % up to 90° (a 90° corner with the default fillet of 0.09 m: 0.144 m of path,
+against the arc's 0.141 m), and it lies outside the arc's circle, by at most 3.3 % of ``r`` (at 90°: 2.9 mm), so the
+body is at least ``height`` from every face and edge all along it (``tests/test_terrain.py``). The body's x axis is
+the path's tangent (the direction of motion along the profile), z its normal (outward), y along y_W.
 """
 
 from __future__ import annotations
@@ -31,30 +37,63 @@ def _left(d: Array) -> Array:
     return np.array([-d[1], d[0]])
 
 
-def _rot2(phi: Array) -> Array:
-    c, s = np.cos(phi), np.sin(phi)
-    return np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
+#: The fraction of an edge's blend over which its curvature ramps up, and again down at its end.
+RAMP = 0.1
+#: Gauss–Legendre nodes and weights on [0, 1] of the blend's position integrals, on each of its three parts (exact to
+#: rounding: the integrand is ``cos`` and ``sin`` of a polynomial of degree at most 4, at most pi in angle).
+_GL = np.polynomial.legendre.leggauss(24)
+_NODES, _WEIGHTS = 0.5 * (_GL[0] + 1.0), 0.5 * _GL[1]
+
+
+def pitch_fraction(x: Array) -> Array:
+    """The fraction of an edge's turn at the fraction ``x`` (in [0, 1]) of its blend: the integral of the curvature
+    profile (0 to 1 over the first :data:`RAMP` as ``3 y^2 - 2 y^3``, 1, and back), over its total ``1 - RAMP``."""
+    x = np.asarray(x, dtype=np.float64)
+    rise = lambda y: y**3 - 0.5 * y**4  # noqa: E731  (the integral of 3 y^2 - 2 y^3 from 0 to y)
+    out = np.where(x <= RAMP, RAMP * rise(np.clip(x, 0.0, RAMP) / RAMP), 0.5 * RAMP + (x - RAMP))
+    out = np.where(x >= 1.0 - RAMP, (1.0 - RAMP) - RAMP * rise(np.clip(1.0 - x, 0.0, RAMP) / RAMP), out)
+    return out / (1.0 - RAMP)
+
+
+def blend_integrals(turn: float, x: Array) -> tuple[Array, Array]:
+    """``(int_0^x cos(turn F(v)) dv, int_0^x sin(turn F(v)) dv)`` for ``x (N,)`` in [0, 1] (``F``:
+    :func:`pitch_fraction`): the blend's position along its start direction and across it, in units of its length."""
+    x = np.asarray(x, dtype=np.float64)
+    along, across = np.zeros(len(x)), np.zeros(len(x))
+    for a, b in ((0.0, RAMP), (RAMP, 1.0 - RAMP), (1.0 - RAMP, 1.0)):  # (each part's integrand smooth)
+        span = np.clip(x, a, b) - a
+        angle = turn * pitch_fraction(a + span[:, None] * _NODES[None])
+        along += (np.cos(angle) @ _WEIGHTS) * span
+        across += (np.sin(angle) @ _WEIGHTS) * span
+    return along, across
+
+
+def blend_length(radius: float, turn: float) -> float:
+    """The length [m] of the blend of an edge of ``turn`` [rad] that touches the offsets where the arc of
+    ``radius`` [m] would (the module docstring)."""
+    phi = abs(turn)
+    c1 = float(blend_integrals(phi, np.ones(1))[0][0])
+    return radius * math.tan(phi / 2.0) * (1.0 + math.cos(phi)) / c1
 
 
 @dataclass(frozen=True)
 class Piece:
-    """A straight piece (``radius == 0``: from ``start`` along ``direction``) or an arc of the offset curve (about
-    ``centre``, from ``start`` turning by ``turn``), beginning at arc length ``s0``, ``length`` long [m]."""
+    """A straight piece (``radius == 0``: from ``start`` along ``direction``) or an edge's blend (from ``start`` along
+    ``direction``, turning by ``turn`` [rad], touching the offsets where an arc of ``radius`` would), beginning at arc
+    length ``s0``, ``length`` long [m]."""
 
     s0: float
     length: float
     start: Array
     direction: Array
     radius: float = 0.0
-    centre: Array | None = None
     turn: float = 0.0
 
 
 @dataclass
 class ProfilePath(BodyPath):
     """Along a :class:`~spidersym.surfaces.Terrain` profile (see the module docstring), from rest to rest over the run
-    (:class:`~spidersym.gait.paths.base.TimeLaw`). Where an arc begins or ends, the body's pitch rate steps by
-    ``speed / radius`` (C^1, not C^2: 0.17 rad/s at the default 1.5 cm/s over a 0.09 m arc).
+    (:class:`~spidersym.gait.paths.base.TimeLaw`); the body's pose is C^2 in time across every edge's blend.
 
     Attributes:
         surface: the terrain.
@@ -120,9 +159,9 @@ class ProfilePath(BodyPath):
             s += max(straight, 0.0)
             t1 = pos + max(straight, 0.0) * d[i]
             turn = float(ter.turns[i])
-            centre = t1 + math.copysign(radius[i], turn) * _left(d[i])
-            pieces.append(Piece(s, radius[i] * abs(turn), t1, d[i], radius[i], centre, turn))
-            s += radius[i] * abs(turn)
+            length = blend_length(radius[i], turn)
+            pieces.append(Piece(s, length, t1, d[i], radius[i], turn))
+            s += length
             pos = corners[i + 1] + tangent[i] * d[i + 1]
         return pieces
 
@@ -149,10 +188,12 @@ class ProfilePath(BodyPath):
                 pts[sel] = p.start + u[:, None] * p.direction
                 tan[sel] = p.direction
             else:
-                phi = math.copysign(1.0, p.turn) * np.clip(u, 0.0, p.length) / p.radius
-                rot = _rot2(phi)
-                pts[sel] = p.centre + np.einsum("nij,j->ni", rot, p.start - p.centre)
-                tan[sel] = np.einsum("nij,j->ni", rot, p.direction)
+                x = np.clip(u, 0.0, p.length) / p.length
+                along, across = blend_integrals(p.turn, x)
+                left = _left(p.direction)
+                pts[sel] = p.start + p.length * (along[:, None] * p.direction + across[:, None] * left)
+                phi = p.turn * pitch_fraction(x)
+                tan[sel] = np.cos(phi)[:, None] * p.direction + np.sin(phi)[:, None] * left
         return pts, tan
 
     def arc(self, t: Array) -> Array:
