@@ -299,7 +299,7 @@ def test_every_kernel_of_the_table_runs_through_one_helper_on_both_backends(pair
             if a.flag or a.is_int:
                 assert x.dtype == y.dtype and np.array_equal(x, y), (name, a.name)
             elif call.base.kernel:  # (the contact IK's candidates are compared where they reach, above)
-                close = np.isclose(x, y, rtol=1e-7, atol=1e-7) | angle_close(x, y, 1e-7)
+                close = np.isclose(x, y, rtol=1e-9, atol=1e-9) | angle_close(x, y, 1e-9)  # (they agree to 2e-11)
                 assert close.all(), (name, a.name, np.abs(x - y).max())
 
 
@@ -315,3 +315,22 @@ def test_a_kernel_call_broadcasts_and_names_a_bad_input():
         backend.kernel("leg_fq", 0, q)
     with pytest.raises(ValidationError, match="leg_approach: the inputs' leading shapes"):
         backend.kernel("leg_approach", 0, q, np.zeros((3, 3)))
+
+
+@requires_cc
+@pytest.mark.parametrize("leg", [8, -1, 2.0], ids=["past-the-last", "negative", "float"])
+def test_a_bad_leg_index_is_the_same_clear_error_on_both_backends(pair, leg):
+    """A leg index outside 0 … 7 (or no integer) is a ValidationError naming the call and the valid range, on the C
+    backend's one-item fast paths and its batches as on NumPy: never leg 7 for -1, an IndexError or a C status."""
+    c, numpy, _ = pair
+    one, many = np.zeros(4), np.zeros((3, 4))
+    z = np.tile([0.0, 0.0, 1.0], (2, 1))
+    calls = {"leg_fk": lambda b: b.leg_fk(leg, one), "leg_fk ": lambda b: b.leg_fk(leg, many),
+             "leg_jacobian": lambda b: b.leg_jacobian(leg, one), "leg_ik": lambda b: b.leg_ik(leg, np.array([0.1, 0, 0.0]), 0.5),
+             "contact_ik": lambda b: b.contact_ik(leg, np.eye(4), np.array([0.1, 0.0, -0.04]), 0.5, np.array([0, 0, 1.0])),
+             "legs_approach": lambda b: b.legs_approach([0, leg], np.zeros((2, 4)), z),
+             "stance_tangents": lambda b: b.stance_tangents([0, leg], np.zeros((2, 4)), z)}
+    for name, call in calls.items():
+        for backend in (c, numpy):
+            with pytest.raises(ValidationError, match=rf"{name.strip()}: a leg index must be an integer in 0 … 7"):
+                call(backend)

@@ -318,13 +318,18 @@ def test_a_gait_reports_both_distributions_and_the_motor_that_binds(model):
     assert any(b is not None and b[1].startswith("theta") for b in traj.binding)
     solver = ContactForceSolver(model, distribution="passive")
     stances = traj.stances()
-    # (the walk's figures are the dynamic ones, with the motion's inertial loads: the series given them equals them)
     static = solver.solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal)
-    dynamic = solver.solve_series(traj.T_world_body, traj.q, traj.contact, traj.foot, traj.normal, inertia=traj.inertia)
-    np.testing.assert_allclose(dynamic.load_factor, traj.other_load_factor, rtol=1e-9)
+    loads = traj.inertia
     for t in (0, 40, 90):
         r = solver.solve(traj.T_world_body[t], traj.q[t], stances[t])
         assert r.load_factor == pytest.approx(static.load_factor[t], rel=1e-9)
+        # the walk's minimax figure is the dynamic one: Clarabel's SOCP of gravity and the tick's inertial loads
+        legs = np.flatnonzero(traj.contact[t])
+        lam = reference(model, traj.T_world_body[t], traj.q[t], legs, traj.foot[t, legs], traj.normal[t, legs],
+                        [Pad.default()] * len(legs),
+                        inertia=(loads.force[t], loads.moment[t], loads.joint_torques[t]))
+        assert traj.load_factor[t] == pytest.approx(lam, rel=1e-8), t
+    assert abs(traj.load_factor[40] / traj.static_load_factor[40] - 1.0) > 1e-3  # (the inertial loads count there)
 
 
 def test_bad_statics_settings(model):
