@@ -135,6 +135,21 @@ def active_guess(guess, nv: int) -> list[int]:
     return rows
 
 
+def check_legs(name: str, legs, n_legs: int) -> None:
+    """A :class:`~spidersym.errors.ValidationError` unless ``legs`` (an index, or an array of them) are integers in
+    ``0 … n_legs - 1``."""
+    if isinstance(legs, (int, np.integer)):
+        if 0 <= legs < n_legs:
+            return
+        bad = legs
+    else:
+        a = np.asarray(legs)
+        if a.dtype.kind in "iu" and (a.size == 0 or (a.min() >= 0 and a.max() < n_legs)):
+            return
+        bad = a.tolist() if a.dtype.kind in "iu" else legs
+    raise ValidationError(f"{name}: a leg index must be an integer in 0 … {n_legs - 1}, got {bad!r}")
+
+
 class Backend(ABC):
     """Batched kinematics of one model; see the module docstring.
 
@@ -163,11 +178,13 @@ class Backend(ABC):
         of its own.
 
         Raises:
-            ValidationError: an unknown name, or inputs of the wrong shapes.
+            ValidationError: an unknown name, a leg index outside ``0 … n_legs - 1``, or inputs of the wrong shapes.
         """
         call = kernel_call(name)
         if len(args) != call.head + len(call.inputs):
             raise ValidationError(f"{name} takes {call.head + len(call.inputs)} arguments, got {len(args)}")
+        if call.head:
+            check_legs(name, args[0], self.model.n_legs)
         out = self._evaluate(call, args[:call.head], args[call.head:])
         return out[0] if len(out) == 1 else out
 

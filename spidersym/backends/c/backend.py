@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import CodegenError
-from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, check_legs
 from ..kernel_calls import KernelCall
 from .binding import Binding, check, contiguous, item, load_binding, make_params
 
@@ -111,12 +111,21 @@ class CBackend(Backend):
         return tuple(outputs)
 
     # ---------------------------------------------------------------- one leg: the fast paths of one item
+    def _legs(self, name: str, legs) -> None:
+        """The error of a fast path's bad leg index, as :meth:`Backend.kernel` names it (none where they are good)."""
+        check_legs(name, legs, self.model.n_legs)
+
     def leg_fk(self, leg: int, q: Array) -> Array:
         """See :meth:`Backend.leg_fk`."""
         if type(q) is _ND and q.dtype is _F64 and q.shape == (4,):  # one item: the fewest Python steps
             out = np.empty((4, 4))
-            rc = self.lib.spidersym_leg_fk(self.P, leg, self.item(q), self._d(_DOUBLES, out))
+            try:
+                rc = self.lib.spidersym_leg_fk(self.P, leg, self.item(q), self._d(_DOUBLES, out))
+            except TypeError:  # (a leg index that is no integer)
+                self._legs("leg_fk", leg)
+                raise
             if rc:
+                self._legs("leg_fk", leg)
                 self.check(rc, "leg_fk")
             return out
         return self.kernel("leg_fk", leg, q)
@@ -126,8 +135,13 @@ class CBackend(Backend):
         if type(q) is _ND and q.dtype is _F64 and q.shape == (4,):  # one item: both Jacobians in one buffer
             out = np.empty((2, 3, 4))
             J = self._d(_DOUBLES, out)
-            rc = self.lib.spidersym_leg_jacobian(self.P, leg, self.item(q), J, J + 12)
+            try:
+                rc = self.lib.spidersym_leg_jacobian(self.P, leg, self.item(q), J, J + 12)
+            except TypeError:
+                self._legs("leg_jacobian", leg)
+                raise
             if rc:
+                self._legs("leg_jacobian", leg)
                 self.check(rc, "leg_jacobian")
             return out[0], out[1]
         return self.kernel("leg_jacobian", leg, q)
@@ -140,14 +154,21 @@ class CBackend(Backend):
         """See :meth:`Backend.leg_ik`."""
         if type(phi) is float and type(p) is _ND and p.dtype is _F64 and p.shape == (3,):  # one item
             q, valid = np.empty((4, 4)), np.empty(4, dtype=np.intc)
-            rc = self.lib.spidersym_leg_ik(self.P, leg, self.item(p), phi, self._d(_DOUBLES, q), self._d("int[]", valid))
+            try:
+                rc = self.lib.spidersym_leg_ik(self.P, leg, self.item(p), phi, self._d(_DOUBLES, q), self._d("int[]", valid))
+            except TypeError:
+                self._legs("leg_ik", leg)
+                raise
             if rc < 0:
+                self._legs("leg_ik", leg)
                 self.check(rc, "leg_ik")
             return q, valid.astype(bool)
         return self.kernel("leg_ik", leg, p, phi)
 
     def legs_approach(self, legs, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
         """See :meth:`Backend.legs_approach` (one robot's stance, every SQP iteration: the fewest Python steps)."""
+        if not (type(legs) is _ND and legs.dtype == np.intc):
+            self._legs("legs_approach", legs)
         legs = np.ascontiguousarray(legs, dtype=np.intc)
         g, d = len(legs), self._d
         q, n = _c(q, (g,), (4,)), _c(normal_body, (g,), (3,))
@@ -155,11 +176,14 @@ class CBackend(Backend):
         rc = self.lib.spidersym_legs_approach(self.P, g, d(_INTS, legs), d(_DOUBLES, q), d(_DOUBLES, n), d(_DOUBLES, beta),
                                              d(_DOUBLES, gq), d(_DOUBLES, gw))
         if rc:
+            self._legs("legs_approach", legs)
             self.check(rc, "legs_approach")
         return beta, gq, gw
 
     def stance_tangents(self, legs, q: Array, normal_body: Array) -> tuple[Array, Array, Array]:
         """See :meth:`Backend.stance_tangents` (one robot's stance, every held iteration: the fewest Python steps)."""
+        if not (type(legs) is _ND and legs.dtype == np.intc):
+            self._legs("stance_tangents", legs)
         legs = np.ascontiguousarray(legs, dtype=np.intc)
         g, d = len(legs), self._d
         q, n = _c(q, (g,), (4,)), _c(normal_body, (g,), (3,))
@@ -167,6 +191,7 @@ class CBackend(Backend):
         rc = self.lib.spidersym_stance_tangents(self.P, g, d(_INTS, legs), d(_DOUBLES, q), d(_DOUBLES, n),
                                                d(_DOUBLES, tangent), d(_DOUBLES, beta), d(_DOUBLES, cond))
         if rc:
+            self._legs("stance_tangents", legs)
             self.check(rc, "stance_tangents")
         return tangent, beta, cond
 
@@ -185,8 +210,13 @@ class CBackend(Backend):
                 Tc, pc, nc = d(_DOUBLES, c(T)), d(_DOUBLES, c(p)), d(_DOUBLES, c(normal))
             out, pick = np.empty(7), self.ffi.new("int *")  # q and spherical in one buffer
             o = d(_DOUBLES, out)
-            rc = self.lib.spidersym_contact_ik(self.P, leg, Tc, pc, beta, nc, o, o + 4, pick)
+            try:
+                rc = self.lib.spidersym_contact_ik(self.P, leg, Tc, pc, beta, nc, o, o + 4, pick)
+            except TypeError:
+                self._legs("contact_ik", leg)
+                raise
             if rc < 0:
+                self._legs("contact_ik", leg)
                 self.check(rc, "contact_ik")
             return _tuple(ContactIK, (out[:4], out[4:], pick[0], rc))  # the candidate and the status as ints
         return ContactIK(*self.kernel("contact_ik", leg, T, p, beta, normal))

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...kernels import kernel
 from ...pose import angle_difference
-from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, beta_room
+from ..base import Array, Backend, ContactCandidates, ContactIK, ModelLike, StanceLegs, Status, beta_room, check_legs
 from ..kernel_calls import KernelCall
 
 __all__ = ["NumpyBackend"]
@@ -56,6 +56,7 @@ class NumpyBackend(Backend):
 
     def contact_ik_candidates(self, leg: int, T: Array, p: Array, beta: Array, normal: Array) -> ContactCandidates:
         """See :meth:`Backend.contact_ik_candidates`."""
+        check_legs("contact_ik", leg, self.model.n_legs)
         out = kernel("contact_ik_all")(_column_major(T), self._theta0[leg], p, beta, normal, self._lengths)
         q = np.swapaxes(out["q"], -1, -2)
         valid = out["valid"] > 0.5
