@@ -32,6 +32,16 @@ MODEL = SpiderModel.default()
 GROUP_A = (7, 5, 1, 3)  # R1, R3, L2, L4
 
 
+def per_tick_of(run, ticks: int, reps: int = 5) -> float:
+    """The median over ``reps`` runs of ``run()``'s wall time per tick [us]."""
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        run()
+        times.append((time.perf_counter() - t0) / ticks)
+    return statistics.median(times) * 1e6
+
+
 def tick_cost() -> None:
     """(a) the gait's per-tick cost through solve_series; (b) one tick answered by a solver called pose after pose
     along the same walk (warm: its last active set, the stance prepared once per support phase, checked=False); the
@@ -44,12 +54,7 @@ def tick_cost() -> None:
     T, Q = traj.T_world_body, traj.q
 
     def per_tick(run, reps=5) -> float:
-        times = []
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            run()
-            times.append((time.perf_counter() - t0) / m)
-        return statistics.median(times) * 1e6
+        return per_tick_of(run, m, reps)
 
     def walk(given, reps=5) -> tuple[float, float]:
         """Median and mean per call [us] of a solver called tick after tick (the first walk's solver kept warm)."""
@@ -80,6 +85,16 @@ def tick_cost() -> None:
         t0 = time.perf_counter()
         solve_contact_forces(MODEL, T0, Q0, stance)
         once.append(time.perf_counter() - t0)
+    # a walk whose exact cones bind on many feet at once (the pads alone, a tilted posture the search finds at 90 deg):
+    # many cut rounds a tick, each a warm start of the dual method
+    pads = StaticsOptions(limits=("pads",))
+    tilted = simulate(MODEL, slope=math.radians(90), cycles=2, dt=0.02, statics=pads,
+                      params=GaitParams(height=0.0205, body_offset=(-0.0079, -0.003), body_tilt=(0.216, 0.166)))
+    tilted_solver = pads.solver(MODEL, None)
+    tilted_tick = per_tick_of(lambda: tilted_solver.solve_series(tilted.T_world_body, tilted.q, tilted.contact,
+                                                                  tilted.foot, tilted.normal), len(tilted.t))
+    print(f"one tick of a walk whose cones bind on many feet (90 deg, pads alone, 20.5 mm, (-7.9, -3.0) mm, (12.4, 9.5) "
+          f"deg; {len(tilted.t)} ticks at 20 ms): solve_series {tilted_tick:.1f} us per tick")
     print(f"one tick, forces + load factor + torques ({m} ticks of a 3-cycle tetrapod walk on a wall, backend "
           f"{MODEL.backend.kind}): solve_series {series:.1f} us per tick; solve pose after pose, warm "
           f"{warm:.1f} us median ({warm_mean:.1f} us mean), a new Stance "
