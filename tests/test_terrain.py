@@ -129,6 +129,11 @@ def test_the_body_pitches_across_an_edge_along_a_curvature_continuous_blend(angl
         assert abs(rate[1] - rate[2]) < 1e-4 and np.abs(np.diff(rate) / dt).max() < 0.1  # (rad/s, rad/s^2)
     d = ter.signed_distance(path.poses((np.linspace(s0 - 0.05, s1 + 0.05, 2001) - path.start) / path.speed)[:, :3, 3])
     assert d.min() >= h - 1e-12
+    # outside the arc's circle, and within 3.3 % of its radius of it (the module's figure)
+    (p0,), (t0,) = path.at(np.array([s0]))
+    centre = p0 + math.copysign(r, phi) * np.array([-t0[1], t0[0]])
+    gap = np.linalg.norm(path.at(np.linspace(s0, s1, 401))[0] - centre, axis=1) / r - 1.0
+    assert gap.min() >= -1e-9 and gap.max() <= 0.033
 
 
 def test_the_body_pitches_across_a_corner_along_its_blend():
