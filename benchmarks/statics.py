@@ -85,8 +85,8 @@ def tick_cost() -> None:
         t0 = time.perf_counter()
         solve_contact_forces(MODEL, T0, Q0, stance)
         once.append(time.perf_counter() - t0)
-    # a walk whose exact cones bind on many feet at once (the pads alone, a tilted posture the search finds at 90 deg):
-    # many cut rounds a tick, each a warm start of the dual method
+    # a walk whose exact cones bind on many feet at once (the pads alone at 90 deg, the posture the search found there
+    # before its probes kept the first probe's timing): many cut rounds a tick, each a warm start of the dual method
     pads = StaticsOptions(limits=("pads",))
     tilted = simulate(MODEL, slope=math.radians(90), cycles=2, dt=0.02, statics=pads,
                       params=GaitParams(height=0.0205, body_offset=(-0.0079, -0.003), body_tilt=(0.216, 0.166)))

@@ -318,7 +318,7 @@ def test_a_kernel_call_broadcasts_and_names_a_bad_input():
 
 
 @requires_cc
-@pytest.mark.parametrize("leg", [8, -1, 2.0], ids=["past-the-last", "negative", "float"])
+@pytest.mark.parametrize("leg", [8, -1, 2.0, 2**31, 2**32], ids=["past-the-last", "negative", "float", "past-a-C-int", "wraps-to-0"])
 def test_a_bad_leg_index_is_the_same_clear_error_on_both_backends(pair, leg):
     """A leg index outside 0 … 7 (or no integer) is a ValidationError naming the call and the valid range, on the C
     backend's one-item fast paths and its batches as on NumPy: never leg 7 for -1, an IndexError or a C status."""
@@ -329,7 +329,8 @@ def test_a_bad_leg_index_is_the_same_clear_error_on_both_backends(pair, leg):
              "leg_jacobian": lambda b: b.leg_jacobian(leg, one), "leg_ik": lambda b: b.leg_ik(leg, np.array([0.1, 0, 0.0]), 0.5),
              "contact_ik": lambda b: b.contact_ik(leg, np.eye(4), np.array([0.1, 0.0, -0.04]), 0.5, np.array([0, 0, 1.0])),
              "legs_approach": lambda b: b.legs_approach([0, leg], np.zeros((2, 4)), z),
-             "stance_tangents": lambda b: b.stance_tangents([0, leg], np.zeros((2, 4)), z)}
+             "stance_tangents": lambda b: b.stance_tangents([0, leg], np.zeros((2, 4)), z),
+             "stance_legs": lambda b: b.stance_legs([0, leg], [0, 0], np.eye(4), np.zeros((2, 3)), [0.5, 0.5], z)}
     for name, call in calls.items():
         for backend in (c, numpy):
             with pytest.raises(ValidationError, match=rf"{name.strip()}: a leg index must be an integer in 0 … 7"):

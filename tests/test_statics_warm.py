@@ -63,6 +63,8 @@ def test_a_guess_that_a_new_row_violates_starts_the_dual_method(model, cbackend,
     """The optimum's active set of a QP, then the same QP with one more row that the optimum violates (a cone's cut):
     the guess is no longer the optimum (not ``warm``) but the dual method starts from it; the answer is the cold one
     (1e-9) and a KKT point, on C and on the NumPy twin alike, and infeasibility is still found."""
+    from spidersym.backends.numpy.qp_identity import _guess
+
     twin = NumpyBackend(model)
     started = infeasible = 0
     for i in range(200):
@@ -74,6 +76,9 @@ def test_a_guess_that_a_new_row_violates_starts_the_dual_method(model, cbackend,
         row /= np.linalg.norm(row)
         C2 = np.vstack([C, row])
         b2 = np.append(b, row @ x + (rng.uniform(0.1, 1.0) if i % 5 else 1e3))  # (x violates it; 1e3 may be infeasible)
+        if sum(j < meq for j in active) < meq:
+            continue  # (a dependent equality left out of the set: no dual start, the next test's case)
+        assert _guess(C2, b2, d, meq, active)[0] == 2  # (the dual start is taken: the twin says so, the C mirrors it)
         cold = accelerators(cbackend).qp_identity(C2, b2, d, meq)
         for backend in (cbackend, twin):
             x2, active2, warm = accelerators(backend).qp_identity_warm(C2, b2, d, meq, active)
@@ -86,6 +91,28 @@ def test_a_guess_that_a_new_row_violates_starts_the_dual_method(model, cbackend,
         started += cold is not None
         infeasible += cold is None
     assert started > 50 and infeasible > 0
+
+
+def test_a_guess_that_leaves_out_an_equality_is_no_dual_start(model, cbackend, rng):
+    """An equality met at a guess only because it lies in the span of two held inequalities (left out of the guess)
+    would fail once the dual method drops one of them: such a guess is not a dual start, and the answer is the cold
+    one, on C and the NumPy twin."""
+    twin = NumpyBackend(model)
+    for _ in range(400):
+        r1, r2 = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 3)))
+        e = (r1 + r2) / np.linalg.norm(r1 + r2)
+        extra = rng.normal(size=(2, 3))
+        extra /= np.linalg.norm(extra, axis=1, keepdims=True)
+        C = np.vstack([e, r1, r2, extra])
+        b = C @ rng.normal(size=3) - np.concatenate([[0.0, 0.0, 0.0], np.abs(rng.normal(size=2))])
+        d = 3.0 * rng.normal(size=3)
+        cold = accelerators(cbackend).qp_identity(C, b, d, 1)
+        for backend in (cbackend, twin):
+            x, _, warm = accelerators(backend).qp_identity_warm(C, b, d, 1, [1, 2])
+            assert (x is None) == (cold is None)
+            if cold is not None:
+                np.testing.assert_allclose(x, cold, atol=1e-9 * max(1.0, np.abs(cold).max()))
+                kkt_check(C, b, d, 1, x)
 
 
 def test_qp_warm_start_bad_guesses(model, cbackend):
@@ -261,8 +288,10 @@ def test_the_compiled_cone_batch_is_its_reference(model, cbackend, rng):
         ref2 = cone_refined(lambda C, b, d_, meq, guess: accelerators(cbackend).qp_identity_warm(C, b, d_, meq, guess)[:2],
                             prog.C[::-1], prog.b[::-1], d, 6, cones[::-1], CUT_TOL, ref_warm, ref_dirs)
         assert np.array_equal(again.rounds, ref2.rounds)
-        # (two cuts of one cone whose directions agree to rounding may swap places in a degenerate optimum's set)
+        # (a degenerate optimum's set may hold either of two rows that the C and its reference, their cuts equal to
+        # rounding, tie on: one swapped at most)
         assert len(set(c_warm) ^ set(ref_warm)) <= 2 and len(c_warm) == len(ref_warm)
+        np.testing.assert_allclose(c_dirs, ref_dirs, atol=1e-9)
         np.testing.assert_allclose(again.x[again.ok], ref2.x[ref2.ok], atol=1e-10)
         done += 1
         if done == 20:

@@ -129,6 +129,14 @@ def test_the_body_pitches_across_an_edge_along_a_curvature_continuous_blend(angl
         assert abs(rate[1] - rate[2]) < 1e-4 and np.abs(np.diff(rate) / dt).max() < 0.1  # (rad/s, rad/s^2)
     d = ter.signed_distance(path.poses((np.linspace(s0 - 0.05, s1 + 0.05, 2001) - path.start) / path.speed)[:, :3, 3])
     assert d.min() >= h - 1e-12
+    # its ends on the offsets, each r tan(|phi| / 2) from their corner (the offset lines' intersection, found here)
+    d1, d2 = np.array([1.0, 0.0]), np.array([math.cos(phi), math.sin(phi)])
+    a1, a2 = np.array([0.5, h]), np.array([0.5, 0.0]) + h * np.array([-math.sin(phi), math.cos(phi)])
+    u1 = np.linalg.solve(np.column_stack([d1, -d2]), a2 - a1)[0]
+    corner = a1 + u1 * d1
+    ends = path.at(np.array([s0, s1]))[0]
+    np.testing.assert_allclose(ends, [corner - r * math.tan(abs(phi) / 2) * d1, corner + r * math.tan(abs(phi) / 2) * d2],
+                               atol=1e-12)
     # outside the arc's circle, and within 3.3 % of its radius of it (the module's figure)
     (p0,), (t0,) = path.at(np.array([s0]))
     centre = p0 + math.copysign(r, phi) * np.array([-t0[1], t0[0]])

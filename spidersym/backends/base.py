@@ -144,7 +144,7 @@ def check_legs(name: str, legs, n_legs: int) -> None:
         bad = legs
     else:
         a = np.asarray(legs)
-        if a.dtype.kind in "iu" and (a.size == 0 or (a.min() >= 0 and a.max() < n_legs)):
+        if a.size == 0 or (a.dtype.kind in "iu" and a.min() >= 0 and a.max() < n_legs):
             return
         bad = a.tolist() if a.dtype.kind in "iu" else legs
     raise ValidationError(f"{name}: a leg index must be an integer in 0 … {n_legs - 1}, got {bad!r}")

@@ -121,7 +121,7 @@ class CBackend(Backend):
             out = np.empty((4, 4))
             try:
                 rc = self.lib.spidersym_leg_fk(self.P, leg, self.item(q), self._d(_DOUBLES, out))
-            except TypeError:  # (a leg index that is no integer)
+            except (TypeError, OverflowError):  # (a leg index that is no integer, or past a C int)
                 self._legs("leg_fk", leg)
                 raise
             if rc:
@@ -137,7 +137,7 @@ class CBackend(Backend):
             J = self._d(_DOUBLES, out)
             try:
                 rc = self.lib.spidersym_leg_jacobian(self.P, leg, self.item(q), J, J + 12)
-            except TypeError:
+            except (TypeError, OverflowError):
                 self._legs("leg_jacobian", leg)
                 raise
             if rc:
@@ -156,7 +156,7 @@ class CBackend(Backend):
             q, valid = np.empty((4, 4)), np.empty(4, dtype=np.intc)
             try:
                 rc = self.lib.spidersym_leg_ik(self.P, leg, self.item(p), phi, self._d(_DOUBLES, q), self._d("int[]", valid))
-            except TypeError:
+            except (TypeError, OverflowError):
                 self._legs("leg_ik", leg)
                 raise
             if rc < 0:
@@ -212,7 +212,7 @@ class CBackend(Backend):
             o = d(_DOUBLES, out)
             try:
                 rc = self.lib.spidersym_contact_ik(self.P, leg, Tc, pc, beta, nc, o, o + 4, pick)
-            except TypeError:
+            except (TypeError, OverflowError):
                 self._legs("contact_ik", leg)
                 raise
             if rc < 0:
@@ -271,6 +271,7 @@ class CBackend(Backend):
     ) -> StanceLegs:
         """See :meth:`Backend.stance_legs`."""
         if not (type(legs) is _ND and legs.dtype == _INTC and legs.flags.c_contiguous):
+            self._legs("stance_legs", legs)
             legs = np.ascontiguousarray(legs, dtype=np.intc)
         g = len(legs)
         cand = contiguous(candidates, _INTC, (g,), "candidates")

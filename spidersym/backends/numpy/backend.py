@@ -94,6 +94,7 @@ class NumpyBackend(Backend):
         trust: float = np.inf, min_conditioning: float = 0.0,
     ) -> StanceLegs:
         """See :meth:`Backend.stance_legs`."""
+        check_legs("stance_legs", legs, self.model.n_legs)
         legs = np.asarray(legs, dtype=np.intp)
         g = len(legs)
         cand = self.contact_ik_candidates(legs, T, p, beta, normals)

@@ -127,8 +127,8 @@ def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> tuple[in
     """The optimum ``x`` of the QP with the rows ``guess`` held as equalities and its multipliers, as the C's
     ``qp_guess``: ``(1, x, lam)`` where it is the QP's optimum (every row met and every held row active to the dual
     method's tolerance, every multiplier of a held inequality >= 0); ``(2, x, lam)`` where it is a dual start that
-    some inequality violates (held rows active, multipliers >= 0, the equalities met); else ``(0, None, None)``. The
-    normal equations by Cholesky and one step of refinement."""
+    some inequality violates (held rows active, multipliers >= 0, every equality held); else ``(0, None, None)``.
+    The normal equations by Cholesky and one step of refinement."""
     nc, nv = C.shape
     q = len(guess)
     if not 1 <= q <= nv or min(guess) < 0 or max(guess) >= nc:
@@ -156,7 +156,10 @@ def _guess(C: Array, b: Array, d: Array, meq: int, guess: list[int]) -> tuple[in
         return 0, None, None
     if not (np.abs(slack[:meq]) <= tol).all():
         return 0, None, None
-    return (1 if slack[meq:].min(initial=0.0) >= -tol else 2), x, lam
+    if slack[meq:].min(initial=0.0) >= -tol:
+        return 1, x, lam
+    # (a dual start holds every equality: one met here but not held may fail once the method moves x)
+    return (2, x, lam) if sum(1 for j in guess if j < meq) == meq else (0, None, None)
 
 
 def _polish(C: Array, b: Array, x: Array, meq: int) -> Array:

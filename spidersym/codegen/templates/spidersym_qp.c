@@ -6,7 +6,8 @@
  * (spidersym_qp_identity_work gives its size).
  *
  * The method is the dual active-set method of Goldfarb and Idnani (1983) for the identity Hessian: from the
- * unconstrained minimum d it adds violated constraints one at a time (equalities first), dropping an active
+ * unconstrained minimum d (or from a guessed active set's optimum that is dual feasible and holds every equality: a
+ * warm start's dual start, see qp_guess) it adds violated constraints one at a time (equalities first), dropping an active
  * inequality where its multiplier would turn negative, and keeps the active normals in a QR factorisation (J
  * orthogonal, R upper triangular) updated by Givens rotations. It is exact in finitely many steps and reports
  * infeasibility. The equality rows are finally met to rounding by a least-norm correction.
@@ -128,7 +129,9 @@ static void add_active(double *J, double *R, double *dv, int nv, int q) {
 }
 
 /* The dual active-set QP: minimise 1/2 |x|^2 - d^T x subject to C[:, j]^T x = b_j (j < meq) and >= b_j (the rest),
- * C column-major nv x nc with unit columns. Returns OK with x, or SPIDERSYM_EINFEASIBLE. */
+ * C column-major nv x nc with unit columns. From the unconstrained minimum (start NULL), or from the dual start of
+ * qp_guess (its value 2): x its optimum with the rows start[0..n_start) held, their multipliers at work + 2 nv^2.
+ * Returns OK with x, or SPIDERSYM_EINFEASIBLE. */
 static int qp_identity(int nv, int nc, int meq, const double *C, const double *b, const double *d, double *x,
                        double *work, int *active, int *n_active, const int *start, int n_start) {
   double *J = work, *R = J + (long)nv * nv, *dv = R + (long)nv * nv, *z = dv + nv, *r = z + nv, *u = r + nv;
@@ -254,16 +257,18 @@ static void polish(int nv, int m, const double *C, const double *b, double *x, d
  * multipliers (at work + 2 nv^2). Returns 1 where it is the QP's optimum -- every constraint met and every held row
  * active to the dual method's tolerance, every multiplier of a held inequality >= 0 -- and so the point the dual
  * method reaches from any start (the QP is strictly convex); 2 where it is a start of the dual method (held rows
- * active, multipliers >= 0, the equalities met) that some inequality violates; else 0 (x then unspecified). The normal
- * equations of the held rows by Cholesky, then one step of refinement. */
+ * active, multipliers >= 0, every equality among the held rows) that some inequality violates; else 0 (x then
+ * unspecified). The normal equations of the held rows by Cholesky, then one step of refinement. */
 static int qp_guess(int nv, int nc, int meq, const double *C, const double *b, const double *d, const int *guess, int q,
                     double *x, double *work) {
   double *M = work, *lam = work + 2L * nv * nv, *res = lam + nv, *del = res + nv, xnorm = 0.0;
   const double tol = 1e-11;
-  int i, j, k, pass, violated = 0;
+  int i, j, k, pass, violated = 0, held_eq = 0;
   if (q < 1 || q > nv) return 0;
-  for (i = 0; i < q; ++i)
+  for (i = 0; i < q; ++i) {
     if (guess[i] < 0 || guess[i] >= nc) return 0;
+    held_eq += guess[i] < meq;
+  }
   for (j = 0; j < q; ++j) { /* M = L L^T (lower, in place) of the held rows' Gram matrix */
     for (i = j; i < q; ++i) {
       double s = dot_col(C, nv, guess[i], C + (long)nv * guess[j]);
@@ -307,6 +312,7 @@ static int qp_guess(int nv, int nc, int meq, const double *C, const double *b, c
       violated = 1;
     }
   }
+  if (violated && held_eq < meq) return 0; /* (an equality met here but not held may fail once the method moves x) */
   return violated ? 2 : 1;
 }
 

@@ -10,9 +10,10 @@ body's pitch, the tangent's angle, turns by the edge's angle ``phi`` (:func:`pit
 rate and pitch acceleration are continuous in time wherever it moves (along a circular arc the pitch rate steps by
 ``speed / radius`` where it begins and ends). The *pitch interval* of an edge is the blend:
 ``L = r tan(phi / 2) (1 + cos phi) / int_0^1 cos(phi F(x)) dx`` for the arc's radius ``r`` (``F``: the pitch
-fraction), ``r phi`` to within 2.2 % up to 90° (a 90° corner with the default fillet of 0.09 m: 0.144 m of path,
-against the arc's 0.141 m), and it lies outside the arc's circle, by at most 3.3 % of ``r`` (at 90°: 2.9 mm), so the
-body is at least ``height`` from every face and edge all along it (``tests/test_terrain.py``). The body's x axis is
+fraction), ``r phi`` to within 2.2 % up to 90° (a 90° corner with the gait's default fillet,
+``GaitParams.corner_radius`` = 0.09 m: 0.144 m of path, against the arc's 0.141 m); it lies outside the arc's circle,
+up to 90° by at most 3.3 % of ``r`` (at 90°: 2.9 mm; more at sharper edges: 6.2 % at 120°), so the body is at least
+``height`` from every face and edge all along it (``tests/test_terrain.py``). The body's x axis is
 the path's tangent (the direction of motion along the profile), z its normal (outward), y along y_W.
 """
 
@@ -39,8 +40,8 @@ def _left(d: Array) -> Array:
 
 #: The fraction of an edge's blend over which its curvature ramps up, and again down at its end.
 RAMP = 0.1
-#: Gauss–Legendre nodes and weights on [0, 1] of the blend's position integrals, on each of its three parts (exact to
-#: rounding: the integrand is ``cos`` and ``sin`` of a polynomial of degree at most 4, at most pi in angle).
+#: Gauss–Legendre nodes and weights on [0, 1] of the blend's position integrals, on each of its three parts (accurate
+#: to rounding: the integrand is ``cos`` and ``sin`` of a polynomial of degree at most 4, at most pi in angle).
 _GL = np.polynomial.legendre.leggauss(24)
 _NODES, _WEIGHTS = 0.5 * (_GL[0] + 1.0), 0.5 * _GL[1]
 
