@@ -151,10 +151,11 @@ def test_a_swing_out_of_reach_runs_in_joint_space_clear_of_the_surface():
     said = [str(w.message) for w in caught]
     assert any("ran in joint space" in m for m in said)
     check_kinematics(traj)
-    # where its approach angle steps (the nearest reachable one, tick by tick), the walk says so, once, and where
+    # its approach angle out of reach follows a time law in each part of the swing that needs it moved one way: the
+    # joints do not step (they did, tick by tick, before the swings' laws were split by the way they move the angle;
+    # a walk that steps says so once: tests/test_rates.py)
     steps = traj.angle_steps
-    assert steps.any() and not steps[traj.phase == Phase.SUPPORT.code].any()  # (swings and detaches only)
-    assert sum(f"at {int(steps.any(axis=1).sum())} tick(s) a leg's joints step" in m for m in said) == 1
+    assert not steps.any() and not any("joints step" in m for m in said)
     swing = traj.phase >= Phase.RETURN.code
     pts = np.einsum("tij,tkpj->tkpi", traj.T_world_body[:, :3, :3], traj.model.backend.robot_points(traj.q)[:, :, 1:])
     pts += traj.T_world_body[:, None, None, :3, 3]

@@ -256,3 +256,18 @@ def test_a_plane_from_a_terrain_file_walks_like_the_incline(tmp_path):
 def test_the_gait_params_corner_radius_is_validated():
     with pytest.raises(ValidationError, match="corner_radius must be > 0"):
         GaitParams(corner_radius=0.0)
+
+
+def test_a_swing_whose_angle_must_move_both_ways_follows_a_law_in_each_part():
+    """Over a 15 deg drop the rear legs' planned approach angle is out of reach twice in a swing: just after lift-off
+    it must be lower, before landing higher. Each part follows its own time law (meeting at rest in the reached gap
+    between them), so the joints do not step there (they did, tick by tick, at 139 ticks of this walk with one law
+    for the whole swing). (Not audited here by check_kinematics: one foothold of this walk is the convex edge itself,
+    the rule's projection of a point above it, where the faces' normals disagree.)"""
+    drop = Terrain(((-2.0, 0.0), (0.3, 0.0), (2.2319, -0.5176)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (its joint-space swings are announced)
+        traj = simulate(MODEL, terrain=drop, dt=0.02)
+    check_contact_sets(traj)
+    assert traj.plan.schedule.name == "tetrapod" and traj.surface_id[-1].tolist() == [1] * 8
+    assert not traj.angle_steps.any()

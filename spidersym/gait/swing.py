@@ -112,10 +112,7 @@ def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):
     there; ``None`` where the boundary is out of the search, the reach's (not a joint's limit), or jumps between ticks
     by more than :data:`~spidersym.gait.swing_angle.JUMP`."""
     one = slice(first, first + 1)
-    for offset in BETA_OFFSETS:
-        if ik_candidates(model, backend, leg, p_body[one], beta[one] + offset, n_body[one])[1].any():
-            break
-    sg = np.full(len(t), 1.0 if offset > 0 else -1.0)
+    sg = np.full(len(t), _way(model, backend, leg, p_body[one], beta[one], n_body[one]))
     g, reach = boundary_excess(model, backend, leg, p_body, beta, n_body, sg, kinds=True)
     if np.isnan(g).any() or (reach & (g > -SEARCH)).any():  # (a stretched leg's boundary is singular: not followed)
         return None
@@ -131,6 +128,30 @@ def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):
         if cand[1].any(axis=1).all():
             break
     return off, law, int(sg[0]), cand
+
+
+def _sign_parts(model, backend, leg, run, bad, p_body, beta, n_body) -> list[tuple[NDArray[np.intp], int]]:
+    """A swing ``run`` (indices) split where its unreached ticks ``bad`` need their angle moved the other way: each
+    part (from the middle of the reached gap before its unreached ticks to the middle of the one after) and its first
+    unreached tick; the whole run where every unreached tick needs the same way. Each part has its own law, where its
+    offset is 0 at a cut (the soft maximum at 0 below its band: angle, rate and acceleration continuous across it)."""
+    way = np.array([_way(model, backend, leg, p_body[i:i + 1], beta[i:i + 1], n_body[i:i + 1]) for i in bad.tolist()])
+    turns = np.flatnonzero(way[1:] != way[:-1])
+    if not len(turns):
+        return [(run, int(bad[0]))]
+    cuts = [int(np.searchsorted(run, (bad[k] + bad[k + 1] + 1) // 2)) for k in turns.tolist()]  # (mid-gap)
+    parts = np.split(run, cuts)
+    firsts = [int(bad[0])] + [int(bad[k + 1]) for k in turns.tolist()]
+    return list(zip(parts, firsts))
+
+
+def _way(model, backend, leg, p_body, beta, n_body) -> float:
+    """The sign (+1 or -1) of the nearest offset of :data:`~spidersym.gait.swing_angle.BETA_OFFSETS` that reaches
+    one item ``(1, ...)`` (the last offset's where none does)."""
+    for offset in BETA_OFFSETS:
+        if ik_candidates(model, backend, leg, p_body, beta + offset, n_body)[1].any():
+            break
+    return 1.0 if offset > 0 else -1.0
 
 
 def _jumps(h: Array, t: Array, acceleration: float) -> bool:
@@ -185,15 +206,17 @@ def swing_candidates(model: SpiderModel, backend: Backend, samples: PlanSamples)
             bad = run[~oks[run].any(axis=1)]
             if not len(bad):
                 continue
-            moved = _moved_run(model, backend, leg, samples.t[ti[run]], p_body[run], beta[ti[run], leg], n_body[run],
-                               int(np.searchsorted(run, bad[0])),
-                               (samples.t[a], samples.t[min(b + 1, T - 1)]))
-            if moved is None:
-                continue  # (left to the per-tick offsets below)
-            off, law, sg, (qs[run], oks[run]) = moved
-            beta[ti[run], leg] += off
-            at = ti[run[off != 0.0]]  # (where the offset is 0 it is so at the stencil's shifts)
-            sign[at, leg], law_of[at, leg] = sg, law
+            times = (samples.t[a], samples.t[min(b + 1, T - 1)])
+            parts = _sign_parts(model, backend, leg, run, bad, p_body, beta[ti, leg], n_body)
+            for k, (part, first) in enumerate(parts):
+                moved = _moved_run(model, backend, leg, samples.t[ti[part]], p_body[part], beta[ti[part], leg],
+                                   n_body[part], int(np.searchsorted(part, first)), times)
+                if moved is None or (k and moved[0][0] != 0.0) or (k < len(parts) - 1 and moved[0][-1] != 0.0):
+                    continue  # (left to the per-tick offsets below; or its law would not meet its neighbours' at rest)
+                off, law, sg, (qs[part], oks[part]) = moved
+                beta[ti[part], leg] += off
+                at = ti[part[off != 0.0]]  # (where the offset is 0 it is so at the stencil's shifts)
+                sign[at, leg], law_of[at, leg] = sg, law
         bad = np.flatnonzero(~oks.any(axis=1))
         if len(bad):  # the rest: the nearest offset that reaches, tick by tick
             qs[bad], oks[bad] = branches(model, backend, leg, p_body[bad], beta[ti[bad], leg], n_body[bad])
