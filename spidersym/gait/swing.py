@@ -112,7 +112,7 @@ def _moved_run(model, backend, leg, t, p_body, beta, n_body, first, times):
     there; ``None`` where the boundary is out of the search, the reach's (not a joint's limit), or jumps between ticks
     by more than :data:`~spidersym.gait.swing_angle.JUMP`."""
     one = slice(first, first + 1)
-    sg = np.full(len(t), _way(model, backend, leg, p_body[one], beta[one], n_body[one]))
+    sg = np.full(len(t), _ways(model, backend, leg, p_body[one], beta[one], n_body[one])[0])
     g, reach = boundary_excess(model, backend, leg, p_body, beta, n_body, sg, kinds=True)
     if np.isnan(g).any() or (reach & (g > -SEARCH)).any():  # (a stretched leg's boundary is singular: not followed)
         return None
@@ -135,7 +135,7 @@ def _sign_parts(model, backend, leg, run, bad, p_body, beta, n_body) -> list[tup
     part (from the middle of the reached gap before its unreached ticks to the middle of the one after) and its first
     unreached tick; the whole run where every unreached tick needs the same way. Each part has its own law, where its
     offset is 0 at a cut (the soft maximum at 0 below its band: angle, rate and acceleration continuous across it)."""
-    way = np.array([_way(model, backend, leg, p_body[i:i + 1], beta[i:i + 1], n_body[i:i + 1]) for i in bad.tolist()])
+    way = _ways(model, backend, leg, p_body[bad], beta[bad], n_body[bad])
     turns = np.flatnonzero(way[1:] != way[:-1])
     if not len(turns):
         return [(run, int(bad[0]))]
@@ -145,13 +145,18 @@ def _sign_parts(model, backend, leg, run, bad, p_body, beta, n_body) -> list[tup
     return list(zip(parts, firsts))
 
 
-def _way(model, backend, leg, p_body, beta, n_body) -> float:
-    """The sign (+1 or -1) of the nearest offset of :data:`~spidersym.gait.swing_angle.BETA_OFFSETS` that reaches
-    one item ``(1, ...)`` (the last offset's where none does)."""
+def _ways(model, backend, leg, p_body, beta, n_body) -> Array:
+    """``(n,)`` the sign (+1 or -1) of the nearest offset of :data:`~spidersym.gait.swing_angle.BETA_OFFSETS` that
+    reaches each item (the last offset's where none does)."""
+    way = np.full(len(beta), 1.0 if BETA_OFFSETS[-1] > 0 else -1.0)
+    left = np.arange(len(beta))
     for offset in BETA_OFFSETS:
-        if ik_candidates(model, backend, leg, p_body, beta + offset, n_body)[1].any():
+        if not len(left):
             break
-    return 1.0 if offset > 0 else -1.0
+        hit = ik_candidates(model, backend, leg, p_body[left], beta[left] + offset, n_body[left])[1].any(axis=1)
+        way[left[hit]] = 1.0 if offset > 0 else -1.0
+        left = left[~hit]
+    return way
 
 
 def _jumps(h: Array, t: Array, acceleration: float) -> bool:
