@@ -62,8 +62,9 @@ sys.exit(main(sys.argv[3:]))
 
 @pytest.fixture
 def wrapped(tmp_path):
-    """``start(mode, *argv)``: the wrapped command started in ``tmp_path/work`` (its marks in ``tmp_path/marks``);
-    killed at the end where it still runs, whatever the test found."""
+    """``start(mode, *argv)``: the wrapped command started in ``tmp_path/work`` (its marks in ``tmp_path/marks``), in
+    a session of its own; at the end its whole process group is killed (a figure worker it left behind too, which
+    would hold its pipes open), whatever the test found."""
     work, marks = tmp_path / "work", tmp_path / "marks"
     work.mkdir()
     marks.mkdir()
@@ -73,15 +74,18 @@ def wrapped(tmp_path):
 
     def start(mode, *argv, env=None):
         proc = subprocess.Popen([sys.executable, str(script), mode, str(marks), *map(str, argv)], cwd=work,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                                start_new_session=True)
         started.append(proc)
         return proc, work, marks
 
     yield start
     for proc in started:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass  # (the group is gone: the command and all it started have ended)
+        proc.communicate(timeout=60)
 
 
 def wait_for(predicate, what: str, timeout: float = 120.0):
