@@ -33,6 +33,7 @@ from ..model import SpiderModel
 from ..statics import Pad, StaticsOptions
 from ..surfaces import Plane, Surface
 from .params import MAX_TILT, GaitParams
+from .timing import timing_of
 from .trajectory import Posture, Trajectory
 from .walk import walk
 
@@ -113,9 +114,7 @@ def search_posture(model: SpiderModel, run: Callable[[GaitParams], Trajectory],
             traj = probe(at(x), True)
             timed.append(traj.plan.params)
             return traj
-        t = timed[0]
-        return probe(replace(at(x), transition=t.transition, slot_time=t.slot_time, preload_time=t.preload_time,
-                             drag_time=t.drag_time), False)
+        return probe(timing_of(at(x), timed[0]), False)
 
     n_steps = MAX_PROBES + VERIFIED + 1  # (the probes, then the run's own walks of the best postures and the nominal one)
 

@@ -18,8 +18,10 @@ from ..model import SpiderModel
 from .params import GaitParams
 from .schedule import Phase
 
-__all__ = ["MARGIN", "Stretch", "demand", "stretch"]
+__all__ = ["MARGIN", "TIMING", "Stretch", "demand", "stretch", "timing_of"]
 
+#: The gait parameters a walk's timing changes (a stretch changes them; the rest are the plan's geometry and rules).
+TIMING = ("slot_time", "transition", "preload_time", "drag_time")
 #: The factor a stretch adds beyond what the peaks ask for (the walk's geometry moves a little with its timing).
 MARGIN = 1.04
 #: The largest factor one stretch applies to a part of the slot.
@@ -63,3 +65,8 @@ def stretch(model: SpiderModel, params: GaitParams, phase: NDArray[np.int64], qd
     new = replace(params, transition=params.transition * f_t, slot_time=params.transition * f_t + swing,
                   preload_time=params.preload_time * f_s, drag_time=params.drag_time * f_s)
     return new, Stretch(done.transition * f_t, done.swing * f_s)
+
+
+def timing_of(params: GaitParams, timed: GaitParams) -> GaitParams:
+    """``params`` at the timing (:data:`TIMING`) of ``timed``."""
+    return replace(params, **{f: getattr(timed, f) for f in TIMING})

@@ -18,6 +18,7 @@ from ...statics import StaticsOptions
 from ...surfaces import Terrain
 from ..params import GaitParams
 from ..plan import stance_radius
+from ..timing import timing_of
 from .check import Checker
 from .free_gait import FreeGait, PlannedGait, PlannedPath, arc_knots
 from .search import PlanningError, Search, Transfer
@@ -26,8 +27,6 @@ __all__ = ["ContactPlan", "plan_contacts", "HEIGHTS", "FILLETS"]
 
 Array = NDArray[np.float64]
 
-#: The gait parameters a walk's timing changes (the rest are the plan's geometry and rules).
-TIMING = ("slot_time", "transition", "preload_time", "drag_time")
 #: The body heights tried, as offsets from the gait's height [m], in turn.
 HEIGHTS = (-0.008, 0.0, 0.008)
 #: The radii of the body's path across a concave edge tried, as multiples of the gait's ``corner_radius``.
@@ -64,7 +63,7 @@ class ContactPlan:
     def timed(self, timing: GaitParams) -> ContactPlan:
         """The same sequence walked with the parameters ``timing``: the plan's own but for the durations of the slot's
         parts (a walk stretched within the joints' rate limits, :func:`~spidersym.gait.timing.stretch`)."""
-        if replace(timing, **{f: getattr(self.params, f) for f in TIMING}) != self.params:
+        if timing_of(timing, self.params) != self.params:
             raise ValidationError("a contact plan is walked at another timing only: the other gait parameters are the plan's")
         return replace(self, params=timing)
 
